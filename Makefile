@@ -1,0 +1,45 @@
+# sleigh: `make` sets everything up and runs the main job; `make test` runs the tests.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+SLEIGH := $(VENV)/bin/sleigh
+STAMP  := $(VENV)/.installed
+
+.PHONY: all install generate check-generated test lint bench-derive bench clean
+
+all: $(STAMP)
+	$(SLEIGH) generate
+	$(SLEIGH) generate --check
+	@echo
+	$(SLEIGH) derive transverse
+	@echo
+	$(SLEIGH) laws
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[all]'
+	touch $(STAMP)
+
+generate: $(STAMP)
+	$(SLEIGH) generate
+
+check-generated: $(STAMP)
+	$(SLEIGH) generate --check
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check derive sleigh tests benchmarks
+
+bench-derive: $(STAMP)
+	$(PY) benchmarks/bench_derive.py
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_lyapunov.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

@@ -1,0 +1,368 @@
+"""Excitation laws: TOML data files, read and checked, never executed.
+
+A law names its parameters (with sympy assumptions), the platform, the moving points with
+their prescribed positions rho(t) in the platform frame, the period, an optional
+dimensionless form and optional claims. See DESIGN.md for the format.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import sympy as sp
+
+from .errors import LawError
+from .expr import CONSTANTS, FUNCTIONS, parse_expr
+
+LAWS_DIR = Path(__file__).resolve().parent / "laws"
+
+# Reserved names, one sympy Symbol each, shared by every law.
+t = sp.Symbol("t", real=True)
+P, M = sp.symbols("P M", real=True)
+v1, v2, omega = sp.symbols("v1 v2 omega", real=True)
+x, y, phi = sp.symbols("x y phi", real=True)
+m = sp.Symbol("m", positive=True)
+c1, c2, k = sp.symbols("c1 c2 k", real=True)
+I = sp.Symbol("I", positive=True)
+
+RESERVED = {
+    "t": t, "m": m, "c1": c1, "c2": c2, "I": I, "k": k, "P": P, "M": M,
+    "v1": v1, "omega": omega, "x": x, "y": y, "phi": phi,
+}
+
+CLAIM_KINDS = (
+    "first_integral", "invariant_relation", "invariant_measure", "lyapunov",
+    "involution", "average", "equation",
+)
+FORMS = ("dimensional", "dimensionless")
+_ASSUMPTIONS = ("positive", "nonnegative", "negative", "nonzero", "real")
+_PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc"}
+_TOP_TABLES = {"law", "parameters", "platform", "points", "dimensionless", "claims"}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    symbol: sp.Symbol | None      # None when the parameter has a fixed value
+    value: sp.Expr | None
+    assumptions: tuple[str, ...]
+    doc: str
+
+    @property
+    def expr(self) -> sp.Expr:
+        return self.value if self.value is not None else self.symbol
+
+
+@dataclass(frozen=True)
+class Point:
+    mass: sp.Expr
+    rho: tuple[sp.Expr, sp.Expr]
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Dimensionless:
+    time: tuple[sp.Symbol, sp.Expr]                 # (tau, Omega*t)
+    state: tuple[tuple[sp.Symbol, sp.Expr], ...]    # ((Z1, P/(m*b*Omega)), ...)
+    parameters: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    position: tuple[tuple[sp.Symbol, sp.Expr], ...]  # ((X, x/b), (Y, y/b))
+
+
+@dataclass(frozen=True)
+class Law:
+    path: Path
+    name: str
+    summary: str
+    period: sp.Expr | None
+    parameters: tuple[Parameter, ...]
+    platform_mass: sp.Expr
+    platform_inertia: sp.Expr
+    platform_com: tuple[sp.Expr, sp.Expr]
+    points: tuple[Point, ...]
+    dimensionless: Dimensionless | None
+    claims: tuple[dict, ...] = field(default_factory=tuple)
+    source: bytes = b""
+
+    @property
+    def symbols(self) -> tuple[sp.Symbol, ...]:
+        """The free parameters of the dimensional form, in declaration order."""
+        return tuple(p.symbol for p in self.parameters if p.symbol is not None)
+
+    def where(self, table: str) -> str:
+        return f"{self.path}: {table}"
+
+
+def shipped_laws() -> list[str]:
+    """Names of the laws that ship with derive, sorted."""
+    return sorted(p.stem for p in LAWS_DIR.glob("*.toml"))
+
+
+def law_path(name_or_path: str | Path) -> Path:
+    """Resolve a shipped law name or a path to a ``.toml`` file."""
+    s = str(name_or_path)
+    if s.endswith(".toml") or "/" in s or "\\" in s:
+        p = Path(s)
+        if not p.is_file():
+            raise LawError(f"{s}: no such law file")
+        return p
+    p = LAWS_DIR / f"{s}.toml"
+    if not p.is_file():
+        raise LawError(
+            f"{s}: no shipped law of that name (shipped: {', '.join(shipped_laws())}); "
+            "give a path to a .toml file for your own"
+        )
+    return p
+
+
+def load_law(name_or_path: str | Path) -> Law:
+    """Read and check a law: a shipped name (``"transverse"``) or a path to a ``.toml``."""
+    path = law_path(name_or_path)
+    raw = path.read_bytes()
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise LawError(f"{path}: not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise LawError(f"{path}: TOML syntax error: {exc}") from None
+    return _Reader(path, data, raw).read()
+
+
+def _identifier(name: str) -> bool:
+    return name.isidentifier() and not name.startswith("_") and name.isascii()
+
+
+class _Reader:
+    def __init__(self, path: Path, data: dict, raw: bytes):
+        self.path = path
+        self.data = data
+        self.raw = raw
+        self.names: dict[str, str] = {}   # every name defined, -> where
+
+    def err(self, where: str, what: str) -> LawError:
+        return LawError(f"{self.path}: {where}: {what}")
+
+    def table(self, key: str, *, required: bool) -> dict:
+        if key not in self.data:
+            if required:
+                raise LawError(f"{self.path}: missing table [{key}]")
+            return {}
+        value = self.data[key]
+        if not isinstance(value, dict):
+            raise self.err(f"[{key}]", f"expected a table, got {type(value).__name__}")
+        return value
+
+    def string(self, table: dict, tname: str, key: str, *, required: bool) -> str | None:
+        if key not in table:
+            if required:
+                raise self.err(f"[{tname}]", f"missing key {key!r}")
+            return None
+        value = table[key]
+        if not isinstance(value, str):
+            raise self.err(f"[{tname}] {key}", f"expected a string, got {type(value).__name__}")
+        return value
+
+    def define(self, name: str, where: str) -> None:
+        if not _identifier(name):
+            raise self.err(where, f"{name!r} is not a valid name (letters, digits, underscore)")
+        if name in RESERVED or name in FUNCTIONS or name in CONSTANTS:
+            raise self.err(where, f"{name!r} is a reserved name and cannot be redefined")
+        if name in self.names:
+            raise self.err(where, f"duplicated name {name!r} (already defined in {self.names[name]})")
+        self.names[name] = where
+
+    def read(self) -> Law:
+        unknown = set(self.data) - _TOP_TABLES
+        if unknown:
+            raise LawError(
+                f"{self.path}: unknown table(s) {', '.join(sorted(unknown))} "
+                f"(expected: {', '.join(sorted(_TOP_TABLES))})"
+            )
+        head = self.table("law", required=True)
+        unknown = set(head) - {"name", "summary", "period"}
+        if unknown:
+            raise self.err("[law]", f"unknown key(s) {', '.join(sorted(unknown))}")
+        name = self.string(head, "law", "name", required=True)
+        if not _identifier(name):
+            raise self.err("[law] name", f"expected a name of letters, digits and underscores, got {name!r}")
+        summary = self.string(head, "law", "summary", required=True)
+
+        params = self.read_parameters()
+        scope = {p.name: p.expr for p in params}
+        scope_t = dict(scope, t=t)
+
+        platform = self.table("platform", required=False)
+        unknown = set(platform) - {"mass", "inertia", "com"}
+        if unknown:
+            raise self.err("[platform]", f"unknown key(s) {', '.join(sorted(unknown))}")
+        pm = self.const_expr(platform.get("mass", "m_s"), scope, "[platform] mass")
+        pI = self.const_expr(platform.get("inertia", "I_s"), scope, "[platform] inertia")
+        com = platform.get("com", ["d1", "d2"])
+        if not isinstance(com, list) or len(com) != 2:
+            raise self.err("[platform] com", "expected a list of two expressions")
+        pcom = tuple(self.const_expr(c, scope, f"[platform] com[{i}]") for i, c in enumerate(com))
+
+        points = self.read_points(scope, scope_t)
+
+        period = None
+        if "period" in head:
+            period = self.expr(head["period"], scope, "[law] period")
+            if t in period.free_symbols:
+                raise self.err("[law] period", "the period must not depend on t")
+            self.check_periodic(points, period)
+
+        dimless = self.read_dimensionless(scope)
+        claims = self.read_claims()
+        return Law(
+            path=self.path, name=name, summary=summary, period=period, parameters=params,
+            platform_mass=pm, platform_inertia=pI, platform_com=pcom, points=points,
+            dimensionless=dimless, claims=claims, source=self.raw,
+        )
+
+    def expr(self, text, scope, where) -> sp.Expr:
+        return parse_expr(text, scope, where=f"{self.path}: {where}")
+
+    def const_expr(self, text, scope, where) -> sp.Expr:
+        e = self.expr(text, scope, where)
+        if t in e.free_symbols:
+            raise self.err(where, "must not depend on t")
+        return e
+
+    def read_parameters(self) -> tuple[Parameter, ...]:
+        table = self.table("parameters", required=True)
+        out = []
+        for name, spec in table.items():
+            where = f"[parameters] {name}"
+            self.define(name, "[parameters]")
+            if not isinstance(spec, dict):
+                raise self.err(where, "expected an inline table such as { positive = true, doc = \"...\" }")
+            unknown = set(spec) - _PARAM_KEYS
+            if unknown:
+                raise self.err(
+                    where, f"unknown key(s) {', '.join(sorted(unknown))} "
+                    f"(expected: {', '.join(sorted(_PARAM_KEYS))})"
+                )
+            doc = spec.get("doc", "")
+            if not isinstance(doc, str):
+                raise self.err(f"{where} doc", "expected a string")
+            flags = []
+            for a in _ASSUMPTIONS:
+                if a in spec:
+                    if not isinstance(spec[a], bool):
+                        raise self.err(f"{where} {a}", f"expected true or false, got {spec[a]!r}")
+                    if spec[a]:
+                        flags.append(a)
+            if "value" in spec:
+                v = spec["value"]
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    raise self.err(f"{where} value", f"expected a number, got {v!r}")
+                value = parse_expr(v, {}, where=f"{self.path}: {where} value")
+                out.append(Parameter(name, None, value, tuple(flags), doc))
+                continue
+            if not flags:
+                raise self.err(where, "state an assumption: positive, nonnegative, negative, nonzero or real = true")
+            kw = {a: True for a in flags}
+            kw.setdefault("real", True)
+            out.append(Parameter(name, sp.Symbol(name, **kw), None, tuple(flags), doc))
+        return tuple(out)
+
+    def read_points(self, scope, scope_t) -> tuple[Point, ...]:
+        if "points" not in self.data:
+            return ()
+        raw = self.data["points"]
+        if not isinstance(raw, list) or not all(isinstance(p, dict) for p in raw):
+            raise self.err("[[points]]", "expected an array of tables ([[points]] ...)")
+        out = []
+        for i, p in enumerate(raw):
+            where = f"[[points]][{i}]"
+            unknown = set(p) - {"mass", "rho", "name"}
+            if unknown:
+                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))}")
+            if "mass" not in p:
+                raise self.err(where, "missing key 'mass'")
+            if "rho" not in p:
+                raise self.err(where, "missing key 'rho'")
+            mass = self.const_expr(p["mass"], scope, f"{where} mass")
+            rho = p["rho"]
+            if not isinstance(rho, list) or len(rho) != 2:
+                raise self.err(f"{where} rho", "expected a list of two expressions [rho1, rho2]")
+            r = tuple(self.expr(e, scope_t, f"{where} rho[{j}]") for j, e in enumerate(rho))
+            name = p.get("name", f"p{i + 1}")
+            if not isinstance(name, str):
+                raise self.err(f"{where} name", "expected a string")
+            out.append(Point(mass, r, name))
+        return tuple(out)
+
+    def check_periodic(self, points, period) -> None:
+        from .simplify import is_zero
+
+        for i, p in enumerate(points):
+            for j, r in enumerate(p.rho):
+                shifted = sp.expand(r.subs(t, t + period))
+                if not is_zero(shifted - r):
+                    raise self.err(
+                        f"[[points]][{i}] rho[{j}]",
+                        f"not periodic with the declared period {period} ([law] period)",
+                    )
+
+    def read_dimensionless(self, scope) -> Dimensionless | None:
+        table = self.table("dimensionless", required=False)
+        if not table:
+            return None
+        unknown = set(table) - {"time", "state", "parameters", "position"}
+        if unknown:
+            raise self.err("[dimensionless]", f"unknown key(s) {', '.join(sorted(unknown))}")
+        for key in ("time", "state", "parameters"):
+            if key not in table:
+                raise self.err("[dimensionless]", f"missing key {key!r}")
+        dim_scope = dict(scope, **RESERVED)
+
+        def pairs(key, expected, allowed):
+            sub = table[key]
+            if not isinstance(sub, dict):
+                raise self.err(f"[dimensionless] {key}", "expected an inline table { NAME = \"expression\" }")
+            if expected is not None and len(sub) != expected:
+                raise self.err(f"[dimensionless] {key}", f"expected {expected} entr{'y' if expected == 1 else 'ies'}, got {len(sub)}")
+            out = []
+            for name, text in sub.items():
+                self.define(name, f"[dimensionless] {key}")
+                e = self.expr(text, dim_scope, f"[dimensionless] {key}.{name}")
+                stray = sorted(str(s) for s in e.free_symbols - allowed - set(scope.values()))
+                if stray:
+                    raise self.err(
+                        f"[dimensionless] {key}.{name}",
+                        f"may not use {', '.join(stray)} here",
+                    )
+                out.append((sp.Symbol(name, real=True), e))
+            return tuple(out)
+
+        consts = {m, c1, c2, I, k}
+        time = pairs("time", 1, {t})[0]
+        if sp.diff(time[1], t, 2) != 0 or sp.diff(time[1], t) == 0 or time[1].subs(t, 0) != 0:
+            raise self.err("[dimensionless] time", f"expected a time proportional to t, got {time[1]}")
+        state = pairs("state", 2, {P, M, t} | consts)
+        params = pairs("parameters", None, consts)
+        position = pairs("position", 2, {x, y}) if "position" in table else ()
+        return Dimensionless(time, state, params, position)
+
+    def read_claims(self) -> tuple[dict, ...]:
+        if "claims" not in self.data:
+            return ()
+        raw = self.data["claims"]
+        if not isinstance(raw, list) or not all(isinstance(c, dict) for c in raw):
+            raise self.err("[[claims]]", "expected an array of tables ([[claims]] ...)")
+        seen = set()
+        for i, c in enumerate(raw):
+            where = f"[[claims]][{i}]"
+            cid = c.get("id")
+            if not isinstance(cid, str) or not cid:
+                raise self.err(where, "missing key 'id' (a string)")
+            if cid in seen:
+                raise self.err(f"{where} id", f"duplicated claim id {cid!r}")
+            seen.add(cid)
+            if c.get("kind") not in CLAIM_KINDS:
+                raise self.err(f"{where} kind", f"expected one of {', '.join(CLAIM_KINDS)}, got {c.get('kind')!r}")
+            if c.get("form", "dimensionless") not in FORMS:
+                raise self.err(f"{where} form", f"expected dimensional or dimensionless, got {c.get('form')!r}")
+        return tuple(raw)

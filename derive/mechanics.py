@@ -1,0 +1,180 @@
+"""Equations of motion of a sleigh carrying point masses, from first principles.
+
+The chain (paper section 1): positions rho_i(t) on the platform -> kinetic energy
+T(v1, v2, omega, t) of platform and points (velocities of material points in the moving
+frame) -> Poincare equations on SE(2) with the constraint multiplier, eq01 (1.5), whose
+structure constants are computed from the frame vector fields of eq112 (1.2) -> restriction
+to the knife-edge constraint v2 = 0 -> momenta P, M eq02 (1.6) -> the reduced system in
+(P, M) and the configuration equations. Nothing of eq03 (1.7) or eq004 (1.8) is typed in;
+those printed equations are what the tests compare the result with.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .law import Law, P, M, omega, phi, t, v1, v2, x, y
+
+#: body-frame velocities (v1, v2, omega): translational velocity of R in the moving axes
+W = (v1, v2, omega)
+#: configuration coordinates of SE(2)
+Q = (x, y, phi)
+
+
+def frame_fields() -> sp.Matrix:
+    """The vector fields X_i on SE(2) with q' = sum_i w_i X_i (eq112 (1.2)): columns are the
+    moving axes e1, e2 expressed in Oxy, and the rotation."""
+    return sp.Matrix([
+        [sp.cos(phi), -sp.sin(phi), 0],
+        [sp.sin(phi), sp.cos(phi), 0],
+        [0, 0, 1],
+    ])
+
+
+def structure_constants() -> dict[tuple[int, int, int], sp.Expr]:
+    """c[i, j, k] with [X_i, X_j] = sum_k c[i, j, k] X_k, from the Lie brackets of the
+    frame fields (must come out constant: SE(2) is a Lie group)."""
+    X = frame_fields()
+    cols = [X[:, i] for i in range(3)]
+    J = [c.jacobian(Q) for c in cols]
+    Xinv = X.inv()
+    out = {}
+    for i in range(3):
+        for j in range(3):
+            bracket = J[j] * cols[i] - J[i] * cols[j]
+            coeffs = sp.simplify(Xinv * bracket)
+            for kk in range(3):
+                c = sp.simplify(coeffs[kk])
+                assert not c.free_symbols, "structure constants of SE(2) must be constant"
+                out[(i, j, kk)] = c
+    return out
+
+
+@dataclass(frozen=True)
+class MassGeometry:
+    """The four given functions of time eq001 (1.4), and the total mass."""
+    m: sp.Expr
+    c1: sp.Expr
+    c2: sp.Expr
+    I: sp.Expr
+    k: sp.Expr
+
+
+def mass_geometry(law: Law) -> MassGeometry:
+    """Total mass, centre of mass, moment of inertia about R and gyrostatic momentum, from
+    their definitions as sums over the platform and the points."""
+    m_total = law.platform_mass + sum((p.mass for p in law.points), sp.Integer(0))
+    first = [law.platform_mass * law.platform_com[j] for j in range(2)]
+    inertia = law.platform_inertia
+    gyro = sp.Integer(0)
+    for p in law.points:
+        r1, r2 = p.rho
+        first[0] += p.mass * r1
+        first[1] += p.mass * r2
+        inertia += p.mass * (r1**2 + r2**2)
+        gyro += p.mass * (r1 * sp.diff(r2, t) - r2 * sp.diff(r1, t))
+    return MassGeometry(m_total, first[0] / m_total, first[1] / m_total, inertia, gyro)
+
+
+def _velocity(r1: sp.Expr, r2: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """Absolute velocity, in the moving axes, of a point with platform coordinates (r1, r2)(t):
+    v_R + omega x r + dr/dt."""
+    return (v1 - omega * r2 + sp.diff(r1, t), v2 + omega * r1 + sp.diff(r2, t))
+
+
+def kinetic_energy(law: Law) -> sp.Expr:
+    """T(v1, v2, omega, t): the platform by Koenig's theorem (its centre of mass d, its moment
+    of inertia I_s about R), plus one term per moving point."""
+    d1, d2 = law.platform_com
+    u1, u2 = _velocity(d1, d2)
+    T = sp.Rational(1, 2) * law.platform_mass * (u1**2 + u2**2)
+    T += sp.Rational(1, 2) * (law.platform_inertia - law.platform_mass * (d1**2 + d2**2)) * omega**2
+    for p in law.points:
+        u1, u2 = _velocity(*p.rho)
+        T += sp.Rational(1, 2) * p.mass * (u1**2 + u2**2)
+    return T
+
+
+def poincare_equations(T: sp.Expr, lam: sp.Symbol) -> list[tuple[sp.Expr, sp.Expr]]:
+    """The Poincare (Lagrange with multiplier) equations on SE(2), eq01 (1.5), as pairs
+    (momentum d T/d w_i, right-hand side of its time derivative), with the multiplier ``lam``
+    of the constraint v2 = 0 in the v2 equation."""
+    c = structure_constants()
+    grad = [sp.diff(T, w) for w in W]
+    constraint = (0, 1, 0)  # the knife edge: (v_R, n) = 0 with n = e2
+    eqs = []
+    for i in range(3):
+        rhs = sum(c[(j, i, kk)] * W[j] * grad[kk] for j in range(3) for kk in range(3))
+        eqs.append((grad[i], rhs + lam * constraint[i]))
+    return eqs
+
+
+@dataclass(frozen=True)
+class Reduced:
+    """The reduced system in (P, M), before any simplification."""
+    momenta: dict[str, sp.Expr]        # P, M in (v1, omega, t) on v2 = 0
+    velocities: dict[str, sp.Expr]     # v1, omega in (P, M, t)
+    rhs: tuple[sp.Expr, sp.Expr]       # dP/dt, dM/dt in (P, M, t)
+    configuration: tuple[sp.Expr, ...]  # dphi/dt, dx/dt, dy/dt in (P, M, t, phi)
+
+
+def reduce_equations(T: sp.Expr) -> Reduced:
+    """Restrict eq01 to v2 = 0, drop the equation carrying the multiplier, pass to the
+    momenta (P, M) and solve the linear relation for the velocities (v1, omega).
+
+    The algebra runs on placeholder symbols for the coefficients of T, so that expressions
+    stay linear in size in the number of points; the coefficients are put back at the end.
+    """
+    lam = sp.Dummy("lambda")
+    eqs = poincare_equations(T, lam)
+    # drop the v2 equation (the only one with the multiplier) and restrict to v2 = 0
+    kept = [(mom, rhs) for mom, rhs in eqs if not rhs.has(lam)]
+    assert len(kept) == 2, "exactly one equation carries the multiplier"
+    on = {v2: 0}
+    # T is quadratic in (v1, v2, omega): T = 1/2 w.G.w + g.w + T0
+    G = sp.hessian(T, W)
+    g = [sp.diff(T, w).subs({v1: 0, v2: 0, omega: 0}) for w in W]
+    gsym = {(i, j): sp.Dummy(f"G{i}{j}") for i in range(3) for j in range(i, 3)}
+    hsym = [sp.Dummy(f"g{i}") for i in range(3)]
+    back = {}
+    for (i, j), s in gsym.items():
+        back[s] = sp.expand(G[i, j])
+    for i, s in enumerate(hsym):
+        back[s] = sp.expand(g[i])
+    Gs = sp.Matrix(3, 3, lambda i, j: gsym[(min(i, j), max(i, j))])
+    grad_s = list(Gs * sp.Matrix(W) + sp.Matrix(hsym))  # dT/dw in placeholder form
+    for i in range(3):
+        assert sp.expand((grad_s[i] - sp.diff(T, W[i])).xreplace(back)) == 0, "T is not quadratic"
+    # momenta of the kept directions, on the constraint
+    idx = [W.index(v1), W.index(omega)]
+    mom = [grad_s[i].subs(on) for i in idx]
+    # the reduced right-hand sides use the same placeholders
+    c = structure_constants()
+    rhs_s = []
+    for i in idx:
+        r = sum(c[(j, i, kk)] * W[j] * grad_s[kk] for j in range(3) for kk in range(3))
+        rhs_s.append(sp.expand(r.subs(on)))
+    # check against the equations built from T itself
+    for (mom_T, rhs_T), r in zip(kept, rhs_s, strict=True):
+        assert sp.expand(r.xreplace(back) - rhs_T.subs(on)) == 0
+    # linear relation (P, M) = A (v1, omega) + b, solved for the velocities
+    A = sp.Matrix(2, 2, lambda r, s: sp.diff(mom[r], (v1, omega)[s]))
+    b = sp.Matrix([mom[r].subs({v1: 0, omega: 0}) for r in range(2)])
+    det = A.det()
+    vel = A.adjugate() * (sp.Matrix([P, M]) - b) / det
+    vel_sub = {v1: vel[0], omega: vel[1]}
+    rhs = tuple(r.xreplace(vel_sub).xreplace(back) for r in rhs_s)
+    velocities = {"v1": vel[0].xreplace(back), "omega": vel[1].xreplace(back)}
+    X = frame_fields()
+    qdot = X * sp.Matrix([v1, 0, omega])
+    config = (qdot[2], qdot[0], qdot[1])
+    configuration = tuple(e.xreplace(vel_sub).xreplace(back) for e in config)
+    momenta = {"P": mom[0].xreplace(back), "M": mom[1].xreplace(back)}
+    return Reduced(momenta, velocities, rhs, configuration)
+
+
+def divergence(rhs, state) -> sp.Expr:
+    """div of the vector field ``rhs`` on ``state``."""
+    return sum((sp.diff(f, s) for f, s in zip(rhs, state, strict=True)), sp.Integer(0))

@@ -1,0 +1,101 @@
+"""Zero tests and normal forms for the expressions of this project.
+
+The equations are rational functions of the state whose coefficients are trigonometric
+polynomials in time. Such an expression is zero exactly when the numerator of its rational
+normal form, with sin and cos of every angle replaced by symbols S, C and reduced modulo
+S**2 + C**2 - 1, is the zero polynomial. That is decided here exactly; a high-precision
+numeric test is kept only as a last resort for expressions outside that class.
+"""
+
+from __future__ import annotations
+
+import random
+
+import sympy as sp
+
+
+def _trig_to_symbols(expr: sp.Expr):
+    """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C."""
+    expr = expr.rewrite(sp.tan, sp.sin) if expr.has(sp.tan) else expr
+    expr = sp.expand_trig(expr)
+    subs = {}
+    relations = []
+    args = sorted(
+        {f.args[0] for f in expr.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key
+    )
+    for i, a in enumerate(args):
+        s, c = sp.Dummy(f"S{i}"), sp.Dummy(f"C{i}")
+        subs[sp.sin(a)] = s
+        subs[sp.cos(a)] = c
+        relations.append((s, c))
+    return expr.xreplace(subs), relations
+
+
+def trig_normal(expr: sp.Expr) -> sp.Expr:
+    """Numerator of ``expr`` as a polynomial in (S, C) reduced by S**2 + C**2 = 1 per angle;
+    the zero polynomial exactly when ``expr`` vanishes identically."""
+    e, relations = _trig_to_symbols(sp.sympify(expr))
+    num = sp.numer(sp.together(e))
+    num = sp.expand(num)
+    for s, c in relations:
+        if num.has(c):
+            num = sp.rem(num, c**2 + s**2 - 1, c)
+            num = sp.expand(num)
+    return num
+
+
+def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
+    """True when ``expr`` is identically zero (for every value of its free symbols)."""
+    expr = sp.sympify(expr)
+    if expr == 0:
+        return True
+    e = sp.expand(expr)
+    if e == 0:
+        return True
+    try:
+        if trig_normal(e) == 0:
+            return True
+        exact = not (e.has(sp.exp, sp.log, sp.sqrt, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh)
+                     or any(not p.exp.is_Integer for p in e.atoms(sp.Pow)))
+    except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
+        exact = False
+    if exact or not numeric_fallback:
+        return False
+    return numerically_zero(e)
+
+
+def sample_point(symbols, rng: random.Random) -> dict:
+    """Random values that respect each symbol's sign assumptions."""
+    vals = {}
+    for s in symbols:
+        v = rng.uniform(0.3, 1.7)
+        if s.is_negative:
+            v = -v
+        elif not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5:
+            v = -v
+        vals[s] = sp.Float(v, 40)
+    return vals
+
+
+def numerically_zero(expr: sp.Expr, *, points: int = 4, seed: int = 1) -> bool:
+    """Evaluate at random points with 40 digits; zero where every value is below 1e-25
+    relative to the size of the terms."""
+    rng = random.Random(seed)
+    syms = sorted(expr.free_symbols, key=sp.default_sort_key)
+    scale_terms = sp.Add.make_args(sp.expand(expr))
+    for _ in range(points):
+        vals = sample_point(syms, rng)
+        v = sp.N(expr.xreplace(vals), 40)
+        scale = max(abs(sp.N(term.xreplace(vals), 40)) for term in scale_terms)
+        if not v.is_number or abs(v) > sp.Float(1e-25) * max(scale, 1):
+            return False
+    return True
+
+
+def tidy(expr: sp.Expr) -> sp.Expr:
+    """A compact, readable form: rational normal form with factored numerator and
+    denominator, trigonometric identities applied only where they shorten."""
+    expr = sp.sympify(expr)
+    e = sp.factor(sp.cancel(sp.together(expr)))
+    alt = sp.factor(sp.trigsimp(e))
+    return alt if sp.count_ops(alt) < sp.count_ops(e) else e

@@ -1,0 +1,20 @@
+"""sleigh: numerics on code generated from the derivation (numpy, scipy, CasADi).
+
+    import sleigh
+    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=0.64, J=0.25)
+    s.rhs(0.0, [0.0, 0.3])
+
+This package never imports sympy or derive (the CLI's derive commands excepted).
+"""
+
+from .errors import ParameterError, SleighError
+from .registry import entries as _entries
+from .system import System, load
+
+
+def laws(path=None) -> dict[str, str]:
+    """Name -> summary of every generated law (shipped, and in ``path`` / SLEIGH_PATH)."""
+    return {name: e.summary for name, e in sorted(_entries(path).items())}
+
+
+__all__ = ["ParameterError", "SleighError", "System", "laws", "load"]

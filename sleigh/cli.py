@@ -1,0 +1,197 @@
+"""The ``sleigh`` command: a thin layer over the API.
+
+Errors a user can make print one line on stderr and exit with status 2, no traceback.
+Commands that derive (``derive``, ``generate``, ``verify``) import derive lazily, so the
+numeric commands start without sympy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+from .errors import SleighError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _user_errors():
+    """Exception classes that are a user's mistake (derive's only if it is importable)."""
+    errs = [SleighError]
+    try:
+        from derive.errors import LawError
+        errs.append(LawError)
+    except ImportError:  # runtime without derive
+        pass
+    return tuple(errs)
+
+
+# ---------------------------------------------------------------- laws
+def cmd_laws(args) -> int:
+    from . import registry
+
+    rows = {}
+    laws_dir = Path(__file__).resolve().parent.parent / "derive" / "laws"
+    for p in sorted(laws_dir.glob("*.toml")):
+        try:
+            head = tomllib.loads(p.read_text()).get("law", {})
+            rows[p.stem] = (" ".join(str(head.get("summary", "")).split()), "shipped, not generated")
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+            rows[p.stem] = ("(unreadable law file)", "shipped")
+    for name, e in registry.entries(args.path).items():
+        kind = "generated" if e.folder == registry.shipped_folder() else f"generated in {e.folder}"
+        rows[name] = (e.summary, f"{kind}: {', '.join(e.forms)}")
+    if args.json:
+        print(json.dumps([{"name": n, "summary": s, "status": k} for n, (s, k) in sorted(rows.items())],
+                         indent=2))
+        return 0
+    width = max(len(n) for n in rows) if rows else 0
+    for name, (summary, _kind) in sorted(rows.items()):
+        print(f"{name:<{width}}  {summary}")
+    return 0
+
+
+# ---------------------------------------------------------------- derive
+def cmd_derive(args) -> int:
+    import sympy as sp
+
+    import derive
+
+    law = derive.load_law(args.law)
+    model = derive.derive(law)
+    form = args.form or ("dimensionless" if model.dimensionless is not None else "dimensional")
+    system = model.form(form)
+    if args.json:
+        print(json.dumps(system_json(system), indent=2))
+        return 0
+    print(format_system(law, system, latex=args.latex))
+    return 0
+
+
+def system_json(system) -> dict:
+    import sympy as sp
+
+    s = sp.sstr
+    return {
+        "form": system.form,
+        "state": [str(x) for x in system.state],
+        "time": str(system.time),
+        "parameters": [str(p) for p in system.parameters],
+        "rhs": [s(e) for e in system.rhs],
+        "velocities": {k: s(v) for k, v in system.velocities.items()},
+        "configuration": [s(e) for e in system.configuration],
+        "configuration_state": [str(x) for x in system.configuration_state],
+        "divergence": s(system.divergence),
+        "period": s(system.period) if system.period is not None else None,
+        "region": [str(c) for c in system.region],
+    }
+
+
+def format_system(law, system, *, latex: bool = False) -> str:
+    import sympy as sp
+
+    from derive.simplify import tidy
+
+    def show(e):
+        e = tidy(e) if sp.count_ops(e) < 200 else e
+        return sp.latex(e) if latex else sp.sstr(e)
+
+    t = system.time
+    d = (lambda v: rf"\frac{{d{sp.latex(v)}}}{{d{sp.latex(t)}}}") if latex else (lambda v: f"d{v}/d{t}")
+    lines = [f"{law.name} ({system.form}): {' '.join(law.summary.split())}",
+             f"state ({', '.join(map(str, system.state))}), time {t}, "
+             f"parameters ({', '.join(map(str, system.parameters))})"]
+    eq = " = "
+    for v, e in zip(system.state, system.rhs, strict=True):
+        lines.append(f"  {d(v)}{eq}{show(e)}")
+    for k, e in system.velocities.items():
+        lines.append(f"  {k}{eq}{show(e)}")
+    for v, e in zip(system.configuration_state, system.configuration, strict=True):
+        lines.append(f"  {d(v)}{eq}{show(e)}")
+    lines.append(f"  div{eq}{show(system.divergence)}")
+    if system.period is not None:
+        lines.append(f"  period{eq}{show(system.period)}")
+    for c in system.region:
+        lines.append(f"  physical: {c}   ({c.origin})")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- generate
+def cmd_generate(args) -> int:
+    from derive import codegen
+
+    if args.check:
+        problems = codegen.check(Path(args.out) if args.out else codegen.GENERATED_DIR)
+        if problems:
+            print("\n".join(problems))
+            print("generated/ is stale: run make generate", file=sys.stderr)
+            return 1
+        print("generated/ is up to date")
+        return 0
+    folder, names = codegen.generate(args.laws or None, Path(args.out) if args.out else None)
+    print(f"generated {', '.join(names)} into {folder}")
+    if args.out:
+        print(f"use it with sleigh.load(NAME, path={str(folder)!r}) or SLEIGH_PATH={folder}")
+    return 0
+
+
+# ---------------------------------------------------------------- main
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="sleigh", description="Chaplygin sleigh with a time-varying mass "
+                 "distribution: derivation, invariants and numerics.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("laws", help="name and summary of every law, shipped or generated")
+    p.add_argument("--path", action="append", help="extra folder written by sleigh generate --out")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_laws)
+
+    p = sub.add_parser("derive", help="derive a law and print its equations")
+    p.add_argument("law", help="a shipped law name or a path to a .toml file")
+    p.add_argument("--form", choices=("dimensional", "dimensionless"))
+    p.add_argument("--latex", action="store_true", help="print LaTeX")
+    p.add_argument("--json", action="store_true", help="machine-readable, sympy-parsable strings")
+    p.set_defaults(func=cmd_derive)
+
+    p = sub.add_parser("generate", help="derive and generate numpy and CasADi code")
+    p.add_argument("laws", nargs="*", help="law names or .toml paths (default: every shipped law)")
+    p.add_argument("--out", help="folder to write into (default: the repository's generated/)")
+    p.add_argument("--check", action="store_true",
+                   help="regenerate into a temporary folder and diff against generated/")
+    p.set_defaults(func=cmd_generate)
+
+    for register in _extra_commands():
+        register(sub)
+    return ap
+
+
+def _extra_commands():
+    """Analysis and invariant commands, each a function that adds its sub-parser."""
+    from .commands import REGISTER
+
+    return REGISTER
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except _user_errors() as exc:
+        print(f"sleigh: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("sleigh: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

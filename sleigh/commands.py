@@ -1,0 +1,4 @@
+"""Analysis commands of the CLI. Each entry of REGISTER adds one sub-command to the parser
+(``register(subparsers)``); the command's function returns an exit status."""
+
+REGISTER: list = []

@@ -1,0 +1,158 @@
+"""A derived system with its parameters bound: the object every analysis works on."""
+
+from __future__ import annotations
+
+import math
+import re
+from types import ModuleType
+
+import numpy as np
+
+from . import registry
+from .errors import ParameterError, SleighError
+
+
+class System:
+    """One law in one form with parameter values bound (scalars or broadcasting arrays).
+
+    ``rhs(t, y)`` and ``jacobian(t, y)`` take ``y`` of shape ``(..., n)``; the leading axes
+    broadcast against the parameters' batch shape.
+    """
+
+    def __init__(self, entry: registry.Entry, form: str, module: ModuleType, params: dict,
+                 *, allow_unphysical: bool = False):
+        self.entry = entry
+        self.law = entry.name
+        self.form = form
+        self._np = module
+        self._casadi = None
+        self.state = tuple(module.STATE)
+        self.time = module.TIME
+        self.parameters = tuple(module.PARAMETERS)
+        self.configuration_names = tuple(module.CONFIGURATION)
+        self.values = _check_names(self.law, form, self.parameters, params)
+        arrays = [np.asarray(self.values[n], dtype=float) for n in self.parameters]
+        try:
+            arrays = np.broadcast_arrays(*arrays) if arrays else []
+        except ValueError:
+            shapes = ", ".join(f"{n}{np.shape(self.values[n])}" for n in self.parameters)
+            raise ParameterError(f"parameters of {self.law}: shapes do not broadcast: {shapes}") from None
+        shape = arrays[0].shape if arrays else ()
+        self.p = np.stack(arrays, axis=-1) if arrays else np.zeros(shape + (0,))
+        self.batch_shape = shape
+        for n, a in zip(self.parameters, arrays, strict=True):
+            if not np.all(np.isfinite(a)):
+                raise ParameterError(f"parameter {n} of {self.law}: expected a finite number, got {self.values[n]!r}")
+        self.allow_unphysical = allow_unphysical
+        if not allow_unphysical:
+            _check_region(self.law, form, module, self.p, self.parameters)
+
+    @property
+    def dimension(self) -> int:
+        return len(self.state)
+
+    def __repr__(self) -> str:
+        vals = ", ".join(f"{n}={_fmt(self.values[n])}" for n in self.parameters)
+        return f"<sleigh.System {self.law} ({self.form}) {vals}>"
+
+    # the generated functions with the parameters bound
+    def rhs(self, t, y):
+        return self._np.rhs(t, y, self.p)
+
+    def jacobian(self, t, y):
+        return self._np.jacobian(t, y, self.p)
+
+    def velocities(self, t, y):
+        return self._np.velocities(t, y, self.p)
+
+    def divergence(self, t, y):
+        return self._np.divergence(t, y, self.p)
+
+    def configuration(self, t, y, q):
+        if not hasattr(self._np, "configuration"):
+            raise SleighError(f"{self.law} ({self.form}) has no configuration equations")
+        return self._np.configuration(t, y, q, self.p)
+
+    @property
+    def period(self):
+        """The excitation period in this form's time (a float, an array for batched
+        parameters, or None for an autonomous law)."""
+        per = self._np.period(self.p)
+        if per is None:
+            return None
+        per = np.asarray(per, dtype=float)
+        return float(per) if per.ndim == 0 else per
+
+    @property
+    def casadi(self) -> ModuleType:
+        """The generated CasADi module of this law and form (functions of (t, y, p))."""
+        if self._casadi is None:
+            self._casadi = self.entry.module(self.form, "casadi")
+        return self._casadi
+
+    def with_parameters(self, **changes) -> System:
+        values = dict(self.values, **changes)
+        return System(self.entry, self.form, self._np, values,
+                      allow_unphysical=self.allow_unphysical)
+
+
+def _fmt(v) -> str:
+    a = np.asarray(v)
+    return f"{float(a):g}" if a.ndim == 0 else f"array{a.shape}"
+
+
+def _check_names(law, form, names, params) -> dict:
+    unknown = sorted(set(params) - set(names))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {', '.join(unknown)} for {law} ({form} form); "
+            f"expected: {', '.join(names)}")
+    missing = [n for n in names if n not in params]
+    if missing:
+        raise ParameterError(
+            f"missing parameter(s) {', '.join(missing)} for {law} ({form} form); "
+            f"give {', '.join(f'{n}=...' for n in missing)}")
+    out = {}
+    for n in names:
+        v = params[n]
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"parameter {n} of {law}: expected a number, got {v!r}") from None
+        if isinstance(v, bool):
+            raise ParameterError(f"parameter {n} of {law}: expected a number, got {v!r}")
+        out[n] = v if a.ndim else float(a)
+    return out
+
+
+def _check_region(law, form, module, p, names) -> None:
+    vals = np.asarray(module.region(p), dtype=float)
+    with np.errstate(invalid="ignore"):
+        for j, (text, strict, origin) in enumerate(module.REGION):
+            v = vals[..., j]
+            bad = ~(v > 0) if strict else ~(v >= 0)
+            if np.any(bad):
+                involved = [n for n in names if re.search(rf"(?<![\w]){re.escape(n)}(?![\w])", text)]
+                where = ""
+                if p.ndim > 1:
+                    where = f" at batch index {tuple(int(i) for i in np.argwhere(bad)[0])}"
+                value = v[bad].flat[0]
+                raise ParameterError(
+                    f"parameter(s) {', '.join(involved)} of {law} outside the physical region"
+                    f"{where}: need {text} ({origin}), got {value if math.isfinite(value) else 'undefined'}"
+                    "; pass allow_unphysical=True (CLI: --allow-unphysical) to go on")
+
+
+def load(law: str, *, form: str | None = None, path=None, allow_unphysical: bool = False,
+         **params) -> System:
+    """A generated law with its parameters bound.
+
+    ``form`` is ``"dimensionless"`` (the default where the law has one) or ``"dimensional"``.
+    ``path`` names extra folders written by ``sleigh generate --out`` (SLEIGH_PATH too).
+    """
+    entry = registry.find(law, path)
+    if form is None:
+        form = "dimensionless" if "dimensionless" in entry.forms else "dimensional"
+    if form not in entry.forms:
+        raise SleighError(f"law {law!r} has no {form} form (it has: {', '.join(entry.forms)})")
+    return System(entry, form, entry.module(form), params, allow_unphysical=allow_unphysical)
