@@ -1,0 +1,203 @@
+"""Conventions shared by the analysis commands of the CLI (DESIGN.md, "Runtime"):
+``-p NAME=VALUE`` (repeatable), ``--form``, ``--path``, ``--allow-unphysical``,
+``--y0 Z1,Z2``, ``--periods N``, ``--json``, ``--out FILE`` (CSV or NPZ), ``--plot FILE.png``,
+and a progress bar on a terminal."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SleighError
+
+
+def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
+                    periods: int | None = 100) -> None:
+    """Arguments every analysis command takes."""
+    p.add_argument("law", nargs="?", default=default_law, help=f"law name (default {default_law})")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter value (repeatable)")
+    p.add_argument("--form", choices=("dimensional", "dimensionless"))
+    p.add_argument("--path", action="append", help="extra folder written by sleigh generate --out")
+    p.add_argument("--allow-unphysical", action="store_true",
+                   help="accept parameters outside the physical region")
+    if y0:
+        p.add_argument("--y0", help="initial state, comma-separated (e.g. 0,0.3)")
+    if periods is not None:
+        p.add_argument("--periods", type=_positive_int, default=periods,
+                       help=f"number of excitation periods (default {periods})")
+    p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
+    p.add_argument("--out", help="write data to FILE.csv or FILE.npz")
+    p.add_argument("--plot", help="write a picture to FILE.png")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise SleighError(f"--periods: expected a positive whole number, got {text!r}") from None
+    if v <= 0:
+        raise SleighError(f"--periods: expected a positive whole number, got {text!r}")
+    return v
+
+
+def parse_params(items: list[str]) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise SleighError(f"-p {item!r}: expected NAME=VALUE")
+        try:
+            v = float(value)
+        except ValueError:
+            raise SleighError(f"-p {name}: expected a number, got {value!r}") from None
+        if not math.isfinite(v):
+            raise SleighError(f"-p {name}: expected a finite number, got {value!r}")
+        if name in out:
+            raise SleighError(f"-p {name}: given twice")
+        out[name] = v
+    return out
+
+
+def parse_vector(text: str | None, n: int, option: str = "--y0") -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise SleighError(f"{option} {text!r}: expected {n} comma-separated numbers") from None
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise SleighError(f"{option} {text!r}: expected {n} comma-separated finite numbers")
+    return np.array(vals)
+
+
+def system_from_args(args):
+    from .system import load
+
+    return load(args.law, form=args.form, path=args.path,
+                allow_unphysical=args.allow_unphysical, **parse_params(args.param))
+
+
+def y0_from_args(args, system, default) -> np.ndarray:
+    y0 = parse_vector(getattr(args, "y0", None), system.dimension)
+    return np.asarray(default, dtype=float) if y0 is None else y0
+
+
+def to_jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    return obj
+
+
+def print_json(result: dict) -> None:
+    print(json.dumps(to_jsonable(result), indent=2))
+
+
+def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
+    """Columns to CSV (1-D, same length) or NPZ (any shapes), atomically."""
+    target = Path(path)
+    suffix = target.suffix.lower()
+    if suffix not in (".csv", ".npz"):
+        raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
+    if not target.parent.exists():
+        raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=suffix)
+    os.close(fd)
+    try:
+        if suffix == ".npz":
+            np.savez(tmp, **{k: np.asarray(v) for k, v in columns.items()})
+        else:
+            arrays = [np.asarray(v, dtype=float).reshape(-1) for v in columns.values()]
+            n = {a.size for a in arrays}
+            if len(n) != 1:
+                raise SleighError(f"--out {path}: these columns differ in length; use .npz")
+            np.savetxt(tmp, np.column_stack(arrays), delimiter=",",
+                       header=",".join(columns), comments="")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def check_plot_path(path: str | None) -> None:
+    if path is None:
+        return
+    target = Path(path)
+    if target.suffix.lower() != ".png":
+        raise SleighError(f"--plot {path}: expected a file name ending in .png")
+    if not target.parent.exists():
+        raise SleighError(f"--plot {path}: folder {target.parent} does not exist")
+
+
+def save_figure(fig, path: str) -> None:
+    """Save a matplotlib figure atomically."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def pyplot():
+    """matplotlib.pyplot with a file-only backend (the plot extra)."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise SleighError("--plot needs matplotlib: pip install 'sleigh[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+class Progress:
+    """A one-line progress bar on stderr when it is a terminal; silent otherwise."""
+
+    def __init__(self, total: int, label: str = "", stream=None):
+        self.total = max(int(total), 1)
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.start = time.monotonic()
+        self.last = 0.0
+
+    def update(self, done: int) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if now - self.last < 0.2 and done < self.total:
+            return
+        self.last = now
+        frac = min(done / self.total, 1.0)
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  {now - self.start:6.1f}s")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.update(self.total)
+            self.stream.write("\n")
+            self.stream.flush()
