@@ -10,6 +10,7 @@ pure function of the inputs: no timestamps, so unchanged inputs give identical b
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import os
@@ -66,14 +67,15 @@ class _Printer(NumPyPrinter):
         return s
 
 
-def _cse(exprs):
-    syms = sp.numbered_symbols("_c")
-    return sp.cse(list(exprs), symbols=syms, optimizations="basic", order="canonical")
+@functools.lru_cache(maxsize=256)
+def _cse(exprs: tuple):
+    """Common subexpressions of one generated function (shared by both backends)."""
+    return sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"), order="canonical")
 
 
 def _body(exprs, printer: _Printer, indent="    "):
     """Lines that compute the common subexpressions, and the printed outputs."""
-    subs, reduced = _cse(exprs)
+    subs, reduced = _cse(tuple(exprs))
     lines = [f"{indent}{s} = {printer.doprint_expr(e)}" for s, e in subs]
     return lines, [printer.doprint_expr(e) for e in reduced]
 
@@ -100,16 +102,15 @@ def _header(law: Law, form: str, system: System, digest: str, backend: str) -> s
 
 
 def _unpack_lines(system: System, *, with_q: bool, casadi: bool) -> list[str]:
-    lines = []
-    time = str(system.time)
-    if time != "t":
-        lines.append(f"    {time} = t")
+    """Bind the law's names from the arguments _t, _y, _q, _p (law names never start with
+    an underscore, so they cannot shadow the arguments)."""
+    lines = [f"    {system.time} = _t"]
     for i, s in enumerate(system.state):
-        lines.append(f"    {s} = y[{i}]" if casadi else f"    {s} = y[..., {i}]")
+        lines.append(f"    {s} = _y[{i}]" if casadi else f"    {s} = _y[..., {i}]")
     if with_q:
-        lines.append("    phi = q[0]" if casadi else "    phi = q[..., 0]")
+        lines.append("    phi = _q[0]" if casadi else "    phi = _q[..., 0]")
     for i, s in enumerate(system.parameters):
-        lines.append(f"    {s} = p[{i}]" if casadi else f"    {s} = p[..., {i}]")
+        lines.append(f"    {s} = _p[{i}]" if casadi else f"    {s} = _p[..., {i}]")
     return lines
 
 
@@ -150,39 +151,39 @@ def numpy_module(law: Law, model: Model, system: System, digest: str) -> str:
         "",
     ]
     for name, doc, exprs, takes_q, tail in _functions(system):
-        args = "t, y, q, p" if takes_q else "t, y, p"
+        args = "_t, _y, _q, _p" if takes_q else "_t, _y, _p"
         lines += ["", f"def {name}({args}):", f'    """{doc}; broadcasts over leading axes."""']
-        lines += ["    t = numpy.asarray(t, dtype=float)", "    y = numpy.asarray(y, dtype=float)",
-                  "    p = numpy.asarray(p, dtype=float)"]
+        lines += ["    _t = numpy.asarray(_t, dtype=float)", "    _y = numpy.asarray(_y, dtype=float)",
+                  "    _p = numpy.asarray(_p, dtype=float)"]
         if takes_q:
-            lines.append("    q = numpy.asarray(q, dtype=float)")
+            lines.append("    _q = numpy.asarray(_q, dtype=float)")
         lines += _unpack_lines(system, with_q=takes_q, casadi=False)
         body, outs = _body(exprs, pr)
         lines += body
-        shape = "_shape(t, y, p)"
+        shape = "_shape(_t, _y, _p)"
         if takes_q:
-            shape = "numpy.broadcast_shapes(_shape(t, y, p), q.shape[:-1])"
+            shape = "numpy.broadcast_shapes(_shape(_t, _y, _p), _q.shape[:-1])"
         lines.append(f"    return _out([{', '.join(outs)}], {shape}, {tail!r})")
         lines.append("")
     # period and region depend on the parameters only
-    lines += ["", "def period(p):", '    """The excitation period in this form\'s time, or None."""']
+    lines += ["", "def period(_p):", '    """The excitation period in this form\'s time, or None."""']
     if system.period is None:
         lines.append("    return None")
     else:
-        lines += ["    p = numpy.asarray(p, dtype=float)"]
-        lines += [f"    {s} = p[..., {i}]" for i, s in enumerate(system.parameters)]
+        lines += ["    _p = numpy.asarray(_p, dtype=float)"]
+        lines += [f"    {s} = _p[..., {i}]" for i, s in enumerate(system.parameters)]
         lines.append(f"    return numpy.broadcast_to(numpy.asarray({pr.doprint_expr(system.period)},"
-                     " dtype=float), p.shape[:-1])")
-    lines += ["", "", "def region(p):",
+                     " dtype=float), _p.shape[:-1])")
+    lines += ["", "", "def region(_p):",
               '    """Values that must be > 0 (>= 0 where REGION says not strict), one per'
               ' physical condition."""',
-              "    p = numpy.asarray(p, dtype=float)"]
-    lines += [f"    {s} = p[..., {i}]" for i, s in enumerate(system.parameters)]
+              "    _p = numpy.asarray(_p, dtype=float)"]
+    lines += [f"    {s} = _p[..., {i}]" for i, s in enumerate(system.parameters)]
     if system.region:
         outs = [pr.doprint_expr(c.expr) for c in system.region]
-        lines.append(f"    return _out([{', '.join(outs)}], p.shape[:-1], ({len(outs)},))")
+        lines.append(f"    return _out([{', '.join(outs)}], _p.shape[:-1], ({len(outs)},))")
     else:
-        lines.append("    return numpy.zeros(p.shape[:-1] + (0,))")
+        lines.append("    return numpy.zeros(_p.shape[:-1] + (0,))")
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -208,10 +209,10 @@ def casadi_module(law: Law, model: Model, system: System, digest: str) -> str:
     lines += ["", "_CACHE = {}", ""]
     for name, doc, exprs, takes_q, tail in _functions(system):
         lines += ["", f"def _build_{name}():"]
-        lines += [f'    t = casadi.SX.sym("{system.time}")', f'    y = casadi.SX.sym("y", {n})',
-                  f'    p = casadi.SX.sym("p", {npar})']
+        lines += [f'    _t = casadi.SX.sym("{system.time}")', f'    _y = casadi.SX.sym("y", {n})',
+                  f'    _p = casadi.SX.sym("p", {npar})']
         if takes_q:
-            lines.append('    q = casadi.SX.sym("q", 3)')
+            lines.append('    _q = casadi.SX.sym("q", 3)')
         lines += _unpack_lines(system, with_q=takes_q, casadi=True)
         body, outs = _body(exprs, pr)
         lines += body
@@ -220,7 +221,7 @@ def casadi_module(law: Law, model: Model, system: System, digest: str) -> str:
             out = "casadi.vertcat(" + ", ".join(f"casadi.horzcat({r})" for r in rows) + ")"
         else:
             out = f"casadi.vertcat({', '.join(outs)})"
-        ins = "[t, y, q, p]" if takes_q else "[t, y, p]"
+        ins = "[_t, _y, _q, _p]" if takes_q else "[_t, _y, _p]"
         innames = '["t", "y", "q", "p"]' if takes_q else '["t", "y", "p"]'
         lines.append(f'    return casadi.Function("{name}", {ins}, [{out}], {innames}, ["{name}"])')
         lines += ["", "", f"def {name}():", f'    """casadi.Function {name}: {doc}."""',

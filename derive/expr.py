@@ -43,6 +43,7 @@ _BINOPS = {
 }
 _MAX_LENGTH = 4000
 _MAX_DEPTH = 60
+_MAX_POWER = 64
 
 
 def parse_expr(text: object, symbols: Mapping[str, sp.Expr], *, where: str) -> sp.Expr:
@@ -113,7 +114,10 @@ class _Builder:
             op = _BINOPS.get(type(node.op))
             if op is None:
                 raise self.fail(f"operator {type(node.op).__name__} is not allowed")
-            return op(self.build(node.left, depth + 1), self.build(node.right, depth + 1))
+            left, right = self.build(node.left, depth + 1), self.build(node.right, depth + 1)
+            if isinstance(node.op, ast.Pow) and right.is_number and abs(right) > _MAX_POWER:
+                raise self.fail(f"exponent {right} is too large (at most {_MAX_POWER})")
+            return op(left, right)
         if isinstance(node, ast.UnaryOp):
             if isinstance(node.op, ast.USub):
                 return -self.build(node.operand, depth + 1)
@@ -122,6 +126,8 @@ class _Builder:
             raise self.fail(f"operator {type(node.op).__name__} is not allowed")
         if isinstance(node, ast.Call):
             if not isinstance(node.func, ast.Name):
+                if isinstance(node.func, (ast.Attribute, ast.Lambda, ast.Subscript)):
+                    self.build(node.func, depth + 1)   # names the construct and raises
                 raise self.fail("only calls of the named functions are allowed")
             name = node.func.id
             if name not in FUNCTIONS:

@@ -7,6 +7,7 @@ dimensionless form and optional claims. See DESIGN.md for the format.
 
 from __future__ import annotations
 
+import keyword
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -129,8 +130,13 @@ def load_law(name_or_path: str | Path) -> Law:
     return _Reader(path, data, raw).read()
 
 
+#: names the generated modules use for themselves
+_CODE_NAMES = {"numpy", "casadi", "math"}
+
+
 def _identifier(name: str) -> bool:
-    return name.isidentifier() and not name.startswith("_") and name.isascii()
+    return (name.isidentifier() and not name.startswith("_") and name.isascii()
+            and not keyword.iskeyword(name) and name not in _CODE_NAMES)
 
 
 class _Reader:
@@ -224,7 +230,7 @@ class _Reader:
         return parse_expr(text, scope, where=f"{self.path}: {where}")
 
     def const_expr(self, text, scope, where) -> sp.Expr:
-        e = self.expr(text, scope, where)
+        e = self.expr(text, dict(scope, t=t), where)
         if t in e.free_symbols:
             raise self.err(where, "must not depend on t")
         return e

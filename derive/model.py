@@ -79,11 +79,12 @@ class Model:
 
 
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
-    """Rational normal form when the expression is small enough for it to pay off."""
+    """Rational normal form (one fraction, common factors cancelled) when that is shorter.
+    No multivariate factorisation: it costs seconds and rarely shortens these."""
     if sp.count_ops(expr) > budget:
         return expr
-    e = sp.factor(sp.cancel(sp.together(expr)))
-    return e if sp.count_ops(e) <= sp.count_ops(expr) * 2 else expr
+    e = sp.cancel(sp.together(expr))
+    return e if sp.count_ops(e) < sp.count_ops(expr) else expr
 
 
 def derive(law: Law) -> Model:

@@ -2,3 +2,5 @@
 (``register(subparsers)``); the command's function returns an exit status."""
 
 REGISTER: list = []
+
+from . import cli_analysis  # noqa: E402,F401  (poincare, growth, diffusion, scattering, figure)

@@ -7,6 +7,7 @@ holds a ``registry.py`` written by ``sleigh generate`` and one sub-folder per la
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import os
 import sys
@@ -16,7 +17,7 @@ from types import ModuleType
 
 from .errors import SleighError
 
-_MODULES: dict[Path, ModuleType] = {}
+_MODULES: dict[tuple, ModuleType] = {}
 
 
 def shipped_folder() -> Path:
@@ -38,18 +39,20 @@ def search_folders(path=None) -> list[Path]:
 
 
 def import_file(path: Path) -> ModuleType:
-    """Import a generated module by its file path (cached)."""
+    """Import a generated module by its file path (cached until the file changes)."""
     path = path.resolve()
-    if path in _MODULES:
-        return _MODULES[path]
     if not path.is_file():
         raise SleighError(f"{path}: generated module missing: run `sleigh generate`")
-    name = "sleigh_generated_" + str(abs(hash(str(path))))
+    st = path.stat()
+    key = (path, st.st_mtime_ns, st.st_size)
+    if key in _MODULES:
+        return _MODULES[key]
+    name = "sleigh_generated_" + hashlib.sha256(repr(key).encode()).hexdigest()[:16]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    _MODULES[path] = module
+    _MODULES[key] = module
     return module
 
 

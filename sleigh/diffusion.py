@@ -1,0 +1,243 @@
+"""Diffusion of the contact point on a strange attractor (paper section 4, after the chart
+figure; alpha = 0.5, delta = 0.3, mu = 0.64, J = 0.25).
+
+A long trajectory of ``(Z1, Z2, phi, X, Y)`` is cut into consecutive segments of ``N``
+periods; each segment gives a displacement ``(dX, dY)`` of the contact point, its length
+``r`` and azimuth ``theta`` in ``[0, 2 pi)``. For an isotropic random walk the displacements
+over a time ``t`` are (asymptotically) Gaussian with variance ``2 D t`` per axis, so
+
+* ``r`` follows the Rayleigh law with scale ``sigma``, ``sigma^2 = 2 D t``; ``theta`` is
+  uniform on ``[0, 2 pi)``. Both are checked by Kolmogorov-Smirnov tests
+  (``scipy.stats.kstest``). The Rayleigh scale is fitted (maximum likelihood,
+  ``sigma^2 = sum r^2 / (2M)``), which makes the plain KS p-value conservative; the
+  Lilliefors-type p-value ``rayleigh_p_fitted`` corrects this by a parametric bootstrap
+  (the whole fit-and-test repeated on Rayleigh samples of the same size).
+* ``<r^2> = 4 D t`` in two dimensions, hence the estimator
+  ``D = (var dX + var dY) / (4 t)``, ``t = N T`` with ``T`` the excitation period. In the
+  dimensionless form t is measured in tau = Omega t and lengths in b (X = x/b), so D is in
+  units of ``b^2 Omega``. (The paper's wording, "the half-sum of the dispersions divided by
+  the time interval", is ``(var dX + var dY) / (2 t) = 2 D``; it is reported as
+  ``half_sum_rate``.)
+* The error bar of D is the spread over ``groups`` disjoint groups of consecutive segments:
+  ``stderr = std(D_g) / sqrt(groups)``. Segments much longer than the correlation time of the
+  attractor are nearly independent, so the groups are too; with several trajectories the
+  groups hold consecutive segments of one trajectory where the counts allow. The estimate
+  of the standard error has ``groups - 1`` degrees of freedom (default 20 groups).
+
+Several trajectories (``trajectories > 1``, started from tiny perturbations of ``y0`` and
+decorrelated by the transient) can be advanced together: on an ergodic attractor they
+sample the same statistics as one trajectory of the same total length, at a fraction of
+the cost (the integrator advances them in one stack).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from . import _flow
+from .errors import SleighError
+
+
+@dataclass
+class DiffusionResult:
+    """Statistics of segment displacements (see the module docstring).
+
+    ``D`` and ``D_stderr`` (from the groups); ``D_stderr_iid`` the standard error if the
+    segments were independent (from their spread; compare the two to see correlation);
+    ``D_groups`` the per-group estimates; ``msd_D`` =
+    ``<r^2> / (4t)`` (includes any drift); ``drift`` the mean displacement per unit time;
+    ``rayleigh_scale``, ``rayleigh_ks``, ``rayleigh_p`` (plain KS with the fitted scale),
+    ``rayleigh_p_fitted`` (bootstrap-corrected); ``uniform_ks``, ``uniform_p``;
+    ``dX``, ``dY``, ``r``, ``theta`` per segment; ``segment_time`` t; ``segments`` M.
+    """
+
+    D: float
+    D_stderr: float
+    D_stderr_iid: float
+    D_groups: np.ndarray
+    msd_D: float
+    half_sum_rate: float
+    drift: np.ndarray
+    rayleigh_scale: float
+    rayleigh_ks: float
+    rayleigh_p: float
+    rayleigh_p_fitted: float
+    uniform_ks: float
+    uniform_p: float
+    dX: np.ndarray
+    dY: np.ndarray
+    r: np.ndarray
+    theta: np.ndarray
+    segment_time: float
+    segment_periods: int | None = None
+    trajectories: int = 1
+
+    @property
+    def segments(self) -> int:
+        return int(self.r.size)
+
+    def summary(self) -> dict:
+        return {"D": self.D, "D_stderr": self.D_stderr, "D_stderr_iid": self.D_stderr_iid,
+                "groups": int(self.D_groups.size),
+                "msd_D": self.msd_D, "half_sum_rate": self.half_sum_rate,
+                "drift": self.drift, "rayleigh_scale": self.rayleigh_scale,
+                "rayleigh_ks": self.rayleigh_ks, "rayleigh_p": self.rayleigh_p,
+                "rayleigh_p_fitted": self.rayleigh_p_fitted, "uniform_ks": self.uniform_ks,
+                "uniform_p": self.uniform_p, "segments": self.segments,
+                "segment_periods": self.segment_periods, "segment_time": self.segment_time,
+                "trajectories": self.trajectories,
+                "time_unit": "the law's time (tau for the dimensionless form)"}
+
+
+def displacement_statistics(dX, dY, segment_time: float, *, groups: int = 20,
+                            group_of=None, bootstrap: int = 1000, seed: int = 0,
+                            segment_periods=None, trajectories: int = 1) -> DiffusionResult:
+    """Statistics of displacements ``(dX, dY)`` over segments of duration ``segment_time``.
+
+    ``group_of`` (integer per segment) assigns segments to groups for the error bar; by
+    default ``groups`` contiguous blocks in the order given.
+    """
+    dX, dY = np.asarray(dX, dtype=float).ravel(), np.asarray(dY, dtype=float).ravel()
+    M = dX.size
+    if dX.shape != dY.shape:
+        raise SleighError("dX and dY differ in length")
+    if not np.all(np.isfinite(dX) & np.isfinite(dY)):
+        raise SleighError("displacements contain non-finite values (a trajectory escaped?)")
+    if not segment_time > 0:
+        raise SleighError(f"segment time: expected a positive number, got {segment_time}")
+    if group_of is None:
+        if groups < 2:
+            raise SleighError(f"groups: need at least 2 for an error bar, got {groups}")
+        if M < 2 * groups:
+            raise SleighError(f"need at least {2 * groups} segments for {groups} groups, got {M}")
+        group_of = np.arange(M) * groups // M
+    group_of = np.asarray(group_of)
+    labels = np.unique(group_of)
+    if labels.size < 2:
+        raise SleighError("need at least 2 groups of segments for an error bar")
+
+    def D_of(x, y):
+        return (np.var(x, ddof=1) + np.var(y, ddof=1)) / (4.0 * segment_time)
+
+    D = D_of(dX, dY)
+    sq = (dX - dX.mean()) ** 2 + (dY - dY.mean()) ** 2
+    se_iid = np.std(sq, ddof=1) / np.sqrt(M) / (4.0 * segment_time)
+    Dg = np.array([D_of(dX[group_of == g], dY[group_of == g]) for g in labels])
+    se = np.std(Dg, ddof=1) / np.sqrt(labels.size)
+    r = np.hypot(dX, dY)
+    theta = np.mod(np.arctan2(dY, dX), 2 * np.pi)
+    sigma = np.sqrt(np.sum(r ** 2) / (2 * M))
+    ks_r = stats.kstest(r, "rayleigh", args=(0.0, sigma))
+    ks_t = stats.kstest(theta, "uniform", args=(0.0, 2 * np.pi))
+    p_fit = _rayleigh_fitted_pvalue(ks_r.statistic, M, bootstrap, seed)
+    return DiffusionResult(
+        D=float(D), D_stderr=float(se), D_stderr_iid=float(se_iid), D_groups=Dg,
+        msd_D=float(np.mean(r ** 2) / (4 * segment_time)),
+        half_sum_rate=float(2 * D), drift=np.array([dX.mean(), dY.mean()]) / segment_time,
+        rayleigh_scale=float(sigma), rayleigh_ks=float(ks_r.statistic),
+        rayleigh_p=float(ks_r.pvalue), rayleigh_p_fitted=p_fit,
+        uniform_ks=float(ks_t.statistic), uniform_p=float(ks_t.pvalue), dX=dX, dY=dY, r=r,
+        theta=theta, segment_time=float(segment_time), segment_periods=segment_periods,
+        trajectories=int(trajectories))
+
+
+def _rayleigh_fitted_pvalue(statistic: float, M: int, B: int, seed: int) -> float:
+    """P(KS >= statistic) when the scale is fitted to M Rayleigh samples (bootstrap of B)."""
+    if B <= 0:
+        return float("nan")
+    rng = np.random.default_rng(seed)
+    r = np.sort(np.sqrt(-2.0 * np.log1p(-rng.random((B, M)))), axis=1)  # Rayleigh(1)
+    sig = np.sqrt(np.sum(r ** 2, axis=1) / (2 * M))
+    F = 1.0 - np.exp(-0.5 * (r / sig[:, None]) ** 2)
+    i = np.arange(1, M + 1)
+    d = np.maximum(np.max(i / M - F, axis=1), np.max(F - (i - 1) / M, axis=1))
+    return float((1 + np.sum(d >= statistic)) / (B + 1))
+
+
+def segment_displacements(X, Y, N: int):
+    """Displacements over consecutive, disjoint segments of ``N`` samples of the paths
+    ``X``, ``Y`` (axis 0 is time; further axes are independent paths)."""
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y, dtype=float)
+    S = (X.shape[0] - 1) // N
+    if S < 1:
+        raise SleighError(f"a path of {X.shape[0]} samples holds no segment of {N}")
+    ends = np.arange(S + 1) * N
+    return np.diff(X[ends], axis=0), np.diff(Y[ends], axis=0)
+
+
+def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
+              transient: int = 50, trajectories: int = 1, spread: float = 1e-6,
+              groups: int = 20, t0: float = 0.0, period=None, rtol: float = 1e-9,
+              atol: float = 1e-11, seed: int = 0, bootstrap: int = 1000,
+              progress=None) -> DiffusionResult:
+    """Diffusion statistics from ``segments`` segments of ``segment_periods`` periods each,
+    after ``transient`` periods, from ``y0`` (one parameter set).
+
+    With ``trajectories = K > 1`` the segments are split among K trajectories started at
+    ``y0 + spread * noise`` (seeded) and advanced together.
+    """
+    from .poincare import _count
+
+    if system.batch_shape:
+        raise SleighError("diffusion works on one parameter set")
+    N = _count(segment_periods, "segment_periods")
+    segments = _count(segments, "segments")
+    transient = _count(transient, "transient", zero=True)
+    K = _count(trajectories, "trajectories")
+    T = _flow.period_of(system, period)
+    rows, _, _ = _flow.broadcast_states(system, y0)
+    if rows.shape[0] != 1:
+        raise SleighError("diffusion takes one initial state (use trajectories=K for more)")
+    rng = np.random.default_rng(seed)
+    start = rows + spread * rng.standard_normal((K, system.dimension)) * (np.arange(K) > 0)[:, None]
+    per_traj = -(-segments // K)
+    total = transient + per_traj * N
+    times = t0 + T * np.arange(1, total + 1)
+    _, Q, st = _flow.trajectory(system, start, t0, times, q0=np.zeros((K, 3)), rtol=rtol,
+                                atol=atol, progress=progress)
+    if st.failed.any():
+        raise SleighError(f"integration failed: {next(iter(st.messages.values()))}")
+    Q = Q[transient:]  # (per_traj * N + 1, K, 3)
+    dX, dY = segment_displacements(Q[..., 1], Q[..., 2], N)  # (per_traj, K)
+    dX, dY = dX.T.ravel()[:segments], dY.T.ravel()[:segments]  # trajectory by trajectory
+    return displacement_statistics(dX, dY, N * T, groups=min(groups, segments // 2),
+                                   bootstrap=bootstrap, seed=seed, segment_periods=N,
+                                   trajectories=K)
+
+
+def plot(result: DiffusionResult, path=None, *, title: str = ""):
+    """Segments' end points from a common origin, and the empirical against the fitted
+    Rayleigh and uniform distribution functions."""
+    from .cliutil import pyplot
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+    axes[0].plot(result.dX, result.dY, ".", ms=3)
+    axes[0].plot(0, 0, "k+")
+    axes[0].set_aspect("equal", adjustable="datalim")
+    axes[0].set_xlabel("dX")
+    axes[0].set_ylabel("dY")
+    axes[0].set_title(f"{result.segments} displacements over t = {result.segment_time:.4g}",
+                      fontsize=8)
+    r = np.sort(result.r)
+    ecdf = np.arange(1, r.size + 1) / r.size
+    axes[1].step(r, ecdf, where="post", label="segments")
+    rr = np.linspace(0, r[-1] * 1.05, 200)
+    axes[1].plot(rr, stats.rayleigh.cdf(rr, scale=result.rayleigh_scale),
+                 label=f"Rayleigh, sigma = {result.rayleigh_scale:.3g}")
+    axes[1].set_xlabel("distance r")
+    axes[1].set_title(f"KS p = {result.rayleigh_p:.3g} (fitted: {result.rayleigh_p_fitted:.3g})",
+                      fontsize=8)
+    th = np.sort(result.theta)
+    axes[2].step(th, np.arange(1, th.size + 1) / th.size, where="post", label="segments")
+    axes[2].plot([0, 2 * np.pi], [0, 1], label="uniform")
+    axes[2].set_xlabel("azimuth")
+    axes[2].set_title(f"KS p = {result.uniform_p:.3g}", fontsize=8)
+    for ax in axes[1:]:
+        ax.legend(fontsize=7)
+    fig.suptitle(title or f"D = {result.D:.4g} +- {result.D_stderr:.2g}", fontsize=9)
+    fig.tight_layout()
+    return fig

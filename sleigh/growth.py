@@ -1,0 +1,208 @@
+"""Unbounded growth ("nonholonomic acceleration"): detection and the growth law.
+
+:func:`fit_growth` integrates one trajectory, samples it once per excitation period
+(``tau_j = t0 + j T``; sampling at a fixed phase removes the periodic part of the motion)
+and, on the late part of the run (the last ``fit_fraction`` of the samples), fits
+
+* the power law ``|Z1| ~ tau^k`` by least squares on ``log|Z1| = c + k log tau``, with the
+  Student-t interval ``k +- t_{(1+confidence)/2, n-2} * se(k)``;
+* the straight line ``Z1 = a + r tau`` (``rate`` r, with its t-interval): for the balanced
+  sleigh (delta = 0) ``Z1(tau) = <g> tau + f(tau)`` with f 2pi-periodic (eq1714 (3.7)), so the
+  period samples lie exactly on a line of slope ``<g>``, eq1713 (3.8).
+
+The trajectory is "accelerating" when, over the fit window, the component keeps one sign,
+the lower end of the interval of k exceeds ``min_exponent``, and the late values exceed the
+early ones (the median of the last tenth is above the maximum of the first half). A bounded
+orbit fails the last test once the run covers the orbit's recurrences; an orbit converging
+to a periodic one has ``k -> 0``.
+
+:func:`average_growth_rate` is the mean slope ``(Z1(t0 + kT) - Z1(t0)) / (kT)`` from the
+integrated flow; for delta = 0 it equals ``<g>``, whose closed form is
+:func:`mean_growth_closed_form`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from . import _flow
+from .errors import SleighError
+
+
+def _interval(confidence: float, dof: int) -> float:
+    if not 0 < confidence < 1:
+        raise SleighError(f"confidence: expected a number in (0, 1), got {confidence}")
+    return float(stats.t.ppf(0.5 + confidence / 2, dof)) if dof > 0 else math.inf
+
+
+def linear_fit(x, y, *, confidence: float = 0.95) -> dict:
+    """Least-squares line ``y = a + b x``: slope, intercept, standard error of the slope and
+    its Student-t interval at ``confidence``."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    n = x.size
+    if n < 3:
+        raise SleighError(f"a fit needs at least 3 samples, got {n}")
+    xm, ym = x.mean(), y.mean()
+    sxx = np.sum((x - xm) ** 2)
+    if sxx == 0:
+        raise SleighError("a fit needs samples at more than one time")
+    b = np.sum((x - xm) * (y - ym)) / sxx
+    a = ym - b * xm
+    resid = y - (a + b * x)
+    s2 = np.sum(resid ** 2) / (n - 2)
+    se = math.sqrt(s2 / sxx)
+    h = _interval(confidence, n - 2) * se
+    return {"slope": float(b), "intercept": float(a), "stderr": se,
+            "interval": [float(b - h), float(b + h)], "n": int(n)}
+
+
+def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float = 0.1) -> dict:
+    """Fit ``|values| ~ C tau^k`` on samples with ``tau > 0``; decide ``accelerating`` by the
+    rule of the module docstring. Returns ``exponent``, ``interval``, ``stderr``,
+    ``prefactor``, ``accelerating``, ``reason``, ``n``."""
+    tau, values = np.asarray(tau, dtype=float), np.asarray(values, dtype=float)
+    ok = np.isfinite(values) & (tau > 0)
+    tau, values = tau[ok], values[ok]
+    out = {"exponent": math.nan, "interval": [math.nan, math.nan], "stderr": math.nan,
+           "prefactor": math.nan, "accelerating": False, "n": int(tau.size)}
+    mag = np.abs(values)
+    pos = mag > 0
+    if pos.sum() < 3:
+        out["reason"] = "fewer than 3 non-zero samples"
+        return out
+    fit = linear_fit(np.log(tau[pos]), np.log(mag[pos]), confidence=confidence)
+    out.update(exponent=fit["slope"], interval=fit["interval"], stderr=fit["stderr"],
+               prefactor=math.exp(fit["intercept"]), n=fit["n"])
+    signs = np.sign(values)
+    n = values.size
+    if not (np.all(signs > 0) or np.all(signs < 0)):
+        out["reason"] = "changes sign in the fit window"
+    elif not fit["interval"][0] > min_exponent:
+        out["reason"] = (f"exponent interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g}"
+                         f" does not lie above {min_exponent:g}")
+    elif not np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]):
+        out["reason"] = "late values do not exceed the early ones"
+    else:
+        out["accelerating"] = True
+        out["reason"] = (f"|value| ~ tau^{fit['slope']:.3g}, interval "
+                         f"{fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} > {min_exponent:g}")
+    return out
+
+
+@dataclass
+class GrowthResult:
+    """Result of :func:`fit_growth`.
+
+    ``exponent`` k and its ``interval`` / ``stderr`` (fit of ``|component| ~ tau^k``);
+    ``accelerating`` and the ``reason``; ``rate`` (slope of the component against tau) with
+    ``rate_interval``; ``tau`` and ``y`` the period samples (``y`` of shape (K+1, n));
+    ``fit_from`` the first time in the fit window; ``component`` its name.
+    """
+
+    exponent: float
+    interval: list
+    stderr: float
+    accelerating: bool
+    reason: str
+    rate: float
+    rate_interval: list
+    rate_stderr: float
+    prefactor: float
+    tau: np.ndarray
+    y: np.ndarray
+    fit_from: float
+    confidence: float
+    component: str
+    state: tuple
+
+    def summary(self) -> dict:
+        return {"exponent": self.exponent, "interval": self.interval, "stderr": self.stderr,
+                "accelerating": bool(self.accelerating), "reason": self.reason,
+                "rate": self.rate, "rate_interval": self.rate_interval,
+                "rate_stderr": self.rate_stderr, "prefactor": self.prefactor,
+                "component": self.component, "confidence": self.confidence,
+                "fit_from": self.fit_from, "tau_end": float(self.tau[-1]),
+                "final_state": dict(zip(self.state, self.y[-1].tolist(), strict=True)),
+                "samples": int(self.tau.size)}
+
+
+def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction: float = 0.5,
+               confidence: float = 0.95, min_exponent: float = 0.1, component: int | str = 0,
+               period=None, rtol=_flow.RTOL, atol=_flow.ATOL, method=_flow.METHOD,
+               progress=None) -> GrowthResult:
+    """Integrate from ``y0`` at ``t0`` for ``periods`` periods and fit the growth law of
+    ``component`` (index or name, default the first state variable, Z1) on the last
+    ``fit_fraction`` of the period samples. One parameter set (no batch)."""
+    if system.batch_shape:
+        raise SleighError("fit_growth works on one parameter set; loop over the batch")
+    from .poincare import _count
+
+    periods = _count(periods, "periods")
+    if not 0 < fit_fraction <= 1:
+        raise SleighError(f"fit_fraction: expected a number in (0, 1], got {fit_fraction}")
+    if isinstance(component, str):
+        if component not in system.state:
+            raise SleighError(f"component {component!r}: expected one of "
+                              f"{', '.join(system.state)}")
+        component = system.state.index(component)
+    T = _flow.period_of(system, period)
+    y0 = np.asarray(y0, dtype=float)
+    rows, _, _ = _flow.broadcast_states(system, y0)
+    if rows.shape[0] != 1:
+        raise SleighError("fit_growth takes one initial state")
+    times = t0 + T * np.arange(1, periods + 1)
+    Y, _, st = _flow.trajectory(system, rows, t0, times, rtol=rtol, atol=atol, method=method,
+                                progress=progress)
+    if st.failed[0]:
+        raise SleighError(f"integration failed near tau = {st.t:g}: {st.messages.get(0, '')}; "
+                          "try --method LSODA or fewer periods")
+    tau = np.concatenate([[t0], times])
+    Y = Y[:, 0]
+    n_fit = max(int(round(fit_fraction * (periods + 1))), 3)
+    if n_fit > periods + 1:
+        raise SleighError(f"periods: need at least 2 periods to fit, got {periods}")
+    sel = slice(periods + 1 - n_fit, None)
+    pw = power_law_fit(tau[sel], Y[sel, component], confidence=confidence,
+                       min_exponent=min_exponent)
+    lin = linear_fit(tau[sel], Y[sel, component], confidence=confidence)
+    return GrowthResult(exponent=pw["exponent"], interval=pw["interval"], stderr=pw["stderr"],
+                        accelerating=pw["accelerating"], reason=pw["reason"],
+                        rate=lin["slope"], rate_interval=lin["interval"],
+                        rate_stderr=lin["stderr"], prefactor=pw["prefactor"], tau=tau, y=Y,
+                        fit_from=float(tau[sel][0]), confidence=confidence,
+                        component=system.state[component], state=system.state)
+
+
+def average_growth_rate(system, y0, *, t0: float = 0.0, periods: int = 1, component: int = 0,
+                        period=None, rtol=_flow.RTOL, atol=_flow.ATOL):
+    """Mean slope ``(Z1(t0 + kT) - Z1(t0)) / (kT)`` of the integrated flow over ``k =
+    periods`` periods; vectorised over states ``(..., n)`` and parameter batches.
+
+    For delta = 0 it is ``<g>`` of eq1713 (3.8) whatever the state (Z2 = C0 is then a first
+    integral and Z1 - <g> tau is periodic).
+    """
+    from .poincare import _count, period_map
+
+    periods = _count(periods, "periods")
+    T = _flow.period_of(system, period)
+    rows, _, shape = _flow.broadcast_states(system, y0)
+    img = period_map(system, np.broadcast_to(y0, shape + (system.dimension,)), t0=t0,
+                     k=periods, period=period, rtol=rtol, atol=atol)
+    start = rows.reshape(shape + (system.dimension,))
+    rate = (img[..., component] - start[..., component]) / (periods * T)
+    return float(rate) if np.ndim(rate) == 0 else rate
+
+
+def mean_growth_closed_form(alpha, mu, J):
+    """``<g> = -(alpha mu^2 / (J B^2)) (sqrt(1 + B^2) - 1)``, ``B^2 = mu (1 - mu) / J``
+    (eq1713 (3.8)); for mu (1 - mu) = 0 the limit ``-alpha mu^2 / (2 J)``."""
+    alpha, mu, J = (np.asarray(v, dtype=float) for v in (alpha, mu, J))
+    B2 = mu * (1 - mu) / J
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(B2 != 0, (np.sqrt(1 + B2) - 1) / np.where(B2 != 0, B2, 1), 0.5)
+    g = -alpha * mu ** 2 / J * ratio
+    return float(g) if g.ndim == 0 else g

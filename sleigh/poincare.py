@@ -1,0 +1,494 @@
+"""The stroboscopic (Poincaré) map over the excitation period, its periodic points and a
+classification of orbits.
+
+The map ``P_{t0}: y(t0) -> y(t0 + T)`` of a periodically excited law (``T = system.period``,
+``2*pi`` in the dimensionless form) is computed by integrating the generated right-hand
+side; many initial points (and batched parameters) are advanced together.
+
+Periodic points of period ``k`` solve ``P^k(y) = y``. They are found by Newton's method on
+``F(y) = P^k(y) - y`` whose derivative ``M - I`` comes from the variational equations
+``dV/dtau = Df(tau, y) V``, ``V(t0) = I``; ``M = V(t0 + kT)`` is the monodromy matrix and its
+eigenvalues are the multipliers. By Liouville's formula ``det M = exp(int div f dtau)``.
+
+Classification (:func:`classify`) of the forward orbit of each initial point, in this order:
+
+``"escape"``
+    the state left the ball ``|y| < threshold``, the integration failed (blow-up, NaN), or
+    the norms of the iterates grow as a power of time with a significantly positive
+    exponent (:func:`sleigh.growth.power_law_fit` on the second half of the run, the same
+    test as ``sleigh growth``); the paper's acceleration regime.
+``"periodic"``
+    the iterates return, within ``tol``, to a point after ``p <= max_period`` periods over the
+    last quarter of the run; or the largest Lyapunov exponent of the map is significantly
+    negative (the orbit is attracted to a periodic orbit whose period is longer than
+    ``max_period`` or that it has not reached yet; ``period`` is then None).
+``"chaotic"``
+    the largest Lyapunov exponent is significantly positive.
+``"quasi-periodic"``
+    bounded, not periodic, and the exponent is compatible with zero (an invariant curve).
+
+The largest Lyapunov exponent (per unit of the law's time) is estimated from one tangent
+vector advanced with the variational equations and renormalised every period, after the
+transient: ``lambda = sum(log|v_k|) / (K T)``. Its standard error comes from batch means
+(``blocks`` consecutive blocks of the K periods) so that the correlation of successive
+periods is accounted for. "Significantly positive" means ``lambda > t * stderr`` with the
+Student quantile ``t`` of ``confidence`` (one-sided, ``blocks - 1`` degrees of freedom) *and*
+``lambda > min_exponent``; the absolute floor keeps slowly converging tangent vectors on
+invariant curves (whose finite-time exponent decays like ``log(K)/K``) from passing as chaos.
+On an invariant curve the block sums telescope, so ``lambda`` is ``O(1/K)`` while the
+spread of the block means is ``O(blocks/K)``: the t-ratio stays of order one there, whereas on a
+chaotic orbit it grows like ``sqrt(K)``. The paper's strange attractor (alpha=0.5, delta=0.3,
+mu=0.64, J=0.25, y0=(0, 0.3)) gives lambda ~ 0.11 (paper: 0.11), the quasi-periodic orbit of
+fig50 ~ 1e-4 and its chaotic orbit ~ 0.03 (a sticky orbit: a few hundred periods are needed
+before its t-ratio clears the threshold).
+
+Limits of a finite run: an orbit creeping towards a weakly stable point looks like an
+invariant curve. Orbits left "quasi-periodic" are therefore checked by Newton's method for a
+stable point of period 1 or 2 near their last iterate that they are approaching; if found,
+they are "periodic". The orbit of fig55 (alpha=0.95, delta=0.3, mu=0.1, J=0.25, y0=(0, 1))
+approaches the stable fixed point (0.768, 0.0377), multipliers 0.9936 and 0.0071, along a
+slow curve whose residual ``|P(y) - y|`` decreases *away* from the point; Newton cannot
+reach it from the early iterates, and runs of a few hundred periods leave it
+"quasi-periodic" with an exponent ~ 1e-4 (it settles after ~3000 periods).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from . import _flow
+from .errors import SleighError
+
+CLASSES = ("escape", "periodic", "quasi-periodic", "chaotic")
+
+
+# ---------------------------------------------------------------------- the map
+@dataclass
+class MapOrbits:
+    """Iterates of the stroboscopic map.
+
+    ``points`` has shape ``(K + 1, *shape, n)``: the state at ``t0 + (transient + j) T``,
+    j = 0..K (NaN after an escape or a failed integration). ``escaped`` / ``failed`` and
+    ``escape_period`` (the iterate index from the start, -1 if none) have shape ``shape``.
+    """
+
+    t0: float
+    period: float
+    transient: int
+    points: np.ndarray
+    escaped: np.ndarray
+    failed: np.ndarray
+    escape_period: np.ndarray
+    state: tuple
+
+    @property
+    def times(self) -> np.ndarray:
+        k = self.transient + np.arange(self.points.shape[0])
+        return self.t0 + k * self.period
+
+
+def period_map(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=_flow.RTOL,
+               atol=_flow.ATOL, method=_flow.METHOD) -> np.ndarray:
+    """``P^k(y)`` for states ``y`` of shape ``(..., n)``; ``k < 0`` iterates backwards."""
+    T = _flow.period_of(system, period)
+    rows, p, shape = _flow.broadcast_states(system, y)
+    st = _flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
+    step = 1 if k >= 0 else -1
+    for j in range(1, abs(int(k)) + 1):
+        st.advance(t0 + step * j * T)
+    return st.y.reshape(shape + (system.dimension,))
+
+
+def stroboscopic_map(system, y0, *, periods: int, t0: float = 0.0, transient: int = 0,
+                     threshold: float = 1e3, period=None, rtol=_flow.RTOL, atol=_flow.ATOL,
+                     method=_flow.METHOD, progress=None) -> MapOrbits:
+    """Orbits of the stroboscopic map from ``y0`` (shape ``(..., n)``, broadcast against the
+    parameter batch): ``periods`` iterates after ``transient`` ones.
+
+    An orbit escapes when its norm exceeds ``threshold``; it is then no longer advanced.
+    ``progress(done, total)`` is called after each period.
+    """
+    periods, transient = _count(periods, "periods"), _count(transient, "transient", zero=True)
+    T = _flow.period_of(system, period)
+    rows, p, shape = _flow.broadcast_states(system, y0)
+    st = _flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
+    m, n = rows.shape
+    pts = np.full((periods + 1, m, n), np.nan)
+    esc_at = np.full(m, -1)
+    escaped = np.zeros(m, dtype=bool)
+    total = transient + periods
+    if transient == 0:
+        pts[0] = rows
+    for j in range(1, total + 1):
+        st.advance(t0 + j * T)
+        big = st.active & (np.linalg.norm(st.y, axis=1) > threshold)
+        escaped |= big
+        esc_at[big] = j
+        if j >= transient:
+            live = st.active | big
+            pts[j - transient, live] = st.y[live]
+        st.active &= ~big
+        if progress is not None:
+            progress(j, total)
+        if not st.active.any():
+            break
+    esc_at[st.failed & (esc_at < 0)] = 0
+    return MapOrbits(t0=float(t0), period=T, transient=transient,
+                     points=pts.reshape((periods + 1,) + shape + (n,)),
+                     escaped=escaped.reshape(shape), failed=st.failed.reshape(shape),
+                     escape_period=esc_at.reshape(shape), state=system.state)
+
+
+# ---------------------------------------------------------------------- variational
+def monodromy(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=_flow.RTOL,
+              atol=_flow.ATOL) -> tuple[np.ndarray, np.ndarray]:
+    """``(P^k(y), M)`` with ``M = dP^k/dy`` from the variational equations; shapes
+    ``(..., n)`` and ``(..., n, n)``. Rows that fail to integrate are NaN."""
+    T = _flow.period_of(system, period)
+    rows, p, shape = _flow.broadcast_states(system, y)
+    m, n = rows.shape
+    V = np.broadcast_to(np.eye(n), (m, n, n))
+    st = _flow.Stack(system, rows, t0=t0, p=p, V=V, rtol=rtol, atol=atol)
+    step = 1 if k >= 0 else -1
+    for j in range(1, abs(int(k)) + 1):
+        st.advance(t0 + step * j * T)
+    return st.y.reshape(shape + (n,)), st.V.reshape(shape + (n, n))
+
+
+@dataclass
+class PeriodicPoint:
+    """A periodic point of the stroboscopic map (arrays of shape ``shape`` for batches).
+
+    ``point`` (..., n); ``period`` k; ``multipliers`` (..., n) complex, sorted by decreasing
+    modulus; ``monodromy`` (..., n, n); ``residual`` ``|P^k(y) - y|``; ``converged``;
+    ``iterations``; ``stability`` one of "stable", "unstable", "saddle", "neutral" (some
+    multiplier within ``neutral_tol`` of the unit circle), or "" where not converged.
+    """
+
+    point: np.ndarray
+    period: int
+    multipliers: np.ndarray
+    monodromy: np.ndarray
+    residual: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    stability: np.ndarray
+    t0: float = 0.0
+
+    def as_dicts(self) -> list[dict]:
+        out = []
+        flat = self.point.reshape(-1, self.point.shape[-1])
+        mul = self.multipliers.reshape(-1, self.multipliers.shape[-1])
+        for i in range(flat.shape[0]):
+            out.append({
+                "point": flat[i], "period": self.period, "t0": self.t0,
+                "converged": bool(self.converged.reshape(-1)[i]),
+                "iterations": int(self.iterations.reshape(-1)[i]),
+                "residual": float(self.residual.reshape(-1)[i]),
+                "multipliers": {"real": mul[i].real, "imag": mul[i].imag,
+                                "abs": np.abs(mul[i])},
+                "stability": str(self.stability.reshape(-1)[i]),
+            })
+        return out
+
+
+def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: float = 1e-10,
+                        maxiter: int = 30, max_step: float = 1.0, neutral_tol: float = 1e-6,
+                        threshold: float = 1e3, max_distance: float = np.inf, period=None,
+                        rtol=_flow.RTOL, atol=_flow.ATOL) -> PeriodicPoint:
+    """Periodic points of period ``k`` by Newton's method from ``guess`` (shape ``(..., n)``,
+    batched like every map function).
+
+    A step solves ``(M - I) dy = -(P^k(y) - y)`` in the least-squares sense (so a degenerate
+    ``M - I``, e.g. a line of fixed points, gives the minimum-norm step); steps longer than
+    ``max_step`` are shortened, and a backtracking line search halves a step until the
+    residual decreases (up to 10 times; a row that cannot decrease it stops, unconverged).
+    Converged when ``|P^k(y) - y| <= tol * (1 + |y|)``; the multipliers are the eigenvalues of
+    the monodromy matrix at the converged point. Points beyond ``threshold``, or farther than
+    ``max_distance`` from their guess, are refused.
+    """
+    k = _count(k, "k")
+    rows, p, shape = _flow.broadcast_states(system, guess)
+    m, n = rows.shape
+    sub = _batched(system, p)
+
+    def evaluate(idx, pts):
+        img, Mi = monodromy(sub(idx), pts, t0=t0, k=k, period=period, rtol=rtol, atol=atol)
+        r = img - pts
+        ri = np.linalg.norm(r, axis=1)
+        far = np.linalg.norm(pts - rows[idx], axis=1) > max_distance
+        ri[~np.isfinite(ri) | (np.linalg.norm(pts, axis=1) > threshold) | far] = np.inf
+        return r, ri, Mi
+
+    y = rows.copy()
+    all_idx = np.arange(m)
+    r, res, M = evaluate(all_idx, y)
+    conv = np.zeros(m, dtype=bool)
+    its = np.zeros(m, dtype=int)
+    live = np.isfinite(res)
+    for it in range(maxiter + 1):
+        done = live & (res <= tol * (1.0 + np.linalg.norm(y, axis=1)))
+        conv |= done
+        live &= ~done
+        idx = np.flatnonzero(live)
+        if not len(idx) or it == maxiter:
+            break
+        its[idx] = it + 1
+        dy = np.zeros((len(idx), n))
+        for j, i in enumerate(idx):
+            dy[j] = np.linalg.lstsq(M[i] - np.eye(n), -r[i], rcond=1e-12)[0]
+        size = np.linalg.norm(dy, axis=1)
+        dy *= np.minimum(1.0, max_step / np.where(size > 0, size, 1.0))[:, None]
+        step = np.ones(len(idx))
+        pending = np.ones(len(idx), dtype=bool)
+        for _ in range(10):
+            cand = np.flatnonzero(pending)
+            if not len(cand):
+                break
+            trial = y[idx[cand]] + step[cand, None] * dy[cand]
+            rt, rit, Mt = evaluate(idx[cand], trial)
+            good = rit < (1.0 - 1e-4 * step[cand]) * res[idx[cand]]
+            g = idx[cand[good]]
+            y[g], r[g], res[g], M[g] = trial[good], rt[good], rit[good], Mt[good]
+            pending[cand[good]] = False
+            step[cand[~good]] *= 0.5
+        live[idx[pending]] = False
+    mult = np.full((m, n), np.nan, dtype=complex)
+    stab = np.full(m, "", dtype=object)
+    for i in np.flatnonzero(conv):
+        ev = np.linalg.eigvals(M[i])
+        ev = ev[np.argsort(-np.abs(ev), kind="stable")]
+        mult[i] = ev
+        a = np.abs(ev)
+        if np.any(np.abs(a - 1) <= neutral_tol):
+            stab[i] = "neutral"
+        elif np.all(a < 1):
+            stab[i] = "stable"
+        elif np.all(a > 1):
+            stab[i] = "unstable"
+        else:
+            stab[i] = "saddle"
+    return PeriodicPoint(point=y.reshape(shape + (n,)), period=k,
+                         multipliers=mult.reshape(shape + (n,)),
+                         monodromy=M.reshape(shape + (n, n)), residual=res.reshape(shape),
+                         converged=conv.reshape(shape), iterations=its.reshape(shape),
+                         stability=stab.reshape(shape), t0=float(t0))
+
+
+# ---------------------------------------------------------------------- classification
+@dataclass
+class Classification:
+    """Classes of orbits (arrays of shape ``shape``).
+
+    ``kind`` one of :data:`CLASSES`; ``period`` the period of a periodic orbit (0 where
+    none or not resolved); ``lyapunov`` / ``lyapunov_stderr`` the largest exponent of the
+    map per unit time and its standard error (NaN for escapes); ``reason`` a short
+    explanation; ``orbits`` the map iterates (:class:`MapOrbits`); ``periodic_points`` the
+    Newton-refined points with their multipliers (one dict per periodic orbit, keyed by its
+    flat index) when ``refine`` is on.
+    """
+
+    kind: np.ndarray
+    period: np.ndarray
+    lyapunov: np.ndarray
+    lyapunov_stderr: np.ndarray
+    reason: np.ndarray
+    orbits: MapOrbits
+    periodic_points: dict = field(default_factory=dict)
+
+    def as_dicts(self) -> list[dict]:
+        out = []
+        pts = self.orbits.points
+        start = pts[0].reshape(-1, pts.shape[-1])
+        for i, kind in enumerate(self.kind.reshape(-1)):
+            d = {"start": start[i], "class": str(kind),
+                 "period": int(self.period.reshape(-1)[i]) or None,
+                 "lyapunov": float(self.lyapunov.reshape(-1)[i]),
+                 "lyapunov_stderr": float(self.lyapunov_stderr.reshape(-1)[i]),
+                 "reason": str(self.reason.reshape(-1)[i])}
+            if i in self.periodic_points:
+                d["periodic_point"] = self.periodic_points[i]
+            out.append(d)
+        return out
+
+
+def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float = 0.0,
+             threshold: float = 1e3, tol: float = 1e-6, max_period: int = 16,
+             blocks: int = 10, confidence: float = 0.999, min_exponent: float = 5e-3,
+             refine: bool = True, period=None, rtol: float = 1e-9, atol: float = 1e-11,
+             progress=None) -> Classification:
+    """Classify the forward orbits of ``y0`` (shape ``(..., n)``, batched parameters
+    allowed) as escape / periodic / quasi-periodic / chaotic; see the module docstring
+    for the rules and their justification.
+
+    ``periods`` periods are measured after ``transient`` ones. Periodic orbits are refined
+    by Newton's method (``refine``) to give their multipliers.
+    """
+    from .growth import power_law_fit
+
+    periods, transient = _count(periods, "periods"), _count(transient, "transient", zero=True)
+    if periods < 4 * blocks:
+        raise SleighError(f"periods: need at least {4 * blocks} measured periods "
+                          f"({blocks} blocks of 4) to classify, got {periods}")
+    if not 0.5 < confidence < 1:
+        raise SleighError(f"confidence: expected a number in (0.5, 1), got {confidence}")
+    T = _flow.period_of(system, period)
+    rows, p, shape = _flow.broadcast_states(system, y0)
+    m, n = rows.shape
+    v0 = np.zeros((m, n, 1))
+    v0[:, :, 0] = 1.0 / np.sqrt(n)
+    st = _flow.Stack(system, rows, t0=t0, p=p, V=v0, rtol=rtol, atol=atol)
+    pts = np.full((periods + 1, m, n), np.nan)
+    logs = np.full((periods, m), np.nan)
+    esc_at = np.full(m, -1)
+    total = transient + periods
+    if transient == 0:
+        pts[0] = rows
+    for j in range(1, total + 1):
+        st.advance(t0 + j * T)
+        norm = np.linalg.norm(st.y, axis=1)
+        big = st.active & ~(norm <= threshold)
+        esc_at[big] = j
+        st.active &= ~big
+        a = st.active
+        if j >= transient:
+            pts[j - transient, a | big] = st.y[a | big]
+        g = np.linalg.norm(st.V[a, :, 0], axis=1)
+        st.V[a] /= g[:, None, None]
+        if j > transient:
+            logs[j - transient - 1, a] = np.log(g)
+        if progress is not None:
+            progress(j, total)
+        if not st.active.any():
+            break
+    orbits = MapOrbits(t0=float(t0), period=T, transient=transient,
+                       points=pts.reshape((periods + 1,) + shape + (n,)),
+                       escaped=(esc_at > 0).reshape(shape), failed=st.failed.reshape(shape),
+                       escape_period=np.where(st.failed & (esc_at < 0), 0, esc_at).reshape(shape),
+                       state=system.state)
+
+    kind = np.full(m, "", dtype=object)
+    reason = np.full(m, "", dtype=object)
+    per = np.zeros(m, dtype=int)
+    lam = np.full(m, np.nan)
+    lse = np.full(m, np.nan)
+    tq = stats.t.ppf(confidence, blocks - 1)
+    times = t0 + (transient + np.arange(periods + 1)) * T
+    for i in range(m):
+        if st.failed[i]:
+            kind[i], reason[i] = "escape", f"integration failed: {st.messages.get(i, '')}"
+            continue
+        if esc_at[i] > 0:
+            kind[i], reason[i] = "escape", f"|y| > {threshold:g} after {esc_at[i]} periods"
+            continue
+        orbit = pts[:, i]
+        q = _return_period(orbit, tol, max_period)
+        if q:
+            kind[i], per[i] = "periodic", q
+            reason[i] = f"returns within {tol:g} after {q} period(s)"
+        L = logs[:, i] / T
+        lam[i] = L.mean()
+        lse[i] = np.std([b.mean() for b in np.array_split(L, blocks)], ddof=1) / np.sqrt(blocks)
+        if q:
+            continue
+        late = slice(periods // 2, None)
+        norms = np.linalg.norm(orbit[late], axis=1)
+        if times[late][0] > 0:
+            fit = power_law_fit(times[late], norms, confidence=0.99)
+            if fit["accelerating"]:
+                kind[i] = "escape"
+                reason[i] = (f"|y| grows like tau^{fit['exponent']:.3g} "
+                             f"(99% interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g})")
+                continue
+        if lam[i] > tq * lse[i] and lam[i] > min_exponent:
+            kind[i] = "chaotic"
+            reason[i] = f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g} > 0"
+        elif lam[i] < -tq * lse[i] and lam[i] < -min_exponent:
+            kind[i] = "periodic"
+            reason[i] = (f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g} < 0: attracted to a "
+                         f"periodic orbit of period > {max_period} or not yet reached")
+        else:
+            kind[i] = "quasi-periodic"
+            reason[i] = f"bounded, not periodic, largest exponent {lam[i]:.3g} +- {lse[i]:.2g} ~ 0"
+
+    found = {}
+    # a slow approach to a weakly stable periodic point (multiplier close to 1) looks like an
+    # invariant curve over a finite run: look for a stable point of period 1 or 2 that the
+    # orbit is approaching
+    sub = _batched(system, p)
+    for q in (1, 2):
+        idx = np.flatnonzero((kind == "quasi-periodic") | ((kind == "periodic") & (per == 0)))
+        if not len(idx) or q > max_period:
+            break
+        pp = find_periodic_point(sub(idx), pts[-1, idx], k=q, t0=t0, period=period,
+                                 max_step=0.25, tol=max(1e-10, 1e-3 * tol), maxiter=12,
+                                 max_distance=1.0, threshold=threshold, rtol=rtol, atol=atol)
+        for j, d in zip(idx, pp.as_dicts(), strict=True):
+            if not (d["converged"] and d["stability"] == "stable"):
+                continue
+            orbit = pts[:, j]
+            dist = np.linalg.norm(orbit - d["point"], axis=1)
+            K = len(dist)
+            if not (dist[-1] < 0.9 * dist[K // 2] and dist[-1] <= np.min(dist[K // 2:]) * 1.0001):
+                continue
+            kind[j], per[j] = "periodic", q
+            mods = ", ".join(f"{a:.4g}" for a in d["multipliers"]["abs"])
+            reason[j] = (f"approaching a stable point of period {q} (distance {dist[-1]:.2g}, "
+                         f"|multipliers| {mods})")
+            found[int(j)] = d
+    if refine:
+        for q in sorted(set(per[per > 0])):
+            idx = np.array([j for j in np.flatnonzero(per == q) if int(j) not in found])
+            if not len(idx):
+                continue
+            guess = pts[-1, idx]
+            pp = find_periodic_point(sub(idx), guess, k=int(q), t0=t0, period=period,
+                                     tol=max(1e-10, 1e-3 * tol))
+            for j, d in zip(idx, pp.as_dicts(), strict=True):
+                found[int(j)] = d
+    return Classification(kind=kind.reshape(shape).astype(str), period=per.reshape(shape),
+                          lyapunov=lam.reshape(shape), lyapunov_stderr=lse.reshape(shape),
+                          reason=reason.reshape(shape).astype(str), orbits=orbits,
+                          periodic_points=found)
+
+
+def _return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:
+    """Smallest p <= max_period with |y_{j+p} - y_j| <= tol (1 + |y_j|) over the last
+    quarter of the orbit (at least 2p + 1 points), else 0."""
+    K = orbit.shape[0]
+    window = max(K // 4, 2)
+    for q in range(1, max_period + 1):
+        w = max(window, 2 * q + 1)
+        if w + q > K:
+            break
+        a, b = orbit[K - w - q:K - q], orbit[K - w:]
+        d = np.linalg.norm(b - a, axis=1) / (1.0 + np.linalg.norm(a, axis=1))
+        if np.all(d <= tol):
+            return q
+    return 0
+
+
+class _batched:
+    """Sub-systems of the rows ``idx`` of a stacked parameter array."""
+
+    def __init__(self, system, p):
+        self.system, self.p = system, p
+
+    def __call__(self, idx):
+        s = self.system
+        vals = {name: self.p[idx, j] for j, name in enumerate(s.parameters)}
+        return s.with_parameters(**vals)
+
+
+def _count(v, name: str, *, zero: bool = False) -> int:
+    try:
+        i = int(v)
+    except (TypeError, ValueError):
+        raise SleighError(f"{name}: expected a whole number, got {v!r}") from None
+    if i != v or i < (0 if zero else 1):
+        raise SleighError(f"{name}: expected a {'non-negative' if zero else 'positive'} "
+                          f"whole number, got {v!r}")
+    return i

@@ -1,0 +1,129 @@
+"""Malformed law files: each gives one clear error naming the file and the key, nothing in
+the file is executed, and nothing is written."""
+
+from __future__ import annotations
+
+import pytest
+
+import derive
+from derive import LawError
+from sleigh import cli
+
+GOOD = """\
+[law]
+name = "mylaw"
+summary = "a test law"
+period = "2*pi/Omega"
+
+[parameters]
+m_s   = { positive = true }
+I_s   = { positive = true }
+d1    = { real = true }
+d2    = { value = 0 }
+m_p   = { positive = true }
+a     = { real = true }
+b     = { positive = true }
+Omega = { positive = true }
+
+[[points]]
+mass = "m_p"
+rho  = ["a", "b*sin(Omega*t)"]
+
+[dimensionless]
+time       = { tau = "Omega*t" }
+state      = { Z1 = "P/(m*b*Omega)", Z2 = "(c2*P + M)/(m*b**2*Omega)" }
+parameters = { alpha = "a/b", delta = "c1/b", mu = "m_p/m", J = "(I_s + m_p*a**2)/(m*b**2)" }
+"""
+
+RHO = 'rho  = ["a", "b*sin(Omega*t)"]'
+CANARY = "sleigh_canary_file"
+
+
+def _bad(old: str, new: str) -> str:
+    assert old in GOOD
+    return GOOD.replace(old, new, 1)
+
+
+# (case, law text, fragments the message must contain)
+CASES = [
+    ("toml-syntax", GOOD.replace("[law]", "[law", 1), ["TOML syntax error"]),
+    ("missing-table", _bad("[parameters]\n", "[params]\n"), ["unknown table", "params"]),
+    ("missing-parameters", GOOD.split("[parameters]")[0], ["missing table [parameters]"]),
+    ("undeclared-symbol", _bad(RHO, 'rho = ["a", "q*sin(Omega*t)"]'),
+     ["[[points]][0] rho[1]", "undeclared symbol 'q'"]),
+    ("unknown-function", _bad(RHO, 'rho = ["a", "b*sinc(Omega*t)"]'),
+     ["rho[1]", "unknown function 'sinc'"]),
+    ("attribute", _bad(RHO, 'rho = ["a.real", "b*sin(Omega*t)"]'),
+     ["rho[0]", "attribute access"]),
+    ("dunder-call", _bad(RHO, 'rho = ["a", "__import__(\'os\').system(\'touch ' + CANARY + '\')"]'),
+     ["rho[1]", "attribute access"]),
+    ("dunder-name", _bad(RHO, 'rho = ["__builtins__", "b"]'), ["rho[0]", "forbidden name"]),
+    ("lambda", _bad(RHO, 'rho = ["(lambda: 1)()", "b"]'), ["rho[0]", "lambda"]),
+    ("would-run-code", _bad(RHO, f'rho = ["a", "open(\'{CANARY}\', \'w\')"]'),
+     ["rho[1]", "unknown function 'open'"]),
+    ("comprehension", _bad(RHO, 'rho = ["[c for c in ().__class__.__bases__][0]", "b"]'),
+     ["rho[0]", "not allowed"]),
+    ("string-constant", _bad(RHO, 'rho = ["a", "\'b\'"]'), ["rho[1]", "only numbers"]),
+    ("non-numeric-value", _bad("d2    = { value = 0 }", 'd2    = { value = "zero" }'),
+     ["[parameters] d2 value", "expected a number"]),
+    ("non-numeric-expr", _bad(RHO, 'rho = ["a", true]'), ["rho[1]", "expected an expression"]),
+    ("not-periodic", _bad('period = "2*pi/Omega"', 'period = "pi/Omega"'),
+     ["[[points]][0] rho[1]", "not periodic"]),
+    ("dimensional-survivor", _bad(', J = "(I_s + m_p*a**2)/(m*b**2)"', ""),
+     ["[dimensionless]", "still depends on", "I_s"]),
+    ("duplicated-name", _bad('alpha = "a/b"', 'a = "a/b"'),
+     ["[dimensionless] parameters", "duplicated name 'a'"]),
+    ("toml-duplicate-key", _bad("m_p   = { positive = true }", "m_p = { positive = true }\nm_p = { real = true }"),
+     ["TOML syntax error"]),
+    ("reserved-name", _bad("a     = { real = true }", "t = { real = true }\na = { real = true }"),
+     ["[parameters]", "'t' is a reserved name"]),
+    ("keyword-name", _bad("a     = { real = true }", "lambda = { real = true }\na = { real = true }"),
+     ["[parameters]", "'lambda' is not a valid name"]),
+    ("no-assumption", _bad("a     = { real = true }", 'a     = { doc = "x" }'),
+     ["[parameters] a", "state an assumption"]),
+    ("rho-length", _bad(RHO, 'rho = ["a"]'), ["[[points]][0] rho", "two expressions"]),
+    ("huge-power", _bad(RHO, 'rho = ["a", "2**10**10"]'), ["rho[1]", "too large"]),
+    ("time-in-mass", _bad('mass = "m_p"', 'mass = "m_p*t"'), ["[[points]][0] mass", "depend on t"]),
+    ("missing-summary", _bad('summary = "a test law"\n', ""), ["[law]", "'summary'"]),
+]
+
+
+@pytest.mark.parametrize("case,text,fragments", CASES, ids=[c[0] for c in CASES])
+def test_malformed_law_gives_one_clear_error(tmp_path, monkeypatch, case, text, fragments):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "mylaw.toml"
+    path.write_text(text)
+    with pytest.raises(LawError) as info:
+        derive.derive(derive.load_law(path))
+    message = str(info.value)
+    assert "\n" not in message
+    assert str(path) in message
+    for fragment in fragments:
+        assert fragment in message, message
+    assert not (tmp_path / CANARY).exists()
+
+
+def test_enough_distinct_malformed_cases():
+    assert len({c[0] for c in CASES}) >= 12
+
+
+@pytest.mark.parametrize("case", ["undeclared-symbol", "would-run-code", "dimensional-survivor"])
+def test_cli_refuses_with_exit_2_and_writes_nothing(tmp_path, monkeypatch, capsys, case):
+    monkeypatch.chdir(tmp_path)
+    text = dict((c[0], c[1]) for c in CASES)[case]
+    path = tmp_path / "mylaw.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert cli.main(["generate", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(path) in err
+    assert not out.exists()
+    assert cli.main(["derive", str(path)]) == 2
+    assert not (tmp_path / CANARY).exists()
+
+
+def test_the_good_law_is_accepted(tmp_path):
+    path = tmp_path / "mylaw.toml"
+    path.write_text(GOOD)
+    model = derive.derive(derive.load_law(path))
+    assert [str(s) for s in model.dimensionless.state] == ["Z1", "Z2"]

@@ -1,0 +1,161 @@
+"""Stroboscopic map, periodic points, multipliers and classification against known answers."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import sleigh
+from sleigh import poincare
+from sleigh.errors import SleighError
+
+TWO_PI = 2 * np.pi
+FIG22 = {"alpha": 0.5, "delta": 0.3, "mu": 0.64, "J": 0.25}
+FIG50 = {"alpha": 0.5, "delta": 0.3, "mu": 0.25, "J": 0.25}
+SCATT = {"alpha": 0.0, "delta": 0.3, "mu": 0.6, "J": 0.7}
+
+
+def test_identity_map_for_alpha_delta_zero():
+    """alpha = delta = 0: <g> = 0 and Z2 is conserved, so every point is a fixed point of
+    the period map (Z1 = f(tau) is 2pi-periodic) and both multipliers are 1."""
+    s = sleigh.load("transverse", alpha=0.0, delta=0.0, mu=0.25, J=1 / 16)
+    y = np.array([[0.3, 0.1], [-1.0, 0.5], [2.0, -0.3], [0.0, 0.0]])
+    for t0 in (0.0, 1.3):
+        assert np.abs(poincare.period_map(s, y, t0=t0) - y).max() < 1e-9
+    img, M = poincare.monodromy(s, y)
+    assert np.abs(M - np.eye(2)).max() < 1e-8
+    pp = poincare.find_periodic_point(s, y)
+    assert pp.converged.all() and (pp.iterations == 0).all()
+    assert np.abs(pp.multipliers - 1).max() < 1e-8
+    assert set(pp.stability) == {"neutral"}
+
+
+def _line_multiplier(z1, delta, mu, J):
+    # on Z2 = 0 the variational equation of Z2 is dZ2/dtau = -delta Z1 Z2 / Delta(tau), and
+    # int_0^{2pi} dtau / (J + mu (1 - mu) sin^2 tau) = 2 pi / sqrt(J (J + mu (1 - mu)))
+    return np.exp(-TWO_PI * delta * z1 / np.sqrt(J * (J + mu * (1 - mu))))
+
+
+def test_line_of_fixed_points_and_its_multipliers():
+    """alpha = 0, delta > 0: Sigma_s = {Z2 = 0} is filled with fixed points with
+    multipliers 1 and exp(-2 pi delta Z1 / sqrt(J (J + mu (1 - mu)))): stable for Z1 > 0,
+    unstable for Z1 < 0 (section 3.2)."""
+    s = sleigh.load("transverse", **SCATT)
+    z1 = np.array([-1.0, -0.5, 0.5, 1.0])
+    y = np.stack([z1, 0 * z1], -1)
+    assert np.abs(poincare.period_map(s, y) - y).max() < 1e-12
+    pp = poincare.find_periodic_point(s, y)
+    expected = _line_multiplier(z1, SCATT["delta"], SCATT["mu"], SCATT["J"])
+    mul = np.sort(np.abs(pp.multipliers), axis=-1)
+    other = np.where(expected < 1, mul[:, 0], mul[:, 1])
+    one = np.where(expected < 1, mul[:, 1], mul[:, 0])
+    np.testing.assert_allclose(other, expected, rtol=1e-8)
+    np.testing.assert_allclose(one, 1.0, atol=1e-8)
+
+
+def test_newton_lands_on_the_line_of_fixed_points():
+    s = sleigh.load("transverse", **SCATT)
+    pp = poincare.find_periodic_point(s, [0.5, 0.01])
+    assert pp.converged and abs(pp.point[1]) < 1e-8
+    lam = _line_multiplier(pp.point[0], SCATT["delta"], SCATT["mu"], SCATT["J"])
+    np.testing.assert_allclose(np.sort(np.abs(pp.multipliers)), [lam, 1.0], rtol=1e-7)
+
+
+def test_monodromy_matches_finite_differences_and_liouville():
+    """The variational equations against central differences of the map, and
+    det M = exp(int div dtau) (Liouville)."""
+    s = sleigh.load("transverse", **FIG22)
+    y = np.array([0.2, 0.3])
+    img, M = poincare.monodromy(s, y)
+    h = 1e-5
+    fd = np.empty((2, 2))
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = h
+        fd[:, j] = (poincare.period_map(s, y + e) - poincare.period_map(s, y - e)) / (2 * h)
+    np.testing.assert_allclose(M, fd, rtol=1e-6, atol=1e-7)
+
+    def f(t, u):
+        return np.append(s.rhs(t, u[:2]), s.divergence(t, u[:2]))
+
+    sol = solve_ivp(f, (0, TWO_PI), [*y, 0.0], method="DOP853", rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(img, sol.y[:2, -1], rtol=1e-8)
+    np.testing.assert_allclose(np.log(np.linalg.det(M)), sol.y[2, -1], rtol=1e-7, atol=1e-9)
+
+
+def test_involution_maps_forward_to_backward_orbits():
+    """Z1 -> -Z1, tau -> -tau (Inv01): P^{-1}(R y) = R P(y) for the map at t0 = 0."""
+    R = np.array([-1.0, 1.0])
+    for params in (FIG22, FIG50):
+        s = sleigh.load("transverse", **params)
+        y = np.array([[0.3, 0.2], [-0.7, 0.1], [0.1, -0.4]])
+        forward = poincare.period_map(s, y)
+        backward = poincare.period_map(s, R * y, k=-1)
+        np.testing.assert_allclose(backward, R * forward, rtol=1e-8, atol=1e-9)
+
+
+def test_batched_parameters_match_single_runs():
+    s = sleigh.load("transverse", alpha=[0.5, 0.5], delta=0.3, mu=[0.64, 0.25], J=0.25)
+    y = np.array([[0.0, 0.3], [0.0, 0.2]])
+    both = poincare.period_map(s, y, k=2)
+    for i, mu in enumerate((0.64, 0.25)):
+        one = poincare.period_map(sleigh.load("transverse", alpha=0.5, delta=0.3, mu=mu,
+                                              J=0.25), y[i], k=2)
+        np.testing.assert_allclose(both[i], one, rtol=1e-9, atol=1e-11)
+
+
+def test_blow_up_is_reported_per_trajectory():
+    """A singular denominator (mu = 2, J = 1: J + mu (1 - mu) sin^2 tau vanishes) makes one
+    trajectory fail; the other row of the stack is unaffected."""
+    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=[0.64, 2.0], J=[0.25, 1.0],
+                    allow_unphysical=True)
+    orb = poincare.stroboscopic_map(s, [[0.0, 0.3], [0.0, 0.3]], periods=3, rtol=1e-8,
+                                    atol=1e-10)
+    assert orb.failed.tolist() == [False, True]
+    assert np.isfinite(orb.points[:, 0]).all()
+    good = poincare.period_map(sleigh.load("transverse", **FIG22), [0.0, 0.3], k=3,
+                               rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(orb.points[-1, 0], good, rtol=1e-6)
+
+
+def test_escape_by_threshold():
+    s = sleigh.load("transverse", alpha=1 / 3, delta=0.0, mu=0.25, J=1 / 16)
+    orb = poincare.stroboscopic_map(s, [0.0, 0.1], periods=40, threshold=3.0)
+    # Z1 = <g> tau with <g> = -1/9: |Z1| passes 3 after 5 periods (2 pi * 5 / 9 = 3.49)
+    assert orb.escaped and orb.escape_period == 5
+    assert np.isnan(orb.points[6:]).all()
+
+
+def test_classification_of_known_orbits():
+    """One stacked run over batched parameters: the strange attractor of fig22
+    (lambda1 ~ 0.11 in the paper), the quasi-periodic orbit of fig50, the identity map
+    (periodic, period 1, multipliers 1), linear growth for delta = 0 (escape), and an orbit
+    falling onto the stable half of the line of fixed points (periodic, period 1)."""
+    rows = [  # alpha, delta, mu, J, y0
+        (0.5, 0.3, 0.64, 0.25, (0.0, 0.3)),
+        (0.5, 0.3, 0.25, 0.25, (0.0, 0.2)),
+        (0.0, 0.0, 0.25, 1 / 16, (0.2, 0.3)),
+        (1 / 3, 0.0, 0.25, 1 / 16, (0.0, 0.1)),
+        (0.0, 0.3, 0.6, 0.7, (1.0, 0.05)),
+    ]
+    a, d, mu, J, y0 = (np.array(c) for c in zip(*rows, strict=True))
+    s = sleigh.load("transverse", alpha=a, delta=d, mu=mu, J=J)
+    c = poincare.classify(s, y0, periods=120, transient=30, rtol=1e-7, atol=1e-9)
+    assert c.kind.tolist() == ["chaotic", "quasi-periodic", "periodic", "escape", "periodic"]
+    assert 0.07 < c.lyapunov[0] < 0.16
+    assert abs(c.lyapunov[1]) < 0.01
+    assert c.period[2] == 1 and c.period[4] == 1
+    pp = c.periodic_points[2]
+    assert pp["converged"] and np.allclose(pp["multipliers"]["abs"], 1.0, atol=1e-6)
+    pp = c.periodic_points[4]
+    assert pp["converged"] and abs(pp["point"][1]) < 1e-6
+    assert "grows" in c.reason[3]
+
+
+def test_bad_arguments():
+    s = sleigh.load("transverse", **FIG22)
+    with pytest.raises(SleighError, match="periods"):
+        poincare.stroboscopic_map(s, [0, 0.3], periods=0)
+    with pytest.raises(SleighError, match="2 components"):
+        poincare.period_map(s, [0, 0.3, 1.0])
+    with pytest.raises(SleighError, match="no excitation period"):
+        poincare.period_map(sleigh.load("classic", m_s=1, I_s=0.5, d1=0.2, d2=0), [1, 0])
