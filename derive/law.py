@@ -329,7 +329,8 @@ class _Reader:
             if not isinstance(sub, dict):
                 raise self.err(f"[dimensionless] {key}", "expected an inline table { NAME = \"expression\" }")
             if expected is not None and len(sub) != expected:
-                raise self.err(f"[dimensionless] {key}", f"expected {expected} entr{'y' if expected == 1 else 'ies'}, got {len(sub)}")
+                entries = "entry" if expected == 1 else "entries"
+                raise self.err(f"[dimensionless] {key}", f"expected {expected} {entries}, got {len(sub)}")
             out = []
             for name, text in sub.items():
                 self.define(name, f"[dimensionless] {key}")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .law import Law, P, M, omega, phi, t, v1, v2, x, y
+from .law import Law, M, P, omega, phi, t, v1, v2, x, y
 
 #: body-frame velocities (v1, v2, omega): translational velocity of R in the moving axes
 W = (v1, v2, omega)
@@ -157,7 +157,7 @@ def reduce_equations(T: sp.Expr) -> Reduced:
         r = sum(c[(j, i, kk)] * W[j] * grad_s[kk] for j in range(3) for kk in range(3))
         rhs_s.append(sp.expand(r.subs(on)))
     # check against the equations built from T itself
-    for (mom_T, rhs_T), r in zip(kept, rhs_s, strict=True):
+    for (_mom, rhs_T), r in zip(kept, rhs_s, strict=True):
         assert sp.expand(r.xreplace(back) - rhs_T.subs(on)) == 0
     # linear relation (P, M) = A (v1, omega) + b, solved for the velocities
     A = sp.Matrix(2, 2, lambda r, s: sp.diff(mom[r], (v1, omega)[s]))
