@@ -44,24 +44,66 @@ def trig_normal(expr: sp.Expr) -> sp.Expr:
     return num
 
 
+#: above this many operations, exact expansion is replaced by exact evaluation at points
+EXPANSION_BUDGET = 400
+
+
 def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
-    """True when ``expr`` is identically zero (for every value of its free symbols)."""
+    """True when ``expr`` is identically zero (for every value of its free symbols).
+
+    Small rational-trigonometric expressions are decided by the reduced normal form
+    (:func:`trig_normal`). Large ones, whose expanded numerators would be huge, are decided
+    by :func:`rational_zero`: exact rational arithmetic at random points of the variety
+    sin^2 + cos^2 = 1 (a nonzero expression vanishes there only with probability below
+    1e-30)."""
     expr = sp.sympify(expr)
     if expr == 0:
         return True
-    e = sp.expand(expr)
+    e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
     if e == 0:
         return True
+    rational = not (e.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh)
+                    or any(not p.exp.is_Integer for p in e.atoms(sp.Pow)))
+    if rational and sp.count_ops(e) > EXPANSION_BUDGET:
+        return rational_zero(e)
     try:
         if trig_normal(e) == 0:
             return True
-        exact = not (e.has(sp.exp, sp.log, sp.sqrt, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh)
-                     or any(not p.exp.is_Integer for p in e.atoms(sp.Pow)))
+        exact = rational
     except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
         exact = False
     if exact or not numeric_fallback:
         return False
     return numerically_zero(e)
+
+
+def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:
+    """Schwartz-Zippel test in exact arithmetic: replace sin(a), cos(a) of every angle by a
+    rational point (2u/(1+u^2), (1-u^2)/(1+u^2)) of the unit circle and every symbol by a
+    random rational (of the sign its assumptions require); zero at every point means zero
+    identically, up to a probability far below 1e-30 for these degrees."""
+    e, relations = _trig_to_symbols(sp.sympify(expr))
+    rng = random.Random(seed)
+    circle = {s for pair in relations for s in pair}
+    free = sorted(e.free_symbols - circle, key=sp.default_sort_key)
+    tried = 0
+    while tried < points:
+        vals = {}
+        for s in free:
+            v = sp.Rational(rng.randrange(1, 10**12), rng.randrange(1, 10**12))
+            if s.is_negative or (not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5):
+                v = -v
+            vals[s] = v
+        for s, c in relations:
+            u = sp.Rational(rng.randrange(1, 10**12), rng.randrange(1, 10**12))
+            vals[s], vals[c] = 2 * u / (1 + u**2), (1 - u**2) / (1 + u**2)
+        value = e.xreplace(vals)
+        if value.has(sp.zoo, sp.nan, sp.oo):
+            continue  # hit a pole: draw again
+        if value != 0:
+            return False
+        tried += 1
+    return True
 
 
 def sample_point(symbols, rng: random.Random) -> dict:

@@ -120,7 +120,7 @@ def test_misprint_settled_numerically(models):
     for printed, expect in ((True, False), (False, True)):
         _, v = paper.eq0044(Z1, Z2, red.time, alpha, delta, mu, J, as_printed=printed)
         value = v.subs({Z1: Z1v, Z2: Z2v, red.time: tau, **sub})
-        assert (abs(sp.N(value - truth, 30)) < 1e-25) is expect
+        assert bool(abs(sp.N(value - truth, 30)) < 1e-25) is expect
 
 
 def test_classic_conserves_kinetic_energy(models):
