@@ -17,4 +17,17 @@ def laws(path=None) -> dict[str, str]:
     return {name: e.summary for name, e in sorted(_entries(path).items())}
 
 
-__all__ = ["ParameterError", "SleighError", "System", "laws", "load"]
+_LAZY = {"lyapunov_spectrum": "lyapunov", "solve": "integrate", "solve_casadi": "integrate",
+         "solve_ensemble": "ensemble"}
+
+
+def __getattr__(name):
+    """Numerical entry points, imported on first use (``sleigh.lyapunov_spectrum``, ...)."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'sleigh' has no attribute {name!r}")
+
+
+__all__ = ["ParameterError", "SleighError", "System", "laws", "load", *_LAZY]

@@ -61,7 +61,6 @@ def cmd_laws(args) -> int:
 
 # ---------------------------------------------------------------- derive
 def cmd_derive(args) -> int:
-    import sympy as sp
 
     import derive
 

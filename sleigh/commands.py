@@ -4,3 +4,4 @@
 REGISTER: list = []
 
 from . import cli_analysis  # noqa: E402,F401  (poincare, growth, diffusion, scattering, figure)
+from .cli_dynamics import register as _dynamics  # noqa: E402,F401  (simulate, lyapunov)

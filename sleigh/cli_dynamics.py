@@ -1,0 +1,274 @@
+"""CLI commands ``sleigh simulate`` and ``sleigh lyapunov``.
+
+``sleigh simulate [LAW] -p NAME=VALUE ... --y0 Z1,Z2 --periods N`` integrates the reduced
+system together with the configuration (phi, X, Y) from zero and prints the final state,
+the largest |state| reached and the status; ``sleigh lyapunov ... --json`` prints at least
+``{"exponents": [...], "stderr": [...], "divergence_mean": ...}``. Both take the shared
+options of :mod:`sleigh.cliutil` (``--json``, ``--out FILE.csv|.npz``, ``--plot FILE.png``)
+and show a progress bar on a terminal.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import cliutil
+from .commands import REGISTER
+from .errors import SleighError
+
+DEFAULT_Y0 = (0.0, 0.3)  # fig22: the strange attractor of section 4
+METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA", "cvodes", "rk8")
+
+
+def _number(name: str, *, positive: bool = False, whole: bool = False, zero: bool = False):
+    def parse(text: str):
+        try:
+            v = int(text) if whole else float(text)
+        except ValueError:
+            kind = "whole number" if whole else "number"
+            raise SleighError(f"{name}: expected a {kind}, got {text!r}") from None
+        if not math.isfinite(v) or (positive and (v < 0 if zero else v <= 0)):
+            raise SleighError(f"{name}: expected a {'non-negative' if zero else 'positive'} "
+                              f"{'whole number' if whole else 'number'}, got {text!r}")
+        return v
+
+    parse.__name__ = name.lstrip("-").replace("-", "_")
+    return parse
+
+
+def _check_out(path: str | None) -> None:
+    if path is None:
+        return
+    target = Path(path)
+    if target.suffix.lower() not in (".csv", ".npz"):
+        raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
+    if not target.parent.exists():
+        raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+
+
+def _prepare(args):
+    cliutil.check_plot_path(args.plot)
+    _check_out(args.out)
+    system = cliutil.system_from_args(args)
+    default = DEFAULT_Y0 if system.dimension == 2 else np.zeros(system.dimension)
+    y0 = cliutil.y0_from_args(args, system, default)
+    if system.batch_shape != ():
+        raise SleighError("give one value per parameter on the command line")
+    return system, y0
+
+
+def _period(system, args) -> float:
+    if args.period_length is not None:
+        return float(args.period_length)
+    if system.period is None:
+        raise SleighError(f"{system.law} ({system.form}) is autonomous: give a time unit "
+                          "with --period-length T")
+    return float(system.period)
+
+
+def _header(system) -> dict:
+    return {"law": system.law, "form": system.form, "parameters": system.values,
+            "state": list(system.state)}
+
+
+def _fmt_state(names, values) -> str:
+    return ", ".join(f"{n} = {v:.10g}" for n, v in zip(names, values, strict=True))
+
+
+# ---------------------------------------------------------------------- simulate
+def cmd_simulate(args) -> int:
+    from . import ensemble, integrate
+
+    system, y0 = _prepare(args)
+    T = _period(system, args)
+    t1 = args.periods * T
+    n_samples = args.periods * args.samples_per_period
+    grid = np.linspace(0.0, t1, n_samples + 1)
+    bar = cliutil.Progress(args.periods, "simulate")
+    try:
+        if args.method == "cvodes":
+            sol = integrate.solve_casadi(system, y0, grid, rtol=args.rtol, atol=args.atol,
+                                         blowup=args.blowup, configuration=True)
+        elif args.method == "rk8":
+            sol = ensemble.solve_ensemble(
+                system, y0[None, :], (0.0, t1), steps=args.periods * args.steps_per_period,
+                save_every=max(1, args.steps_per_period // args.samples_per_period),
+                blowup=args.blowup, configuration=True,
+                callback=lambda k, t, y: bar.update(int(t / T)))
+            sol.y, sol.q = sol.y[0], sol.q[0]
+            sol.status, sol.message = sol.status[0], str(sol.message[0])
+            sol.t_final = sol.t_final[0]
+        else:
+            sol = integrate.solve(system, y0, (0.0, t1), method=args.method, rtol=args.rtol,
+                                  atol=args.atol, t_eval=grid, blowup=args.blowup,
+                                  configuration=True, progress=lambda t: bar.update(int(t / T)))
+    finally:
+        bar.close()
+    y, q, t = sol.y, sol.q, sol.t
+    finite = np.all(np.isfinite(y), axis=-1)
+    last = int(np.flatnonzero(finite)[-1]) if finite.any() else 0
+    max_abs = np.nanmax(np.abs(y), axis=0) if finite.any() else np.full(system.dimension, np.nan)
+    status = integrate.STATUS_NAMES[int(sol.status)]
+    cfg = list(system.configuration_names)
+    result = dict(_header(system), method=sol.method, rtol=args.rtol, periods=args.periods,
+                  period=T, y0=y0, t_end=float(t[last]), status=status,
+                  message=str(sol.message),
+                  final_state=dict(zip(system.state, y[last], strict=True)),
+                  final_configuration=dict(zip(cfg, q[last], strict=True)),
+                  max_abs=dict(zip(system.state, max_abs, strict=True)), samples=len(t))
+    if args.out:
+        cols = {system.time: t}
+        cols.update({name: y[:, i] for i, name in enumerate(system.state)})
+        cols.update({name: q[:, i] for i, name in enumerate(cfg)})
+        cliutil.write_data(args.out, cols)
+    if args.plot:
+        _plot_simulation(args.plot, system, y, q, result)
+    if args.json:
+        cliutil.print_json(result)
+        return 0
+    print(f"{system!r}")
+    print(f"integrated {args.periods} periods ({system.time} from 0 to {t1:.6g}) with "
+          f"{sol.method}" + ("" if args.method == "rk8" else f", rtol {args.rtol:g}"))
+    print(f"status: {status}" + ("" if status == "ok" else f" ({sol.message})"))
+    print(f"final state at {system.time} = {t[last]:.6g}: {_fmt_state(system.state, y[last])}")
+    print(f"configuration: {_fmt_state(cfg, q[last])}")
+    print("max " + ", ".join(f"|{n}| = {v:.6g}" for n, v in zip(system.state, max_abs,
+                                                                  strict=True)))
+    return 0
+
+
+def _plot_simulation(path, system, y, q, result) -> None:
+    plt = cliutil.pyplot()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.5))
+    a.plot(y[:, 0], y[:, 1], lw=0.5)
+    a.plot(y[:1, 0], y[:1, 1], "o", ms=4)
+    a.set_xlabel(system.state[0])
+    a.set_ylabel(system.state[1] if system.dimension > 1 else "")
+    a.set_title("reduced system")
+    names = system.configuration_names
+    b.plot(q[:, 1], q[:, 2], lw=0.5)
+    b.set_aspect("equal", adjustable="datalim")
+    b.set_xlabel(names[1])
+    b.set_ylabel(names[2])
+    b.set_title("contact point")
+    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
+    fig.suptitle(f"{system.law} ({system.form}): {pars}; {result['periods']} periods, "
+                 f"{result['status']}", fontsize=9)
+    cliutil.save_figure(fig, path)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------- lyapunov
+def cmd_lyapunov(args) -> int:
+    from .lyapunov import lyapunov_spectrum
+
+    system, y0 = _prepare(args)
+    period = _period(system, args) if system.period is None else None
+    if args.blocks > args.periods:
+        raise SleighError(f"--blocks {args.blocks}: at most --periods ({args.periods})")
+    bar = cliutil.Progress(args.periods + args.transient, "lyapunov")
+    try:
+        r = lyapunov_spectrum(system, y0, periods=args.periods, transient=args.transient,
+                              steps_per_period=args.steps_per_period, blocks=args.blocks,
+                              period=period, time_direction=args.time_direction,
+                              backend=args.backend, blowup=args.blowup,
+                              progress=lambda done, total: bar.update(done))
+    finally:
+        bar.close()
+    result = dict(_header(system), y0=y0, **r.to_dict())
+    if args.out:
+        k = r.exponents.shape[-1]
+        blocks = r.blocks
+        if args.out.lower().endswith(".npz"):
+            cliutil.write_data(args.out, {"exponents": r.exponents, "stderr": r.stderr,
+                                          "blocks": blocks,
+                                          "divergence_mean": np.asarray(r.divergence_mean)})
+        else:
+            cols = {"block": np.arange(1, blocks.shape[0] + 1)}
+            cols.update({f"lambda{i + 1}": blocks[:, i] for i in range(k)})
+            cliutil.write_data(args.out, cols)
+    if args.plot:
+        _plot_lyapunov(args.plot, system, r)
+    if args.json:
+        cliutil.print_json(result)
+        return 0
+    start = ", ".join(f"{v:g}" for v in y0)
+    print(f"Lyapunov spectrum of {system!r} from ({', '.join(system.state)}) = ({start})")
+    print(f"{r.periods} periods after {r.transient} transient, {r.steps_per_period} RK8 steps "
+          f"per period, {r.blocks.shape[-2]} blocks, backend {r.backend}")
+    if r.status != 0:
+        print(f"status: {r.message}")
+        return 0
+    zero_done = False
+    for i, (lam, err) in enumerate(zip(r.exponents, r.stderr, strict=True)):
+        note = ""
+        if r.time_direction == "exact" and lam == 0.0 and err == 0.0 and not zero_done:
+            note, zero_done = "  (time direction, exact)", True
+        print(f"  lambda{i + 1} = {lam:+.5f} +- {err:.5f}{note}")
+    print(f"  sum = {r.exponents.sum():+.6f}, <div> = {r.divergence_mean:+.6f} "
+          f"(difference {r.sum_error:.2g})")
+    return 0
+
+
+def _plot_lyapunov(path, system, r) -> None:
+    plt = cliutil.pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    K = r.blocks.shape[-2]
+    x = np.arange(1, K + 1)
+    for i in range(r.exponents.shape[-1]):
+        line, = ax.plot(x, r.blocks[:, i], "o", ms=3, label=f"lambda{i + 1}")
+        ax.axhline(r.exponents[i], color=line.get_color(), lw=0.8)
+        ax.axhspan(r.exponents[i] - r.stderr[i], r.exponents[i] + r.stderr[i],
+                   color=line.get_color(), alpha=0.15)
+    ax.set_xlabel(f"block ({r.periods // K} periods each)")
+    ax.set_ylabel("exponent")
+    ax.legend(fontsize=8)
+    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
+    ax.set_title(f"{system.law}: {pars}", fontsize=9)
+    cliutil.save_figure(fig, path)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------- registration
+def register(sub) -> None:
+    """Add ``simulate`` and ``lyapunov`` to the ``sleigh`` parser."""
+    p = sub.add_parser("simulate", help="integrate the reduced system and the contact point")
+    cliutil.add_system_args(p, periods=20)
+    p.add_argument("--method", choices=METHODS, default="DOP853",
+                   help="solve_ivp method, cvodes (CasADi) or rk8 (fixed step); default DOP853")
+    p.add_argument("--rtol", type=_number("--rtol", positive=True), default=1e-10)
+    p.add_argument("--atol", type=_number("--atol", positive=True), default=1e-12)
+    p.add_argument("--samples-per-period", type=_number("--samples-per-period", positive=True,
+                                                        whole=True), default=32)
+    p.add_argument("--steps-per-period", type=_number("--steps-per-period", positive=True,
+                                                      whole=True), default=64,
+                   help="RK8 steps per period for --method rk8 (default 64)")
+    p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8,
+                   help="stop and report when a state component exceeds this (default 1e8)")
+    p.add_argument("--period-length", type=_number("--period-length", positive=True),
+                   help="time unit for an autonomous law")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("lyapunov", help="Lyapunov spectrum (state and time) with error bars")
+    cliutil.add_system_args(p, periods=1000)
+    p.add_argument("--transient", type=_number("--transient", positive=True, whole=True,
+                                               zero=True), default=100,
+                   help="periods discarded first (default 100)")
+    p.add_argument("--steps-per-period", type=_number("--steps-per-period", positive=True,
+                                                      whole=True), default=48,
+                   help="RK8 steps per period (default 48)")
+    p.add_argument("--blocks", type=_number("--blocks", positive=True, whole=True),
+                   default=10, help="blocks for the standard error (default 10)")
+    p.add_argument("--backend", choices=("auto", "compiled", "numpy"), default="auto")
+    p.add_argument("--time-direction", choices=("exact", "tangent"), default="exact",
+                   help="exact zero for the time direction (default) or integrate it")
+    p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8)
+    p.add_argument("--period-length", type=_number("--period-length", positive=True),
+                   help="time unit for an autonomous law")
+    p.set_defaults(func=cmd_lyapunov)
+
+
+REGISTER.append(register)

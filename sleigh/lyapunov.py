@@ -1,0 +1,337 @@
+"""Lyapunov spectra of the extended system (state and time) by QR re-orthonormalisation.
+
+    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=0.64, J=0.25)
+    r = lyapunov_spectrum(s, [0.0, 0.3], periods=2000)
+    r.exponents, r.stderr, r.divergence_mean       # about (0.11, 0, -0.26), ...
+
+Method. A non-autonomous system ``dy/dt = f(t, y)`` becomes autonomous with time as a state,
+``x = (y, t)``, ``dx/ds = (f, 1)``. Its variational equations have the block-triangular
+Jacobian ``[[df/dy, df/dt], [0, 0]]``. The subspace ``{dt = 0}`` is invariant (the tangent's
+time component is constant), and the spectrum of a block-triangular linear cocycle is the
+union of the spectra of its diagonal blocks: the ``n`` exponents of ``dY/dt = (df/dy) Y``
+and the exponent of the quotient, ``d(dt)/ds = 0``, which is exactly zero. So the default,
+``time_direction="exact"``, integrates the ``n x n`` variational equations with the generated
+Jacobian (no time derivative is needed) and inserts the exact zero. ``"tangent"`` integrates
+the full ``(n + 1) x (n + 1)`` tangent dynamics from a random frame, with ``df/dt`` from a
+central difference of the generated right-hand side (numpy) or from CasADi's exact AD
+(compiled); the zero then comes out numerically (to ``O(1/T)``), a check on the first way.
+
+Every period the tangent frame is re-orthonormalised (QR, Gram–Schmidt) and the logarithms of
+the diagonal of R are accumulated; ``exponents = sum(log |R_ii|) / T``. The run after the
+transient is split into ``blocks`` consecutive blocks; ``stderr`` is the standard deviation
+of the block estimates over ``sqrt(blocks)`` (blocks much longer than the correlation time
+are nearly independent). Liouville's formula gives ``sum(exponents) = <div f>``: the time
+average of the generated divergence is integrated alongside (same RK weights) and returned
+as ``divergence_mean``, and ``sum_error`` is the difference.
+
+Integration is the fixed-step 8th-order Runge–Kutta method of :mod:`sleigh.ensemble` with
+``steps_per_period`` steps per period, vectorised over the batch (``backend="numpy"``), or
+the same scheme compiled to C for the whole ensemble (``backend="compiled"``, see
+:mod:`sleigh.compiled`); ``"auto"`` takes the compiled one when a C compiler is available.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .ensemble import RK8
+from .errors import SleighError
+from .integrate import (
+    BLOWUP,
+    DEFAULT_BLOWUP,
+    NAN,
+    OK,
+    batch_of,
+    module_of,
+    period_of,
+    time_derivative,
+)
+
+DEFAULT_STEPS_PER_PERIOD = 48
+MIN_CALL = 50  # periods per call of the period map where blocks are short
+MAX_GROUP = 32  # blocks per call (the compiled map returns at most 32)
+
+
+@dataclass
+class LyapunovResult:
+    """Lyapunov spectrum of each trajectory of a batch.
+
+    ``exponents``, ``stderr``: shape ``batch + (n + 1,)``, sorted descending, the exact zero of
+    the time direction included (its stderr is 0 for ``time_direction="exact"``);
+    ``divergence_mean``: ``batch``; ``blocks``: ``batch + (K, n + 1)`` block estimates;
+    ``status``: ``batch`` (``OK``, ``BLOWUP``, ``NAN``; exponents are NaN where not OK);
+    ``message``: ``batch`` strings; ``y_final``: ``batch + (n,)``. For one trajectory
+    ``status``, ``message`` and ``divergence_mean`` are plain Python scalars.
+    """
+
+    exponents: np.ndarray
+    stderr: np.ndarray
+    divergence_mean: np.ndarray
+    blocks: np.ndarray
+    status: np.ndarray
+    message: np.ndarray
+    y_final: np.ndarray
+    periods: int
+    transient: int
+    steps_per_period: int
+    period: np.ndarray | float
+    time: np.ndarray | float
+    backend: str
+    time_direction: str
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if isinstance(self.message, np.ndarray) and self.message.ndim == 0:
+            self.message = str(self.message.item())
+            self.status = int(self.status)
+            self.divergence_mean = float(self.divergence_mean)
+
+    @property
+    def sum_error(self) -> np.ndarray:
+        """``sum(exponents) - divergence_mean`` (Liouville), zero up to integration error."""
+        return np.sum(self.exponents, axis=-1) - self.divergence_mean
+
+    def to_dict(self) -> dict:
+        """Plain data for JSON (one trajectory: flat lists; a batch: nested lists)."""
+        return {
+            "exponents": self.exponents, "stderr": self.stderr,
+            "divergence_mean": self.divergence_mean, "sum_error": self.sum_error,
+            "status": np.vectorize({OK: "ok", BLOWUP: "blowup", NAN: "nan"}.get,
+                                   otypes=[object])(self.status),
+            "periods": self.periods, "transient": self.transient,
+            "steps_per_period": self.steps_per_period, "blocks": int(self.blocks.shape[-2]),
+            "time": self.time, "backend": self.backend, "time_direction": self.time_direction,
+            "y_final": self.y_final,
+        }
+
+
+# ------------------------------------------------------------------ numpy backend
+class NumpyPeriodMap:
+    """Advance states and tangent frames by whole periods with numpy (the reference path).
+
+    The combined state is ``(y, Q, I)``: ``Q`` the tangent frame (``n x n``, or
+    ``(n + 1) x (n + 1)`` with the time row), ``I`` the integral of the divergence.
+    """
+
+    name = "numpy"
+
+    def __init__(self, system, *, steps: int, time_direction: str = "exact"):
+        self.system = system
+        self.mod = module_of(system)
+        self.n = system.dimension
+        self.steps = int(steps)
+        self.tangent = time_direction == "tangent"
+        self.m = self.n + 1 if self.tangent else self.n
+
+    def _fun(self, p):
+        n, m, mod, system = self.n, self.m, self.mod, self.system
+        tangent = self.tangent
+
+        def fun(t, z):
+            y = z[..., :n]
+            Q = z[..., n:n + m * m].reshape(z.shape[:-1] + (m, m))
+            f = mod.rhs(t, y, p)
+            Jy = mod.jacobian(t, y, p)
+            div = mod.divergence(t, y, p)
+            if tangent:
+                ft = time_derivative(system, t, y, p=p)
+                top = Jy @ Q[..., :n, :] + ft[..., :, None] * Q[..., n:, :]
+                dQ = np.concatenate([top, np.zeros_like(Q[..., n:, :])], axis=-2)
+            else:
+                dQ = Jy @ Q
+            return np.concatenate([f, dQ.reshape(z.shape[:-1] + (m * m,)), div[..., None]],
+                                  axis=-1)
+
+        return fun
+
+    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
+        """``nper`` periods from phase ``t0``: returns ``(y, Q, logsum, divint, fail)``;
+        ``logsum`` (shape ``(N, blocks, m)``) holds the sums of ``log |R_ii|`` over each
+        block of ``block`` periods (default: one block), ``fail`` the period index (in
+        this call) of the first failure, or -1."""
+        n, m = self.n, self.m
+        N = y.shape[0]
+        block = nper if block is None else int(block)
+        fun = self._fun(p)
+        z = np.concatenate([y, Q.reshape(N, m * m), np.zeros((N, 1))], axis=-1)
+        logsum = np.zeros((N, -(-nper // block), m))
+        divint = np.zeros(N)
+        fail = np.full(N, -1)
+        for k in range(nper):
+            z[:, -1] = 0.0
+            with np.errstate(all="ignore"):
+                for j in range(self.steps):
+                    z = _rk8(fun, t0 + j * h, z, h)
+                Qk = z[:, n:n + m * m].reshape(N, m, m)
+                finite = np.all(np.isfinite(z), axis=-1)
+                Qk = np.where(finite[:, None, None], Qk, np.eye(m))
+                q, r = np.linalg.qr(Qk)
+                d = np.abs(np.diagonal(r, axis1=-2, axis2=-1))
+                logsum[:, k // block] += np.log(d)
+                divint += z[:, -1]
+                bad = ~finite | np.any(~(np.abs(z[:, :n]) <= blowup), axis=-1)
+            fail = np.where((fail < 0) & bad, k, fail)
+            z[:, n:n + m * m] = q.reshape(N, m * m)
+        return z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail
+
+
+def _rk8(fun, t, z, h):
+    A, b, c = RK8.A, RK8.b, RK8.c
+    hh = h[:, None]
+    ks = []
+    for i in range(RK8.stages):
+        zi = z
+        for j in range(i):
+            if A[i, j] != 0.0:
+                zi = zi + (hh * A[i, j]) * ks[j]
+        ks.append(fun(t + c[i] * h, zi))
+    return z + hh * sum(b[i] * ks[i] for i in range(RK8.stages) if b[i] != 0.0)
+
+
+# ------------------------------------------------------------------ driver
+def period_map(system, *, steps: int, time_direction: str = "exact", backend: str = "auto",
+               threads: int | None = None):
+    """The object that advances ensembles by whole periods for the given backend."""
+    if backend not in ("auto", "numpy", "compiled"):
+        raise SleighError(f"backend: expected auto, numpy or compiled, got {backend!r}")
+    if time_direction not in ("exact", "tangent"):
+        raise SleighError(f"time_direction: expected exact or tangent, got {time_direction!r}")
+    if backend in ("auto", "compiled"):
+        from . import compiled
+
+        reason = compiled.unavailable_reason()
+        if reason is None:
+            try:
+                return compiled.CompiledPeriodMap(system, steps=steps,
+                                                  time_direction=time_direction,
+                                                  threads=threads)
+            except (SleighError, RuntimeError, OSError) as exc:
+                if backend == "compiled":
+                    raise SleighError(f"backend='compiled' failed: {exc}") from None
+                warnings.warn(f"compiled backend unavailable ({exc}); using numpy",
+                              RuntimeWarning, stacklevel=3)
+        elif backend == "compiled":
+            raise SleighError(f"backend='compiled' is not available: {reason}")
+    return NumpyPeriodMap(system, steps=steps, time_direction=time_direction)
+
+
+def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
+                      steps_per_period: int = DEFAULT_STEPS_PER_PERIOD, blocks: int = 10,
+                      t0: float = 0.0, period=None, time_direction: str = "exact",
+                      backend: str = "auto", blowup: float = DEFAULT_BLOWUP, seed: int = 0,
+                      threads: int | None = None, progress=None) -> LyapunovResult:
+    """Lyapunov spectrum of the extended system (state and time) along trajectories.
+
+    ``y0``: shape ``(n,)`` or ``(..., n)``, broadcasting with batched parameters.
+    ``periods``: length of the measured run, after ``transient`` periods (tangent frame
+    included) that are discarded. ``steps_per_period``: RK8 steps per excitation period
+    (for the transverse law on its strange attractor 48 steps give a period-map error below
+    1e-9; see ``benchmarks/bench_lyapunov.py``). ``blocks``: number of blocks for the standard
+    error. ``period``: the time unit (default: the law's excitation period; needed for an
+    autonomous law). ``backend``: ``"auto"`` (compiled when a C compiler is there, else
+    numpy), ``"compiled"`` or ``"numpy"``; ``threads``: threads of the compiled backend
+    (default: all cores). ``progress(done, total)``: called after each block.
+    """
+    periods, transient, blocks = int(periods), int(transient), int(blocks)
+    if periods < 1:
+        raise SleighError("periods: expected a positive number of periods")
+    if transient < 0:
+        raise SleighError("transient: expected a number of periods >= 0")
+    if not 2 <= blocks <= periods:
+        raise SleighError(f"blocks: expected 2 <= blocks <= periods ({periods}), got {blocks}")
+    if int(steps_per_period) < 1:
+        raise SleighError("steps_per_period: expected a positive number of steps")
+    y0b, pb, shape = batch_of(system, y0)
+    n = system.dimension
+    N = int(np.prod(shape, dtype=int))
+    y = np.array(y0b.reshape(N, n))
+    p = np.ascontiguousarray(pb.reshape(N, -1))
+    per = np.broadcast_to(np.asarray(period_of(system, period), dtype=float), shape).reshape(N)
+    h = per / int(steps_per_period)
+    pm = period_map(system, steps=int(steps_per_period), time_direction=time_direction,
+                    backend=backend, threads=threads)
+    m = pm.m
+    if time_direction == "tangent":
+        rng = np.random.default_rng(seed)
+        Q = np.linalg.qr(rng.normal(size=(m, m)))[0]
+        Q = np.broadcast_to(Q, (N, m, m)).copy()
+    else:
+        Q = np.broadcast_to(np.eye(m), (N, m, m)).copy()
+    t0v = np.full(N, float(t0))
+    status = np.where(np.all(np.isfinite(y), axis=-1), OK, NAN)
+    fail_period = np.where(status == OK, -1, 0)
+    sizes = [len(b) for b in np.array_split(np.arange(periods), blocks)]
+    total = transient + periods
+    done = 0
+
+    def check(yk, fail, offset):
+        nonlocal status, fail_period
+        newly = (fail >= 0) & (status == OK)
+        if np.any(newly):
+            nanlike = ~np.all(np.isfinite(yk), axis=-1)
+            status = np.where(newly, np.where(nanlike, NAN, BLOWUP), status)
+            fail_period = np.where(newly, offset + fail, fail_period)
+
+    chunk = max(1, min(transient, 50))
+    while done < transient:
+        k = min(chunk, transient - done)
+        y, Q, _, _, fail = pm.advance(y, Q, t0v, p, h, k, blowup, block=k)
+        check(y, fail, done)
+        done += k
+        if progress is not None:
+            progress(done, total)
+    block_logs = np.zeros((N, blocks, m))
+    divint = np.zeros(N)
+    b = 0
+    while b < blocks:
+        # consecutive blocks of equal length share one call, of at least MIN_CALL periods
+        # where the blocks are short (the time/parameter table is built once per call)
+        size = sizes[b]
+        group = 1
+        while (b + group < blocks and sizes[b + group] == size and group < MAX_GROUP
+               and group * size < MIN_CALL):
+            group += 1
+        y, Q, logsum, dint, fail = pm.advance(y, Q, t0v, p, h, size * group, blowup,
+                                              block=size)
+        check(y, fail, done)
+        block_logs[:, b:b + group] = logsum
+        divint += dint
+        done += size * group
+        b += group
+        if progress is not None:
+            progress(done, total)
+
+    T_blocks = np.asarray(sizes, dtype=float)[None, :] * per[:, None]  # (N, K)
+    est = block_logs / T_blocks[..., None]  # (N, K, m)
+    T = periods * per
+    lam = block_logs.sum(axis=1) / T[:, None]
+    if time_direction == "exact":
+        lam = np.concatenate([lam, np.zeros((N, 1))], axis=-1)
+        est = np.concatenate([est, np.zeros((N, blocks, 1))], axis=-1)
+    order = np.argsort(-lam, axis=-1, kind="stable")
+    lam = np.take_along_axis(lam, order, axis=-1)
+    est = np.take_along_axis(est, order[:, None, :], axis=-1)
+    err = est.std(axis=1, ddof=1) / np.sqrt(blocks)
+    divm = divint / T
+    bad = status != OK
+    lam[bad], err[bad], divm[bad] = np.nan, np.nan, np.nan
+    est[bad] = np.nan
+    msgs = np.empty(N, dtype=object)
+    for i in range(N):
+        msgs[i] = ("ok" if status[i] == OK else
+                   f"{'blow-up' if status[i] == BLOWUP else 'NaN or infinity'} in period "
+                   f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
+    k1 = m + (1 if time_direction == "exact" else 0)
+    return LyapunovResult(
+        exponents=lam.reshape(shape + (k1,)), stderr=err.reshape(shape + (k1,)),
+        divergence_mean=divm.reshape(shape), blocks=est.reshape(shape + (blocks, k1)),
+        status=status.reshape(shape), message=msgs.reshape(shape),
+        y_final=y.reshape(shape + (n,)), periods=periods, transient=transient,
+        steps_per_period=int(steps_per_period),
+        period=float(per[0]) if np.all(per == per[0]) else per.reshape(shape),
+        time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
+        backend=pm.name, time_direction=time_direction,
+        extra={"fail_period": fail_period.reshape(shape)})

@@ -1,0 +1,194 @@
+"""Lyapunov spectra against the paper (section 4) and against exact results.
+
+Chaotic quantities are checked statistically: our estimate carries a standard error from
+block means, and the paper's values are printed with two decimals and no error bar.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sleigh
+from sleigh import compiled, registry
+from sleigh.integrate import BLOWUP, NAN, OK
+from sleigh.lyapunov import lyapunov_spectrum
+
+CHART_B = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)  # fig "chart"b and fig22
+FIG50 = dict(alpha=0.5, delta=0.3, mu=0.25, J=0.25)    # fig "chart"a and fig50
+HAVE_COMPILED = compiled.unavailable_reason() is None
+needs_compiled = pytest.mark.skipif(not HAVE_COMPILED, reason=str(compiled.unavailable_reason()))
+
+
+def test_paper_spectrum_strange_attractor():
+    """lambda1 ~ 0.11, lambda2 ~ 0, lambda3 ~ -0.26 from (Z1, Z2) = (0, 0.3) (section 4).
+
+    Tolerance: the paper gives two decimals (rounding: +-0.005) and no error bar; a run of
+    the length it would have used (10**3 periods) has a standard error of about 0.004 for
+    lambda1 and 0.01 for lambda3 (our block estimates), so we allow 0.015 for the paper's
+    value plus three of our standard errors. With 5000 periods ours come out at about
+    0.117 +- 0.001 and -0.272 +- 0.004.
+    """
+    s = sleigh.load("transverse", **CHART_B)
+    periods = 5000 if HAVE_COMPILED else 400
+    r = lyapunov_spectrum(s, [0.0, 0.3], periods=periods, transient=100, blocks=20)
+    assert r.exponents.shape == (3,) and r.stderr.shape == (3,)
+    assert r.status == OK
+    for lam, err, paper in zip(r.exponents, r.stderr, (0.11, 0.0, -0.26), strict=True):
+        assert abs(lam - paper) < 0.015 + 3 * err, (r.exponents, r.stderr)
+    assert r.exponents[1] == 0.0 and r.stderr[1] == 0.0  # the exact zero of the time direction
+    assert r.exponents[0] > 10 * r.stderr[0]  # chaotic: clearly positive
+    # Liouville: the sum equals the time average of the generated divergence
+    assert abs(r.sum_error) < 1e-6 * abs(r.divergence_mean)
+    assert r.divergence_mean == pytest.approx(r.exponents.sum(), rel=1e-6)
+
+
+def test_fig50_quasi_periodic_and_chaotic():
+    """fig50: from (0, 0.2) quasi-periodic (lambda1 = 0), from (0, 0.4) chaotic (lambda1 > 0),
+    in one batched call."""
+    s = sleigh.load("transverse", **FIG50)
+    periods = 2000 if HAVE_COMPILED else 200
+    r = lyapunov_spectrum(s, [[0.0, 0.2], [0.0, 0.4]], periods=periods, transient=100)
+    assert r.exponents.shape == (2, 3)
+    quasi, chaotic = r.exponents[0], r.exponents[1]
+    # on an invariant torus every exponent vanishes; the estimate decays like 1/T
+    assert abs(quasi[0]) < 3 * r.stderr[0, 0] + 2e-3, (quasi, r.stderr[0])
+    assert abs(quasi[2]) < 3 * r.stderr[0, 2] + 2e-3, (quasi, r.stderr[0])
+    if HAVE_COMPILED:
+        assert chaotic[0] > 0.01 and chaotic[0] > 5 * r.stderr[1, 0], (chaotic, r.stderr[1])
+    np.testing.assert_allclose(r.sum_error, 0.0, atol=1e-9)
+
+
+def test_balanced_all_exponents_zero():
+    """delta = 0: Z2 is a first integral and Z1 a quadrature, so the tangent dynamics grow at
+    most linearly: every exponent is zero (the estimate falls like log(T)/T)."""
+    s = sleigh.load("transverse", alpha=0.3, delta=0.0, mu=0.3, J=0.25)
+    periods = 500 if HAVE_COMPILED else 60
+    r = lyapunov_spectrum(s, [0.0, 0.3], periods=periods, transient=0)
+    T = periods * 2 * np.pi
+    assert np.all(np.abs(r.exponents) < 3 * np.log(T) / T), r.exponents
+    assert abs(r.divergence_mean) < 1e-14
+
+
+def test_tangent_time_direction():
+    """With the full (n+1)-dimensional tangent dynamics (df/dt by central differences in the
+    numpy backend) the zero exponent comes out numerically and the others match."""
+    s = sleigh.load("transverse", **CHART_B)
+    kw = dict(periods=16, transient=4, blocks=4, steps_per_period=32, backend="numpy")
+    exact = lyapunov_spectrum(s, [0.0, 0.3], **kw)
+    tang = lyapunov_spectrum(s, [0.0, 0.3], time_direction="tangent", **kw)
+    assert abs(tang.exponents[1]) < 0.02
+    np.testing.assert_allclose(tang.exponents[[0, 2]], exact.exponents[[0, 2]], atol=2e-3)
+    assert tang.divergence_mean == pytest.approx(exact.divergence_mean, rel=1e-12)
+    assert abs(tang.sum_error) < 1e-8
+
+
+@needs_compiled
+@pytest.mark.parametrize("direction", ["exact", "tangent"])
+def test_compiled_agrees_with_numpy(direction):
+    """The compiled period map (C, SIMD lanes, hoisted time terms) and the numpy path give
+    the same spectra on a batch with batched parameters (not a multiple of the lane width)."""
+    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=np.array([0.25, 0.64])[:, None],
+                    J=0.25)
+    y0 = np.stack([np.zeros(5), np.linspace(-0.4, 0.4, 5)], axis=-1)
+    kw = dict(periods=6, transient=2, blocks=3, steps_per_period=40, time_direction=direction)
+    a = lyapunov_spectrum(s, y0, backend="numpy", **kw)
+    b = lyapunov_spectrum(s, y0, backend="compiled", **kw)
+    assert a.backend == "numpy" and b.backend == "compiled"
+    assert a.exponents.shape == (2, 5, 3) and b.blocks.shape == (2, 5, 3, 3)
+    np.testing.assert_allclose(b.exponents, a.exponents, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.stderr, a.stderr, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(b.divergence_mean, a.divergence_mean, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(b.y_final, a.y_final, rtol=0, atol=1e-9)
+
+
+def _some_parameters(system_names, form):
+    """Values inside the physical region of every shipped law (a modest sleigh)."""
+    dimensionless = {"alpha": 0.3, "delta": 0.2, "mu": 0.3, "J": 0.5, "eta": 0.1,
+                     "eps1": 0.1, "eps2": 0.1}
+    dimensional = {"m_s": 1.0, "I_s": 1.0, "d1": 0.1, "d2": 0.05, "m_p": 0.3, "a": 0.2,
+                   "b": 0.3, "h": 0.1, "Omega": 1.5, "e1": 0.1, "e2": 0.05, "r": 0.2,
+                   "m_1": 0.2, "a_1": 0.1, "b_1": 0.2, "m_2": 0.1, "a_2": -0.1, "h_2": 0.1,
+                   "b_2": 0.15}
+    table = dimensionless if form == "dimensionless" else dimensional
+    return {n: table.get(n, 0.2) for n in system_names}
+
+
+@needs_compiled
+def test_every_shipped_law_both_backends():
+    """Every generated law and form: the compiled map is built (all operations supported),
+    agrees with numpy, and Liouville holds."""
+    for law in sleigh.laws():
+        entry = registry.find(law)
+        for form in entry.forms:
+            names = entry.data["forms"][form]["parameters"]
+            try:
+                s = sleigh.load(law, form=form, **_some_parameters(names, form))
+            except sleigh.ParameterError:
+                s = sleigh.load(law, form=form, allow_unphysical=True,
+                                **_some_parameters(names, form))
+            per = None if s.period is not None else 1.0
+            kw = dict(periods=3, transient=1, blocks=3, steps_per_period=32, period=per)
+            y0 = np.full(s.dimension, 0.1)
+            a = lyapunov_spectrum(s, y0, backend="numpy", **kw)
+            b = lyapunov_spectrum(s, y0, backend="compiled", **kw)
+            assert a.status == OK, (law, form, a.message)
+            np.testing.assert_allclose(b.exponents, a.exponents, atol=1e-8, err_msg=law)
+            assert abs(a.sum_error) < 1e-8 * max(1.0, abs(a.divergence_mean)), (law, form)
+
+
+def test_batch_shapes_and_failures():
+    s = sleigh.load("transverse", **FIG50)
+    y0 = np.array([[0.0, 0.2], [np.nan, 0.0], [0.0, 0.3]])
+    r = lyapunov_spectrum(s, y0, periods=4, transient=1, blocks=2, backend="numpy")
+    assert list(r.status) == [OK, NAN, OK]
+    assert np.isnan(r.exponents[1]).all() and np.isfinite(r.exponents[[0, 2]]).all()
+    assert "NaN" in r.message[1]
+    # blow-up threshold: the accelerating regime alpha < 0 (eq33) passes |Z1| = 1
+    acc = sleigh.load("transverse", alpha=-0.1, delta=0.3, mu=0.3, J=0.25)
+    r = lyapunov_spectrum(acc, [0.0, 0.0], periods=30, transient=0, blocks=2, blowup=1.0)
+    assert r.status == BLOWUP and np.isnan(r.exponents).all()
+    assert "blow-up" in r.message
+    d = r.to_dict()
+    assert d["status"] == "blowup"
+
+
+def test_singular_parameters_give_nan():
+    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=0.5, J=0.0, allow_unphysical=True)
+    for backend in ["numpy"] + (["compiled"] if HAVE_COMPILED else []):
+        r = lyapunov_spectrum(s, [0.0, 0.3], periods=2, transient=0, blocks=2, backend=backend)
+        assert r.status == NAN, backend
+
+
+def test_fallback_without_compiler(monkeypatch):
+    monkeypatch.setenv("SLEIGH_NO_COMPILE", "1")
+    s = sleigh.load("transverse", **FIG50)
+    r = lyapunov_spectrum(s, [0.0, 0.2], periods=2, transient=0, blocks=2)
+    assert r.backend == "numpy"
+    with pytest.raises(sleigh.SleighError, match="not available"):
+        lyapunov_spectrum(s, [0.0, 0.2], periods=2, blocks=2, backend="compiled")
+
+
+def test_argument_errors():
+    s = sleigh.load("transverse", **FIG50)
+    with pytest.raises(sleigh.SleighError, match="blocks"):
+        lyapunov_spectrum(s, [0.0, 0.2], periods=3, blocks=10)
+    with pytest.raises(sleigh.SleighError, match="backend"):
+        lyapunov_spectrum(s, [0.0, 0.2], periods=3, blocks=2, backend="gpu")
+    with pytest.raises(sleigh.SleighError, match="initial state"):
+        lyapunov_spectrum(s, [0.0], periods=3, blocks=2)
+
+
+@needs_compiled
+def test_compiled_interleaved_groups_agree():
+    """Two interleaved groups of lanes per call (groups=2) give the same period map."""
+    s = sleigh.load("transverse", **CHART_B)
+    rng = np.random.default_rng(5)
+    N = 21
+    y = rng.normal(scale=0.3, size=(N, 2))
+    args = (y, np.broadcast_to(np.eye(2), (N, 2, 2)).copy(), np.zeros(N),
+            np.broadcast_to(s.p, (N, 4)).copy(), np.full(N, 2 * np.pi / 32), 3, 1e8)
+    a = compiled.CompiledPeriodMap(s, steps=32, groups=1).advance(*args, block=1)
+    b = compiled.CompiledPeriodMap(s, steps=32, groups=2).advance(*args, block=1)
+    for u, v in zip(a, b, strict=True):
+        np.testing.assert_array_equal(u, v)
