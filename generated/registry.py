@@ -46,7 +46,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/balanced.toml",
-        "sha256": "cc161bfe0f6d534c979e50a190bd303c5cc3acbccf0d79b8c159c4e72ddcf8d8",
+        "sha256": "52ec5bbd30b5e3b79293e7fb07b9d75296420262b9d28375486b74f0f7771e0a",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -73,7 +73,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/classic.toml",
-        "sha256": "70cc5748dfb7d94dbe62ffd82aab8c37fea3a3a4503ce2ddad35a7ee65341c41",
+        "sha256": "6893d5ca8848fd8216b18ab011e952c22bc4804fe97d0320cafb7d2955157884",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -125,7 +125,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/longitudinal.toml",
-        "sha256": "eabb59543b0f8e04a191e8cf7286add9bf0992f7396809e4825bf3529d267975",
+        "sha256": "1011f0ffc4c6fc32ac9b3817fb305f70945589478c28da2db6cf29c35450e57a",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -177,7 +177,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/rotor.toml",
-        "sha256": "84a64f1f796b14abf89b15973db222f815aa93c652f28d57a88b8a4bc0af25f8",
+        "sha256": "5665bcea8cf423a8b39035851fa10c9ca51262545b0c05d8c580d4b929f6d4ba",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -227,7 +227,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/transverse.toml",
-        "sha256": "c89528a2a98e933b1fc194920075053564468e377ba3921e4027653cb7588399",
+        "sha256": "b3be4557be93b59904b6d164b065b90e1ebb607073d00c5ad92d75e8c143fde9",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -262,7 +262,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/two_masses.toml",
-        "sha256": "239daf0f21be765f3114af84a7fbbc282114d2d7829550e0a377dafb156f9abb",
+        "sha256": "b4fb26d765ca4c3411b06b6a4e31592f1e6842bc712d30304e8ffdd82d0a22d2",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
