@@ -124,7 +124,7 @@ def numerically_zero(expr: sp.Expr, *, points: int = 4, seed: int = 1) -> bool:
     relative to the size of the terms."""
     rng = random.Random(seed)
     syms = sorted(expr.free_symbols, key=sp.default_sort_key)
-    scale_terms = sp.Add.make_args(sp.expand(expr))
+    scale_terms = sp.Add.make_args(expr)   # no expansion: it can cost minutes
     for _ in range(points):
         vals = sample_point(syms, rng)
         v = sp.N(expr.xreplace(vals), 40)

@@ -3,8 +3,6 @@ and for random laws."""
 
 from __future__ import annotations
 
-import random
-
 import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
@@ -12,7 +10,7 @@ from hypothesis import strategies as st
 
 import derive
 from derive.law import M, P, omega, phi, t, v1, v2
-from derive.simplify import is_zero, numerically_zero
+from derive.simplify import is_zero, rational_zero
 
 from . import paper
 from .conftest import SHIPPED
@@ -186,7 +184,6 @@ def test_random_laws_agree_with_eq03(tmp_path_factory, text):
     model = derive.derive(law)
     sys = model.dimensional
     printed = paper.eq03(law, P, M, phi)
-    rng = random.Random(3)
     for ours, theirs in zip((*sys.rhs, *sys.configuration), printed, strict=True):
-        diff = ours - theirs
-        assert numerically_zero(diff, points=3, seed=rng.randrange(1000))
+        assert rational_zero(ours - theirs)
+        assert not rational_zero(ours - 2 * theirs) or theirs == 0
