@@ -46,7 +46,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/balanced.toml",
-        "sha256": "52ec5bbd30b5e3b79293e7fb07b9d75296420262b9d28375486b74f0f7771e0a",
+        "sha256": "f7fbb7bdbc9f488b0a37be336359cd35ceca984fa0995bd446ea18f421358da2",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -73,7 +73,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/classic.toml",
-        "sha256": "6893d5ca8848fd8216b18ab011e952c22bc4804fe97d0320cafb7d2955157884",
+        "sha256": "e47ab1095ca8f9489216aac4b9d6872d3db334a2f28c4fa8499d071d8cf23823",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -125,7 +125,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/longitudinal.toml",
-        "sha256": "1011f0ffc4c6fc32ac9b3817fb305f70945589478c28da2db6cf29c35450e57a",
+        "sha256": "4f57093633b80e0f133962b634ca590c4a9c6203cfaae1114ff2645a20f322a0",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -177,7 +177,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/rotor.toml",
-        "sha256": "5665bcea8cf423a8b39035851fa10c9ca51262545b0c05d8c580d4b929f6d4ba",
+        "sha256": "c2ace364ea750d3675626ef61bed60b74723fe93c3f3ccd16cfcf9e593266308",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -227,7 +227,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/transverse.toml",
-        "sha256": "b3be4557be93b59904b6d164b065b90e1ebb607073d00c5ad92d75e8c143fde9",
+        "sha256": "86ad00b5d35dd567621bd3390756fb390b851ca2857e5fe7311fe5ab6fb661ae",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -262,7 +262,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/two_masses.toml",
-        "sha256": "b4fb26d765ca4c3411b06b6a4e31592f1e6842bc712d30304e8ffdd82d0a22d2",
+        "sha256": "338d8eeec821d48cde408087551083d9e495dcd4cb7687110e442782ab2eb55f",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
