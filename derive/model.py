@@ -9,7 +9,7 @@ import sympy as sp
 
 from . import mechanics
 from .errors import DerivationError
-from .law import RESERVED, Law, M, P, c1, c2, I, k, m, phi, t, x, y
+from .law import RESERVED, I, Law, M, P, c1, c2, k, m, phi, t, x, y
 from .simplify import is_zero
 
 

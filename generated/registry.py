@@ -46,7 +46,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/balanced.toml",
-        "sha256": "f7fbb7bdbc9f488b0a37be336359cd35ceca984fa0995bd446ea18f421358da2",
+        "sha256": "c6610996a784ed0d5621560f1154fb1e63a459961a9ccf7919ea6d955f0daf35",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -73,7 +73,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/classic.toml",
-        "sha256": "e47ab1095ca8f9489216aac4b9d6872d3db334a2f28c4fa8499d071d8cf23823",
+        "sha256": "4251a53ca73dc1393a5b77472f5281e8702a5ac7f39ee4c2a0359a3d3fca7a41",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -125,7 +125,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/longitudinal.toml",
-        "sha256": "4f57093633b80e0f133962b634ca590c4a9c6203cfaae1114ff2645a20f322a0",
+        "sha256": "b0754d97b90a4cc3006dcf1fc5706c29b5e6301a67919b45f0940e3e76121c6a",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -177,7 +177,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/rotor.toml",
-        "sha256": "c2ace364ea750d3675626ef61bed60b74723fe93c3f3ccd16cfcf9e593266308",
+        "sha256": "19d2103b9f877d38d807bfac0f6d3d9b2e396b66b9d906622f1b3cbfee2f5cf4",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -227,7 +227,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/transverse.toml",
-        "sha256": "86ad00b5d35dd567621bd3390756fb390b851ca2857e5fe7311fe5ab6fb661ae",
+        "sha256": "088403bc204763b1e78ee8800cc1237ec9e018cca24fe9004192303c58b7f725",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -262,7 +262,7 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/two_masses.toml",
-        "sha256": "338d8eeec821d48cde408087551083d9e495dcd4cb7687110e442782ab2eb55f",
+        "sha256": "21a8bcda5b0130c019ddd461665a475d5237d512b57564ad7a6b0275dfe7d6d6",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

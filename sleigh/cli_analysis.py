@@ -10,7 +10,6 @@ the paper's figures from its caption (``-p`` overrides caption parameters).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -50,15 +49,7 @@ def _float_option(name: str, *, positive: bool = False):
     return parse
 
 
-def _check_out(path: str | None) -> None:
-    """Refuse a bad ``--out`` before computing (write_data checks again when writing)."""
-    if path is None:
-        return
-    target = Path(path)
-    if target.suffix.lower() not in (".csv", ".npz"):
-        raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
-    if not target.parent.exists():
-        raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+_check_out = cliutil.check_out_path
 
 
 def _prepare(args):

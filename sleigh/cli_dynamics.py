@@ -11,7 +11,6 @@ and show a progress bar on a terminal.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -39,14 +38,7 @@ def _number(name: str, *, positive: bool = False, whole: bool = False, zero: boo
     return parse
 
 
-def _check_out(path: str | None) -> None:
-    if path is None:
-        return
-    target = Path(path)
-    if target.suffix.lower() not in (".csv", ".npz"):
-        raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
-    if not target.parent.exists():
-        raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+_check_out = cliutil.check_out_path
 
 
 def _prepare(args):

@@ -112,14 +112,22 @@ def print_json(result: dict) -> None:
     print(json.dumps(to_jsonable(result), indent=2))
 
 
-def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
-    """Columns to CSV (1-D, same length) or NPZ (any shapes), atomically."""
+def check_out_path(path: str | None) -> None:
+    """Refuse a bad ``--out`` before anything is computed."""
+    if path is None:
+        return
     target = Path(path)
-    suffix = target.suffix.lower()
-    if suffix not in (".csv", ".npz"):
+    if target.suffix.lower() not in (".csv", ".npz"):
         raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
     if not target.parent.exists():
         raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+
+
+def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
+    """Columns to CSV (1-D, same length) or NPZ (any shapes), atomically."""
+    check_out_path(path)
+    target = Path(path)
+    suffix = target.suffix.lower()
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=suffix)
     os.close(fd)
     try:
