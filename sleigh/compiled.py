@@ -770,13 +770,13 @@ class CompiledPeriodMap:
         self.fn, self.library, self._maps = _LOADED[key]
 
     def _mapped(self, nblocks: int):
-        if nblocks not in self._maps:
-            if nblocks == 1:
-                self._maps[nblocks] = self.fn
-            else:
-                self._maps[nblocks] = self.fn.map(nblocks, "thread",
-                                                  min(self.threads, nblocks))
-        return self._maps[nblocks]
+        # the loaded library is shared by every map of this law; the mapped functions are
+        # cached by block count and thread count (a map built for 2 threads must not serve 1)
+        threads = min(self.threads, nblocks)
+        key = (nblocks, threads)
+        if key not in self._maps:
+            self._maps[key] = self.fn if nblocks == 1 else self.fn.map(nblocks, "thread", threads)
+        return self._maps[key]
 
     def _pack(self, a, nb):
         """(N, d) -> casadi layout (W, d * nb): lanes fastest, then component, then block."""

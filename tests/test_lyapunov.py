@@ -192,3 +192,20 @@ def test_compiled_interleaved_groups_agree():
     b = compiled.CompiledPeriodMap(s, steps=32, groups=2).advance(*args, block=1)
     for u, v in zip(a, b, strict=True):
         np.testing.assert_array_equal(u, v)
+
+
+@needs_compiled
+def test_compiled_thread_count_is_honoured():
+    """Maps of one law share the loaded library, but each keeps its own thread count: a map
+    built for one thread after one for two runs on one thread, with the same result."""
+    s = sleigh.load("transverse", **CHART_B)
+    two = compiled.CompiledPeriodMap(s, steps=32, threads=2)
+    one = compiled.CompiledPeriodMap(s, steps=32, threads=1)
+    assert two._mapped(4).name().startswith("threadmap2_")
+    assert not one._mapped(4).name().startswith("threadmap")
+    rng = np.random.default_rng(6)
+    N = 4 * compiled.LANES * compiled.GROUPS
+    args = (rng.normal(scale=0.3, size=(N, 2)), np.broadcast_to(np.eye(2), (N, 2, 2)).copy(),
+            np.zeros(N), np.broadcast_to(s.p, (N, 4)).copy(), np.full(N, 2 * np.pi / 32), 2, 1e8)
+    for u, v in zip(two.advance(*args), one.advance(*args), strict=True):
+        np.testing.assert_array_equal(u, v)
