@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install generate check-generated test lint bench-derive bench clean
+.PHONY: all install generate check-generated test lint bench-derive bench-invariants bench clean
 
 all: $(STAMP)
 	$(SLEIGH) generate
@@ -14,6 +14,10 @@ all: $(STAMP)
 	$(SLEIGH) derive transverse
 	@echo
 	$(SLEIGH) laws
+	@echo
+	$(SLEIGH) verify --summary balanced classic longitudinal rotor two_masses
+	@echo
+	$(SLEIGH) verify transverse
 
 install: $(STAMP)
 
@@ -37,6 +41,9 @@ lint: $(STAMP)
 
 bench-derive: $(STAMP)
 	$(PY) benchmarks/bench_derive.py
+
+bench-invariants: $(STAMP)
+	$(PY) benchmarks/bench_invariants.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_lyapunov.py

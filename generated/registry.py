@@ -2,6 +2,15 @@
 
 LAWS = {
     "balanced": {
+        "claims": {
+            "eq001": "proved",
+            "eq002": "proved",
+            "eq03": "proved",
+            "eqL": "proved",
+            "eqL-dimensionless": "proved",
+            "sec2.1-c1": "proved",
+            "sec2.1-solution": "proved"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "balanced/dimensional_casadi.py",
@@ -46,10 +55,17 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/balanced.toml",
-        "sha256": "c6610996a784ed0d5621560f1154fb1e63a459961a9ccf7919ea6d955f0daf35",
+        "report": "balanced/REPORT.md",
+        "sha256": "e3666713edb7f1e7da8a91e11d3db862b4f67d14ee00b685b041db313d03e0a5",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
+        "claims": {
+            "eq004": "proved",
+            "eq03": "proved",
+            "intro-energy": "proved",
+            "intro-no-measure": "refuted"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "classic/dimensional_casadi.py",
@@ -73,10 +89,26 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/classic.toml",
-        "sha256": "4251a53ca73dc1393a5b77472f5281e8702a5ac7f39ee4c2a0359a3d3fca7a41",
+        "report": "classic/REPORT.md",
+        "sha256": "759975880b644859689af9a88d58c7d4c8ed904ccfe0105dc1d9576877946532",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
+        "claims": {
+            "eq004": "proved",
+            "eq03": "proved",
+            "eqVL": "proved",
+            "eqVL-holds": "refuted",
+            "eqVL-omega": "refuted",
+            "eqVL-omega-on-line": "proved",
+            "eqVL2-c2": "proved",
+            "eqVL2-k": "refuted",
+            "eqVL2-k-on-line": "proved",
+            "sec2.2-L": "refuted",
+            "sec2.2-L0": "refuted",
+            "sec2.2-L0-on-line": "proved",
+            "sec2.2-reduced": "refuted"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "longitudinal/dimensional_casadi.py",
@@ -125,10 +157,17 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/longitudinal.toml",
-        "sha256": "b0754d97b90a4cc3006dcf1fc5706c29b5e6301a67919b45f0940e3e76121c6a",
+        "report": "longitudinal/REPORT.md",
+        "sha256": "aa5c02f25dd9e81589fcc77093d6dea3d93f8bf23b5029ebfb450aaed603182e",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "rotor/dimensional_casadi.py",
@@ -177,10 +216,62 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/rotor.toml",
-        "sha256": "19d2103b9f877d38d807bfac0f6d3d9b2e396b66b9d906622f1b3cbfee2f5cf4",
+        "report": "rotor/REPORT.md",
+        "sha256": "53e6c9dbad50cc306c6866d07daae42d2e29714fb8f11843f2c2236dda9d82ea",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
+        "claims": {
+            "Inv01": "proved",
+            "Omega0": "proved",
+            "ZZ1": "proved",
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq004-denominator": "proved",
+            "eq0044-denominator": "proved",
+            "eq0044-omega": "proved",
+            "eq0044-v1": "refuted",
+            "eq0044-v1-corrected": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "eq04": "proved",
+            "eq15": "proved",
+            "eq1712": "proved",
+            "eq1713": "proved",
+            "eq1714": "proved",
+            "eq2312-F+": "proved",
+            "eq2312-F-": "refuted",
+            "eq2412-F-": "proved",
+            "eq31": "proved",
+            "eq32-Z1": "proved",
+            "eq32-Z2": "proved",
+            "eq33": "proved",
+            "eqKK": "proved",
+            "eqN": "proved",
+            "eqVL": "proved",
+            "eqVL-a0": "proved",
+            "sec3-omega-not-invariant": "refuted",
+            "sec3.1-Phi": "refuted",
+            "sec3.1-Phi-alpha0": "proved",
+            "sec3.1-g": "proved",
+            "sec3.1-g-zero-mean": "proved",
+            "sec3.1-integral-Z2": "proved",
+            "sec3.1-no-integral-Z2": "refuted",
+            "sec3.3-A": "proved",
+            "sec3.3-A-lower": "proved",
+            "sec3.3-A-upper": "proved",
+            "sec3.3-Sigma-s": "proved",
+            "sec3.3-Z2-monotone": "proved",
+            "sec3.3-density": "proved",
+            "sec3.3-divergence": "proved",
+            "sec3.3-half-period": "proved",
+            "sec3.3-no-density": "refuted",
+            "sec3.3-scaling": "proved",
+            "sec3.3-straight-line": "proved",
+            "sec4-delta-sign": "refuted",
+            "sec4-delta-sign-corrected": "proved",
+            "sec4-delta-sign-shifted": "proved"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "transverse/dimensional_casadi.py",
@@ -227,10 +318,15 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/transverse.toml",
-        "sha256": "088403bc204763b1e78ee8800cc1237ec9e018cca24fe9004192303c58b7f725",
+        "report": "transverse/REPORT.md",
+        "sha256": "da5e9c96a6d51aec4fa952b47aa3441b96d9ebb454ea4fa4e99926732d66aec1",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
+        "claims": {
+            "eq001": "proved",
+            "eq02": "proved"
+        },
         "forms": {
             "dimensional": {
                 "casadi": "two_masses/dimensional_casadi.py",
@@ -262,7 +358,8 @@ LAWS = {
             }
         },
         "law_file": "derive/laws/two_masses.toml",
-        "sha256": "21a8bcda5b0130c019ddd461665a475d5237d512b57564ad7a6b0275dfe7d6d6",
+        "report": "two_masses/REPORT.md",
+        "sha256": "f4104ab25ccb4b2c571ddfd2de09666d7efb79b2d183e0fe7618d6cc2a2c36b1",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

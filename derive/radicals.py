@@ -1,0 +1,149 @@
+"""Exact zero tests for expressions with square roots (closed forms of averages, printed
+solutions with arctan and sqrt).
+
+Parameters are first replaced by charts in positive symbols (derive.signs), so that
+``sqrt(a*b)`` splits into ``sqrt(a)*sqrt(b)``; every square root of a factored radicand
+then becomes a symbol ``r`` and the expression is tested as a rational function with
+trigonometric coefficients (derive.simplify), reduced by ``r**2 = radicand``. A zero
+result is a proof; a non-zero one is confirmed numerically before it is called non-zero.
+"""
+
+from __future__ import annotations
+
+import random
+
+import sympy as sp
+
+from .signs import Charts
+from .simplify import numerically_zero, trig_normal
+
+#: functions that the exact test does not handle (besides square roots)
+_OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
+
+
+def _normalise_roots(expr: sp.Expr) -> sp.Expr:
+    def fix(p):
+        return sp.Pow(sp.factor(sp.together(p.base)), p.exp)
+
+    return expr.replace(lambda e: e.is_Pow and e.exp.is_Rational and e.exp.q == 2
+                        and not e.base.is_number, fix)
+
+
+def _symbolise_roots(expr: sp.Expr):
+    """Replace base**(p/2) by r**p for a symbol r per radicand; the relations r**2 = base."""
+    roots = {}
+
+    def sym(base):
+        if base not in roots:
+            roots[base] = sp.Dummy("r", positive=True)
+        return roots[base]
+
+    out = expr.replace(lambda e: e.is_Pow and e.exp.is_Rational and e.exp.q == 2
+                       and not e.base.is_number,
+                       lambda e: sym(e.base) ** (e.exp * 2))
+    return out, roots
+
+
+def _numerator(e: sp.Expr):
+    """The numerator of ``e`` as a polynomial, with sin and cos of its single angle as
+    symbols S, C: (numerator, S, C), computed in a field of rational functions (fast and
+    exact); None when ``e`` has several angles or is not rational in its atoms."""
+    e = sp.expand_trig(e) if e.has(sp.sin, sp.cos, sp.tan) else e
+    if e.has(sp.tan):
+        e = e.rewrite(sp.tan, sp.sin)
+    args = {a.args[0] for a in e.atoms(sp.sin, sp.cos)}
+    S, C = sp.Dummy("S"), sp.Dummy("C")
+    if len(args) > 1:
+        return None
+    if args:
+        a = args.pop()
+        e = e.xreplace({sp.sin(a): S, sp.cos(a): C})
+    if e.has(sp.sin, sp.cos):
+        return None
+    gens = sorted(e.free_symbols, key=sp.default_sort_key)
+    if not gens:
+        return sp.nsimplify(e), S, C
+    try:
+        K = sp.QQ.frac_field(*gens)
+        f = K.from_sympy(e)
+    except (sp.CoercionFailed, ValueError, sp.PolynomialError):
+        return None
+    return f.numer.as_expr(), S, C
+
+
+def rational_zero(expr: sp.Expr) -> bool | None:
+    """Exact test for a rational function of symbols and of sin, cos of one angle: True
+    when it vanishes identically, False when not, None when outside that class."""
+    got = _numerator(sp.sympify(expr))
+    if got is None:
+        return None
+    num, S, C = got
+    if num == 0:
+        return True
+    if num.has(C):
+        num = sp.rem(sp.expand(num), C**2 + S**2 - 1, C)
+    return sp.expand(num) == 0
+
+
+def is_zero(expr: sp.Expr, charts: Charts | None = None) -> tuple[bool | None, str]:
+    """(True, how) when ``expr`` vanishes identically, (False, how) when it does not, and
+    (None, why) when neither could be shown; ``how`` is "exact" or "numeric"."""
+    expr = sp.sympify(expr)
+    if charts is not None:
+        expr = charts.apply(expr)
+    if expr == 0:
+        return True, "exact"
+    if expr.has(*_OPAQUE):
+        return _numeric(expr)
+    e = _normalise_roots(expr)
+    e, roots = _symbolise_roots(e)
+    got = _numerator(e)
+    if got is None:
+        try:
+            num = trig_normal(e)
+        except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
+            return _numeric(expr)
+        S = C = None
+    else:
+        num, S, C = got
+        if C is not None and num.has(C):
+            num = sp.rem(sp.expand(num), C**2 + S**2 - 1, C)
+    num = sp.expand(num)
+    if num != 0 and roots:
+        for base, r in roots.items():
+            if num.has(r):
+                b_num, b_den = sp.fraction(sp.together(base))
+                num = sp.rem(num, b_den * r**2 - b_num, r)
+                num = sp.expand(sp.numer(sp.together(num)))
+    if num == 0:
+        return True, "exact"
+    ok, how = _numeric(expr)
+    if ok:
+        return None, "numerically zero but not shown exactly"
+    return False, how
+
+
+def _numeric(expr) -> tuple[bool, str]:
+    return (True, "numeric") if numerically_zero(expr) else (False, "numeric")
+
+
+def sample(charts: Charts, symbols, seed: int = 7) -> dict:
+    """Exact rational values of ``symbols`` inside the charted region (positive symbols of
+    the charts drawn at random), for numeric evidence."""
+    rng = random.Random(seed)
+    vals = {}
+    for s in sorted(charts.positives, key=lambda d: d.dummy_index):
+        vals[s] = sp.Rational(rng.randint(3, 17), rng.randint(4, 12))
+    out = {}
+    for s in symbols:
+        if s in charts.subs:
+            out[s] = sp.nsimplify(charts.apply(s).xreplace(vals))
+        else:
+            v = sp.Rational(rng.randint(3, 17), rng.randint(4, 12))
+            if not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5:
+                v = -v
+            out[s] = v
+    return out
+
+
+__all__ = ["is_zero", "sample"]

@@ -1,0 +1,157 @@
+"""``sleigh verify`` and ``sleigh invariants``: the paper's claims about a law proved or
+refuted from its derivation (and cross-checked numerically), and the search for tensor
+invariants. Both derive, so they import derive lazily (the one exception to the rule
+that sleigh never imports sympy or derive)."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+from .commands import REGISTER
+from .errors import SleighError
+
+_STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable"}
+
+
+def _short(text: str, width: int) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _numeric_checks(law_arg: str, law) -> list:
+    """Crosscheck on generated code that matches the law file: the shipped generated/
+    when it is current, else code generated into a temporary folder."""
+    from derive import codegen
+
+    from . import crosscheck, registry
+
+    try:
+        entry = registry.find(law.name)
+        current = entry.data.get("sha256") == codegen.inputs_digest(law) and \
+            Path(entry.data.get("law_file", "")).name == law.path.name
+    except SleighError:
+        current = False
+    if current:
+        return crosscheck.crosscheck(law.name)
+    with tempfile.TemporaryDirectory(prefix="sleigh-verify-") as tmp:
+        codegen.generate([str(law.path)], Path(tmp))
+        return crosscheck.crosscheck(law.name, path=[tmp])
+
+
+def cmd_verify(args) -> int:
+    from derive.invariants import verify_law
+
+    all_ok = True
+    out_json = []
+    for law_arg in args.law:
+        law, _model, results = verify_law(law_arg)
+        checks = _numeric_checks(law_arg, law) if args.numeric else []
+        by_id: dict = {}
+        for c in checks:
+            by_id.setdefault(c.id, []).append(c)
+        failed_numeric = [c for c in checks if c.ok is False]
+        ok = all(r.ok for r in results) and not failed_numeric
+        all_ok &= ok
+        rows = []
+        for r in results:
+            d = r.as_dict()
+            if args.numeric:
+                d["numeric"] = [c.as_dict() for c in by_id.get(r.id, [])]
+            rows.append(d)
+        if args.json:
+            if len(args.law) == 1:
+                out_json = rows
+            else:
+                out_json.append({"law": law.name, "claims": rows, "ok": ok})
+            continue
+        n = {s: sum(r.status == s for r in results) for s in _STATUS}
+        summary = (f"{law.name}: {len(results)} claims, {n['proved']} proved, {n['refuted']} "
+                   f"refuted, {n['not_checkable']} not checkable; "
+                   + ("every status as the law file expects" if all(r.ok for r in results)
+                      else f"{sum(not r.ok for r in results)} NOT as expected"))
+        if args.numeric:
+            passed = sum(c.ok is True for c in checks)
+            skipped = sum(c.ok is None for c in checks)
+            summary += (f"; numeric checks: {passed} passed, {len(failed_numeric)} failed, "
+                        f"{skipped} skipped")
+        if args.summary:
+            print(summary)
+            continue
+        width = max([len(r.id) for r in results] + [5])
+        print(f"{law.name}: {' '.join(law.summary.split())}")
+        print(f"{'claim':<{width}}  {'status':<13}  {'expected':<13}  {'paper':<22}  reason")
+        for r in results:
+            flag = "" if r.ok else "  <-- expected " + _STATUS[r.claim.expected]
+            reason = r.claim.note or r.detail
+            print(f"{r.id:<{width}}  {_STATUS[r.status]:<13}  {_STATUS[r.claim.expected]:<13}  "
+                  f"{_short(r.claim.paper, 22):<22}  {_short(reason, 110)}{flag}")
+            for c in by_id.get(r.id, []):
+                state = {True: "passed", False: "FAILED", None: "skipped"}[c.ok]
+                print(f"{'':<{width}}  numeric {state}: {_short(c.detail, 120)}")
+        print(summary)
+    if args.json:
+        print(json.dumps(out_json, indent=2))
+    return 0 if all_ok else 1
+
+
+def cmd_invariants(args) -> int:
+    import derive
+    from derive import search
+
+    if args.degree < 1 or args.degree > 6:
+        raise SleighError(f"--degree: expected a whole number from 1 to 6, got {args.degree}")
+    if args.trig_order < 0 or args.trig_order > 6:
+        raise SleighError(f"--trig-order: expected 0 to 6, got {args.trig_order}")
+    law = derive.load_law(args.law)
+    model = derive.derive(law)
+    forms = [args.form] if args.form else None
+    if forms:
+        model.form(args.form)
+    rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
+                        depth=args.depth, forms=forms)
+    if args.json:
+        print(json.dumps([f.as_dict() for f in rep.findings], indent=2))
+        return 0
+    s = rep.settings
+    print(f"{law.name}: search in the {', '.join(s['forms'])} form(s), degree <= {s['degree']}, "
+          f"trigonometric order <= {s['trig_order']}, conditions to depth {s['depth']}")
+    if not rep.findings:
+        print("  nothing found")
+    for f in rep.findings:
+        cond = ", ".join(f.conditions_text()) or "any parameters"
+        what = f.as_dict()["expression"] or f.detail
+        print(f"  {f.kind.replace('_', ' '):<20} {what}   [{cond}]")
+        if f.expr is not None and f.detail:
+            print(f"  {'':<20} {_short(f.detail, 110)}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("verify", help="prove or refute the paper's claims about a law "
+                       "(exit 1 unless every claim has the status its law file expects)")
+    p.add_argument("law", nargs="+", help="law name(s) or .toml path(s)")
+    p.add_argument("--numeric", action="store_true",
+                   help="also cross-check integrals, Lyapunov functions, involutions and "
+                   "densities numerically on the generated code")
+    p.add_argument("--json", action="store_true",
+                   help='a list of {"id", "kind", "status", "detail"}')
+    p.add_argument("--summary", action="store_true", help="one line per law")
+    p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("invariants", help="search first integrals, invariant relations, "
+                       "densities and symmetries of a law, with the conditions on parameters")
+    p.add_argument("law", help="a law name or a .toml path")
+    p.add_argument("--degree", type=int, default=2, help="highest degree in the state (default 2)")
+    p.add_argument("--trig-order", type=int, default=2,
+                   help="highest harmonic of the time coefficients (default 2)")
+    p.add_argument("--depth", type=int, default=2,
+                   help="how many conditions on the parameters to combine (default 2)")
+    p.add_argument("--form", choices=("dimensional", "dimensionless"))
+    p.add_argument("--json", action="store_true",
+                   help="each finding with its expression and conditions as sympy strings")
+    p.set_defaults(func=cmd_invariants)
+
+
+REGISTER.append(register)
