@@ -32,6 +32,7 @@ from scipy import sparse
 from scipy.integrate import solve_ivp
 
 from .errors import SleighError
+from .integrate import batch_of
 
 RTOL = 1e-10
 ATOL = 1e-12
@@ -50,7 +51,7 @@ def period_of(system, period=None) -> float:
     per = system.period
     if per is None:
         raise SleighError(f"{system.law} ({system.form}) has no excitation period; "
-                          "give the sampling period explicitly (CLI: --sample-period T)")
+                          "give the time unit explicitly (period=..., CLI --period-length T)")
     per = np.asarray(per, dtype=float)
     if per.ndim and not np.allclose(per, per.flat[0]):
         raise SleighError("parameters in a batch have different excitation periods; "
@@ -66,21 +67,11 @@ def check_method(method: str) -> str:
 
 def broadcast_states(system, y0) -> tuple[np.ndarray, np.ndarray, tuple]:
     """``y0`` of shape ``(..., n)`` against the parameter batch: (rows, parameter rows, shape)."""
-    n = system.dimension
-    y0 = np.asarray(y0, dtype=float)
-    if y0.ndim == 0 or y0.shape[-1] != n:
-        raise SleighError(f"initial state: expected {n} components ({', '.join(system.state)}), "
-                          f"got shape {y0.shape}")
-    if not np.all(np.isfinite(y0)):
+    y0b, p, shape = batch_of(system, y0)
+    if not np.all(np.isfinite(y0b)):
         raise SleighError("initial state: expected finite numbers")
-    try:
-        shape = np.broadcast_shapes(y0.shape[:-1], system.batch_shape)
-    except ValueError:
-        raise SleighError(f"initial states of shape {y0.shape} do not broadcast against the "
-                          f"parameter batch {system.batch_shape}") from None
-    rows = np.broadcast_to(y0, shape + (n,)).reshape(-1, n).copy()
-    p = np.broadcast_to(system.p, shape + system.p.shape[-1:]).reshape(-1, system.p.shape[-1])
-    return rows, np.ascontiguousarray(p), shape
+    n = system.dimension
+    return y0b.reshape(-1, n).copy(), np.ascontiguousarray(p.reshape(-1, p.shape[-1])), shape
 
 
 @dataclass

@@ -9,8 +9,6 @@ the paper's figures from its caption (``-p`` overrides caption parameters).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import cliutil
@@ -22,31 +20,11 @@ DEFAULT_Y0 = (0.0, 0.3)
 
 # ---------------------------------------------------------------------- helpers
 def _int_option(name: str, *, zero: bool = False):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise SleighError(f"{name}: expected a whole number, got {text!r}") from None
-        if v < (0 if zero else 1):
-            raise SleighError(f"{name}: expected a {'non-negative' if zero else 'positive'} "
-                              f"whole number, got {text!r}")
-        return v
-    parse.__name__ = name.lstrip("-").replace("-", "_")
-    return parse
+    return cliutil.number_option(name, positive=True, whole=True, zero=zero)
 
 
 def _float_option(name: str, *, positive: bool = False):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise SleighError(f"{name}: expected a number, got {text!r}") from None
-        if not math.isfinite(v) or (positive and v <= 0):
-            raise SleighError(f"{name}: expected a {'positive' if positive else 'finite'} "
-                              f"number, got {text!r}")
-        return v
-    parse.__name__ = name.lstrip("-").replace("-", "_")
-    return parse
+    return cliutil.number_option(name, positive=positive)
 
 
 _check_out = cliutil.check_out_path
@@ -138,14 +116,14 @@ def cmd_poincare(args) -> int:
     if args.classify:
         cls = _run("poincare", poincare.classify, system, y0, periods=args.periods,
                    transient=args.transient, t0=args.t0, threshold=args.threshold,
-                   tol=args.tol, max_period=args.max_period, period=args.sample_period,
+                   tol=args.tol, max_period=args.max_period, period=args.period_length,
                    rtol=args.rtol, atol=args.rtol * 1e-2)
         orbits = cls.orbits
         out["orbits"] = cls.as_dicts()
     else:
         orbits = _run("poincare", poincare.stroboscopic_map, system, y0, periods=args.periods,
                       transient=args.transient, t0=args.t0, threshold=args.threshold,
-                      period=args.sample_period, rtol=args.rtol, atol=args.rtol * 1e-2)
+                      period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2)
         out["orbits"] = [{"start": y0[i], "final": orbits.points[-1, i],
                           "escaped": bool(orbits.escaped[i]), "failed": bool(orbits.failed[i]),
                           "escape_period": int(orbits.escape_period[i])}
@@ -153,7 +131,7 @@ def cmd_poincare(args) -> int:
     out["period"] = orbits.period
     if args.find_periodic:
         pp = poincare.find_periodic_point(system, y0, k=args.k, t0=args.t0,
-                                          period=args.sample_period)
+                                          period=args.period_length)
         out["periodic_points"] = pp.as_dicts()
     if args.out:
         _write_orbits(args.out, orbits)
@@ -225,7 +203,7 @@ def cmd_growth(args) -> int:
     res = _run("growth", growth.fit_growth, system, y0, periods=args.periods, t0=args.t0,
                fit_fraction=args.fit_fraction, confidence=args.confidence,
                min_exponent=args.min_exponent, component=args.component or 0,
-               period=args.sample_period, rtol=args.rtol, atol=args.rtol * 1e-2,
+               period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
                method=args.method)
     out = dict(_params_json(system), y0=y0, periods=args.periods, **res.summary())
     if args.out:
@@ -280,7 +258,7 @@ def cmd_diffusion(args) -> int:
     res = _run("diffusion", diffusion.diffusion, system, y0, segment_periods=args.periods,
                segments=args.segments, transient=args.transient,
                trajectories=args.trajectories, groups=args.groups, t0=args.t0,
-               period=args.sample_period, rtol=args.rtol, atol=args.rtol * 1e-2,
+               period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
                seed=args.seed)
     out = dict(_params_json(system), y0=y0, **res.summary())
     if args.out:
@@ -398,8 +376,7 @@ def _common(p, *, periods: int, tolerance: float = 1e-10) -> None:
     cliutil.add_system_args(p, periods=periods)
     p.add_argument("--t0", type=_float_option("--t0"), default=0.0,
                    help="phase (start time) of the map (default 0)")
-    p.add_argument("--sample-period", type=_float_option("--sample-period", positive=True),
-                   help="sampling period for a law without an excitation period")
+    cliutil.add_period_option(p)
     p.add_argument("--rtol", type=_float_option("--rtol", positive=True), default=tolerance,
                    help=f"relative tolerance of the integrator (default {tolerance:g}; "
                         "atol = rtol / 100)")
@@ -465,8 +442,7 @@ def register(sub) -> None:
                    help="groups of segments for the error bar (default 20)")
     p.add_argument("--seed", type=_int_option("--seed", zero=True), default=0)
     p.add_argument("--t0", type=_float_option("--t0"), default=0.0)
-    p.add_argument("--sample-period", type=_float_option("--sample-period", positive=True),
-                   help="sampling period for a law without an excitation period")
+    cliutil.add_period_option(p)
     p.add_argument("--rtol", type=_float_option("--rtol", positive=True), default=1e-9,
                    help="relative tolerance of the integrator (default 1e-9)")
     p.set_defaults(func=cmd_diffusion)

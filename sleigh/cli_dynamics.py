@@ -10,8 +10,6 @@ and show a progress bar on a terminal.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import cliutil
@@ -22,20 +20,7 @@ DEFAULT_Y0 = (0.0, 0.3)  # fig22: the strange attractor of section 4
 METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA", "cvodes", "rk8")
 
 
-def _number(name: str, *, positive: bool = False, whole: bool = False, zero: bool = False):
-    def parse(text: str):
-        try:
-            v = int(text) if whole else float(text)
-        except ValueError:
-            kind = "whole number" if whole else "number"
-            raise SleighError(f"{name}: expected a {kind}, got {text!r}") from None
-        if not math.isfinite(v) or (positive and (v < 0 if zero else v <= 0)):
-            raise SleighError(f"{name}: expected a {'non-negative' if zero else 'positive'} "
-                              f"{'whole number' if whole else 'number'}, got {text!r}")
-        return v
-
-    parse.__name__ = name.lstrip("-").replace("-", "_")
-    return parse
+_number = cliutil.number_option
 
 
 _check_out = cliutil.check_out_path
@@ -240,8 +225,7 @@ def register(sub) -> None:
                    help="RK8 steps per period for --method rk8 (default 64)")
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8,
                    help="stop and report when a state component exceeds this (default 1e8)")
-    p.add_argument("--period-length", type=_number("--period-length", positive=True),
-                   help="time unit for an autonomous law")
+    cliutil.add_period_option(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("lyapunov", help="Lyapunov spectrum (state and time) with error bars")
@@ -258,8 +242,7 @@ def register(sub) -> None:
     p.add_argument("--time-direction", choices=("exact", "tangent"), default="exact",
                    help="exact zero for the time direction (default) or integrate it")
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8)
-    p.add_argument("--period-length", type=_number("--period-length", positive=True),
-                   help="time unit for an autonomous law")
+    cliutil.add_period_option(p)
     p.set_defaults(func=cmd_lyapunov)
 
 

@@ -31,21 +31,39 @@ def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
     if y0:
         p.add_argument("--y0", help="initial state, comma-separated (e.g. 0,0.3)")
     if periods is not None:
-        p.add_argument("--periods", type=_positive_int, default=periods,
+        p.add_argument("--periods", type=number_option("--periods", positive=True, whole=True),
+                       default=periods,
                        help=f"number of excitation periods (default {periods})")
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     p.add_argument("--out", help="write data to FILE.csv or FILE.npz")
     p.add_argument("--plot", help="write a picture to FILE.png")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise SleighError(f"--periods: expected a positive whole number, got {text!r}") from None
-    if v <= 0:
-        raise SleighError(f"--periods: expected a positive whole number, got {text!r}")
-    return v
+def number_option(name: str, *, positive: bool = False, whole: bool = False,
+                  zero: bool = False):
+    """An argparse ``type`` for the option ``name``: a finite number (``whole``: an integer),
+    ``positive`` (with ``zero``: non-negative); bad text raises one line naming the option."""
+    kind = "whole number" if whole else "number"
+    sign = ("non-negative " if zero else "positive ") if positive else ""
+
+    def parse(text: str):
+        try:
+            v = int(text) if whole else float(text)
+        except ValueError:
+            raise SleighError(f"{name}: expected a {sign}{kind}, got {text!r}") from None
+        if not math.isfinite(v) or (positive and (v < 0 if zero else v <= 0)):
+            raise SleighError(f"{name}: expected a {sign or 'finite '}{kind}, got {text!r}")
+        return v
+
+    parse.__name__ = name.lstrip("-").replace("-", "_")
+    return parse
+
+
+def add_period_option(p) -> None:
+    """``--period-length T``: the time unit (one period of the map, of the Lyapunov sums) of a
+    law without an excitation period."""
+    p.add_argument("--period-length", type=number_option("--period-length", positive=True),
+                   help="time unit for a law without an excitation period")
 
 
 def parse_params(items: list[str]) -> dict[str, float]:

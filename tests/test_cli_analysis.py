@@ -148,3 +148,18 @@ def test_figure(capsys, tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
     rc, out, _ = run(["figure", "--list"], capsys)
     assert rc == 0 and "fig55" in out and "Scatt" in out
+
+
+CLASSIC = ["classic", "-p", "m_s=1", "-p", "I_s=0.5", "-p", "d1=0.2", "-p", "d2=0"]
+
+
+@pytest.mark.parametrize("command", ["poincare", "growth", "simulate"])
+def test_autonomous_law_needs_the_one_period_option(command, capsys):
+    """Every command names the same option for the time unit of a law without a period,
+    and accepts it."""
+    rc, _, err = run([command, *CLASSIC, "--periods", "3"], capsys)
+    assert rc == 2 and "--period-length" in err, err
+    rc, out, err = run([command, *CLASSIC, "--periods", "3", "--period-length", "1.5",
+                        "--json"], capsys)
+    assert rc == 0, err
+    assert json.loads(out)
