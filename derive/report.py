@@ -208,7 +208,8 @@ def _search(rep: SearchReport) -> list[str]:
            "Darboux polynomials (invariant relations) among the state variables and the "
            "factors of the equations; invariant densities exp(eta(t)) * prod g**b; sign "
            f"changes and half-period shifts. Conditions on the parameters searched to depth "
-           f"{s['depth']} (forms: {', '.join(s['forms'])}).", ""]
+           f"{s['depth']}, each a factor of at most {s.get('max_terms', '?')} terms set to zero "
+           f"(forms: {', '.join(s['forms'])}).", ""]
     if not rep.findings:
         out += ["Nothing found.", ""]
         return out

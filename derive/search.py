@@ -249,19 +249,33 @@ def _nullspace(rows: list[dict], ncols: int, fld: _Field, rhs: list | None = Non
     return particular, basis, used
 
 
-def _candidate_conditions(pivots, fld: _Field, feasible, sub) -> list[dict]:
+#: a parameter condition g = 0 is branched on only when the irreducible factor g has at most
+#: this many terms; larger factors (long relations among many parameters) multiply the
+#: branches of the search without giving conditions a reader can use, and are listed as
+#: not explored
+MAX_CONDITION_TERMS = 4
+
+
+def _candidate_conditions(pivots, fld: _Field, feasible, sub, *,
+                          max_terms: int = MAX_CONDITION_TERMS, pruned=None) -> list[dict]:
     """Substitutions param = value from the irreducible factors of the pivots' numerators
-    that can vanish in the physical region."""
+    that can vanish in the physical region; factors with more than ``max_terms`` terms are
+    added to the set ``pruned`` instead."""
     seen, out = set(), []
     for pv in pivots:
         num = fld.expr(pv.numer) if fld.params else sp.Integer(1)
         for g, _e in sp.factor_list(num)[1]:
             if not g.free_symbols:
                 continue
-            key = sp.srepr(sp.expand(g))
+            g = sp.expand(g)
+            key = sp.srepr(g)
             if key in seen:
                 continue
             seen.add(key)
+            if len(sp.Add.make_args(g)) > max_terms:
+                if pruned is not None:
+                    pruned.add(key)
+                continue
             cond = _solve_condition(g, fld.params)
             if cond is None:
                 continue
@@ -403,9 +417,11 @@ def _span_rank(vectors, fld):
 
 
 def first_integrals(system: System, *, degree: int = 2, trig_order: int = _TRIG_DEFAULT,
-                    depth: int = 2) -> list[Finding]:
+                    depth: int = 2, max_terms: int = MAX_CONDITION_TERMS,
+                    pruned: set | None = None) -> list[Finding]:
     """Polynomial first integrals up to ``degree`` with trigonometric coefficients up to
-    ``trig_order`` (in the law's angle), and the parameter conditions for each."""
+    ``trig_order`` (in the law's angle), and the parameter conditions for each (conditions
+    from factors of at most ``max_terms`` terms; the others go to ``pruned``)."""
     feasible = _feasibility(system)
     found = []
     seen_subs = set()
@@ -437,7 +453,8 @@ def first_integrals(system: System, *, degree: int = 2, trig_order: int = _TRIG_
                                      f"degree <= {degree}, trigonometric order <= {trig_order}"))
         if level <= 0:
             return
-        for cond in _candidate_conditions(used, fld, feasible, sub):
+        for cond in _candidate_conditions(used, fld, feasible, sub, max_terms=max_terms,
+                                          pruned=pruned):
             child = {k: sp.sympify(v).xreplace(cond) for k, v in sub.items()}
             child.update(cond)
             run(child, level - 1, len(basis), [[_spec(x, fld, cond) for x in v] for v in basis])
@@ -610,7 +627,8 @@ def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
 
 
 def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, depth: int = 1,
-                        integrals=()) -> tuple[list[Finding], list[Finding]]:
+                        integrals=(), max_terms: int = MAX_CONDITION_TERMS,
+                        pruned: set | None = None) -> tuple[list[Finding], list[Finding]]:
     """Densities rho = exp(eta(t)) * prod g**b over the Darboux polynomials g found (and
     the polynomial first ``integrals`` given, cofactor 0), and the Darboux polynomials
     themselves as invariant relations: (densities, relations)."""
@@ -685,7 +703,8 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
                     detail += "; times any function of " + ", ".join(sp.sstr(f) for f in free)
                 found.append(Finding("invariant_density", system.form, rho, conds, detail))
         if level > 0:
-            for cond in _candidate_conditions(used, fld, feasible, sub):
+            for cond in _candidate_conditions(used, fld, feasible, sub, max_terms=max_terms,
+                                              pruned=pruned):
                 child = {k: sp.sympify(v).xreplace(cond) for k, v in sub.items()}
                 child.update(cond)
                 run(child, level - 1)
@@ -799,26 +818,33 @@ def report_settings(model: Model) -> dict:
     for s in model.forms:
         if sum(sp.count_ops(e) for e in s.rhs) <= REPORT_SIZE_LIMIT:
             forms.append(s.form)
-    return {"degree": 2, "trig_order": _TRIG_DEFAULT, "depth": 2, "forms": forms}
+    return {"degree": 2, "trig_order": _TRIG_DEFAULT, "depth": 2, "forms": forms,
+            "max_terms": MAX_CONDITION_TERMS}
 
 def search(model: Model, *, degree: int = 2, trig_order: int = _TRIG_DEFAULT, depth: int = 2,
-           forms=None, flips=()) -> SearchReport:
+           forms=None, flips=(), max_terms: int = MAX_CONDITION_TERMS) -> SearchReport:
     """Run every search on the law's forms (the dimensionless one when there is one, and the
     dimensional one for laws without it): integrals, Darboux polynomials, densities and
     symmetries."""
     if forms is None:
         forms = ["dimensionless"] if model.dimensionless is not None else ["dimensional"]
     rep = SearchReport(model.law.name, {"degree": degree, "trig_order": trig_order,
-                                        "depth": depth, "forms": list(forms)})
+                                        "depth": depth, "forms": list(forms),
+                                        "max_terms": max_terms})
     for form in forms:
         system = model.form(form)
         fl = tuple(p for p in system.parameters if str(p) in set(map(str, flips)))
-        ints = first_integrals(system, degree=degree, trig_order=trig_order, depth=depth)
+        pruned: set = set()
+        ints = first_integrals(system, degree=degree, trig_order=trig_order, depth=depth,
+                               max_terms=max_terms, pruned=pruned)
         rep.findings += ints
         dens, rels = invariant_densities(system, trig_order=trig_order, depth=1,
-                                         integrals=ints)
+                                         integrals=ints, max_terms=max_terms, pruned=pruned)
         rep.findings += [r for r in rels if not _implied(r, rels)] + dens
         rep.findings += symmetries(system, flips=fl)
+        if pruned:
+            rep.notes.append(f"{form}: {len(pruned)} parameter condition(s) g = 0 with more "
+                             f"than {max_terms} terms in g were not explored (max_terms)")
     return rep
 
 

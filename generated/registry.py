@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "e3666713edb7f1e7da8a91e11d3db862b4f67d14ee00b685b041db313d03e0a5",
+        "sha256": "502560ab15c077ae2f18d11ec571004acb35373944462b67bcbacfd1eda7ae16",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "759975880b644859689af9a88d58c7d4c8ed904ccfe0105dc1d9576877946532",
+        "sha256": "d9e97bc40707d1903595b047081fae155d090efc8972fccc2671677192a22aca",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "aa5c02f25dd9e81589fcc77093d6dea3d93f8bf23b5029ebfb450aaed603182e",
+        "sha256": "3e87ae574354542d62d2dae36c44ff6b569a2f1266d319b162671ebc1f7889eb",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "53e6c9dbad50cc306c6866d07daae42d2e29714fb8f11843f2c2236dda9d82ea",
+        "sha256": "7ac9c4a105d12d177d996c75bba5d8d80a444c41728e60b3ebc67bd7bf19896d",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "da5e9c96a6d51aec4fa952b47aa3441b96d9ebb454ea4fa4e99926732d66aec1",
+        "sha256": "97c70c065a1f15786e2d03b3de2754d029a664ebcb11a8e7e0f946cdb17bcda6",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -359,7 +359,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "f4104ab25ccb4b2c571ddfd2de09666d7efb79b2d183e0fe7618d6cc2a2c36b1",
+        "sha256": "8967c56fedd6bc7d0a9ddebdbc3ae41b54b42f98dcf9de94b0150adca434487e",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import cliutil
-from .commands import REGISTER
 from .errors import SleighError
 
 DEFAULT_Y0 = (0.0, 0.3)
@@ -474,6 +473,3 @@ def register(sub) -> None:
     p.add_argument("--plot", help="write the figure to FILE.png")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=cmd_figure)
-
-
-REGISTER.append(register)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import cliutil
-from .commands import REGISTER
 from .errors import SleighError
 
 DEFAULT_Y0 = (0.0, 0.3)  # fig22: the strange attractor of section 4
@@ -244,6 +243,3 @@ def register(sub) -> None:
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8)
     cliutil.add_period_option(p)
     p.set_defaults(func=cmd_lyapunov)
-
-
-REGISTER.append(register)

@@ -9,7 +9,6 @@ import json
 import tempfile
 from pathlib import Path
 
-from .commands import REGISTER
 from .errors import SleighError
 
 _STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable"}
@@ -109,8 +108,10 @@ def cmd_invariants(args) -> int:
     forms = [args.form] if args.form else None
     if forms:
         model.form(args.form)
+    if args.max_terms < 1:
+        raise SleighError(f"--max-terms: expected a positive whole number, got {args.max_terms}")
     rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
-                        depth=args.depth, forms=forms)
+                        depth=args.depth, forms=forms, max_terms=args.max_terms)
     if args.json:
         print(json.dumps([f.as_dict() for f in rep.findings], indent=2))
         return 0
@@ -125,7 +126,14 @@ def cmd_invariants(args) -> int:
         print(f"  {f.kind.replace('_', ' '):<20} {what}   [{cond}]")
         if f.expr is not None and f.detail:
             print(f"  {'':<20} {_short(f.detail, 110)}")
+    for note in rep.notes:
+        print(f"  note: {note}")
     return 0
+
+
+def search_max_terms() -> int:
+    # the default of derive.search, without importing sympy when the CLI starts
+    return 4
 
 
 def register(sub) -> None:
@@ -133,8 +141,8 @@ def register(sub) -> None:
                        "(exit 1 unless every claim has the status its law file expects)")
     p.add_argument("law", nargs="+", help="law name(s) or .toml path(s)")
     p.add_argument("--numeric", action="store_true",
-                   help="also cross-check integrals, Lyapunov functions, involutions and "
-                   "densities numerically on the generated code")
+                   help="also cross-check integrals, invariant relations, Lyapunov functions, "
+                   "involutions and densities numerically on the generated code")
     p.add_argument("--json", action="store_true",
                    help='a list of {"id", "kind", "status", "detail"}')
     p.add_argument("--summary", action="store_true", help="one line per law")
@@ -148,10 +156,10 @@ def register(sub) -> None:
                    help="highest harmonic of the time coefficients (default 2)")
     p.add_argument("--depth", type=int, default=2,
                    help="how many conditions on the parameters to combine (default 2)")
+    p.add_argument("--max-terms", type=int, default=search_max_terms(),
+                   help="branch only on conditions g = 0 whose factor g has at most this many "
+                   f"terms (default {search_max_terms()})")
     p.add_argument("--form", choices=("dimensional", "dimensionless"))
     p.add_argument("--json", action="store_true",
                    help="each finding with its expression and conditions as sympy strings")
     p.set_defaults(func=cmd_invariants)
-
-
-REGISTER.append(register)

@@ -1,8 +1,8 @@
-"""Analysis commands of the CLI. Each entry of REGISTER adds one sub-command to the parser
-(``register(subparsers)``); the command's function returns an exit status."""
+"""The sub-commands of the CLI beyond laws, derive and generate: each module below has a
+``register(subparsers)`` that adds its commands; every command function returns an exit
+status. Imported only when the parser is built."""
 
-REGISTER: list = []
+from . import cli_analysis, cli_dynamics, cli_invariants
 
-from . import cli_analysis  # noqa: E402,F401  (poincare, growth, diffusion, scattering, figure)
-from .cli_dynamics import register as _dynamics  # noqa: E402,F401  (simulate, lyapunov)
-from .cli_invariants import register as _invariants  # noqa: E402,F401  (verify, invariants)
+#: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify, invariants)
+REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register]

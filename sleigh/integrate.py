@@ -87,7 +87,7 @@ def batch_of(system, y0) -> tuple[np.ndarray, np.ndarray, tuple]:
     n = system.dimension
     y0 = np.asarray(y0, dtype=float)
     if y0.ndim == 0 or y0.shape[-1] != n:
-        raise SleighError(f"initial state: expected {n} values ({', '.join(system.state)}) in "
+        raise SleighError(f"initial state: expected {n} components ({', '.join(system.state)}) in "
                           f"the last axis, got shape {y0.shape}")
     p = np.asarray(system.p, dtype=float)
     try:

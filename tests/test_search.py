@@ -78,3 +78,19 @@ def test_findings_as_json_strings_parse():
             sp.sympify(d["expression"])
         for c in d["conditions"]:
             assert isinstance(sp.sympify(c), sp.Eq)
+
+
+def test_conditions_with_long_factors_are_pruned_and_said(transverse):
+    """max_terms bounds the factors branched on; what is left out is reported, not lost
+    silently (with max_terms = 0 the condition delta = 0 is not explored)."""
+    pruned = set()
+    assert search.first_integrals(transverse, degree=1, max_terms=0, pruned=pruned) == []
+    assert pruned
+    assert search.first_integrals(transverse, degree=1)[0].conditions == \
+        ((names(transverse)["delta"], 0),)
+
+
+def test_cli_default_max_terms_is_the_search_default():
+    from sleigh import cli, cli_invariants  # noqa: F401  (cli first: it registers the commands)
+
+    assert cli_invariants.search_max_terms() == search.MAX_CONDITION_TERMS
