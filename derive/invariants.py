@@ -91,6 +91,7 @@ from .errors import LawError
 from .expr import parse_expr
 from .law import I, M, P, c1, c2, k, m, omega, t, v1, v2
 from .model import Model
+from .simplify import EXPANSION_BUDGET
 from .simplify import is_zero as _rational_zero
 
 PROVED, REFUTED, NOT_CHECKABLE = "proved", "refuted", "not_checkable"
@@ -326,6 +327,10 @@ class _Ctx:
         irrational = e.has(*radicals._OPAQUE) or any(
             not p.exp.is_Integer for p in e.atoms(sp.Pow))
         if not irrational:
+            if sp.count_ops(e) > EXPANSION_BUDGET:
+                # too large to bring to one numerator (two points on two frequencies):
+                # exact rational evaluation at random points (Schwartz-Zippel)
+                return _rational_zero(e, numeric_fallback=False), "exact evaluation"
             fast = radicals.rational_zero(e)
             if fast is not None:
                 return fast, "exact"
@@ -943,7 +948,9 @@ def check_equation(ctx: _Ctx) -> Result:
             diffs = [sp.diff(a - b, v) for v in (v1, v2, omega)]
         results = [ctx.zero(x) for x in diffs]
         if all(ok for ok, _ in results):
-            how = "exact" if all(h == "exact" for _, h in results) else "numeric"
+            hows = {h for _, h in results}
+            how = "exact" if hows == {"exact"} else (
+                "exact evaluation" if hows <= {"exact", "exact evaluation"} else "numeric")
             passes.append(f"{name} = printed ({how}"
                           + (", up to terms free of the velocities" if compare == "gradient"
                              else "") + ")")

@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "502560ab15c077ae2f18d11ec571004acb35373944462b67bcbacfd1eda7ae16",
+        "sha256": "7924c1d1ff81864710911f0b193066f06a49058ce80e92dc93a42e245385a35d",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "d9e97bc40707d1903595b047081fae155d090efc8972fccc2671677192a22aca",
+        "sha256": "651472c36f2f0f3f81f577a0d6b98c13ae7df7e75ad32eeaa07b9b8bf7df4d94",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "3e87ae574354542d62d2dae36c44ff6b569a2f1266d319b162671ebc1f7889eb",
+        "sha256": "9ed94a48d34a1d2a45b7c545da8d4f9f10873f3ce6c57fc42a2b8b5701178902",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "7ac9c4a105d12d177d996c75bba5d8d80a444c41728e60b3ebc67bd7bf19896d",
+        "sha256": "6d2fc492c4eb8f35f37fe0fe4281a64c39167fe1957db84f85f063025edfada2",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,13 +319,15 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "97c70c065a1f15786e2d03b3de2754d029a664ebcb11a8e7e0f946cdb17bcda6",
+        "sha256": "7aca7ba14bc4d46ae934cdecbfaee62ce7d6329f2530e691e44fa6df0a5d3a58",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
         "claims": {
             "eq001": "proved",
-            "eq02": "proved"
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved"
         },
         "forms": {
             "dimensional": {
@@ -359,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8967c56fedd6bc7d0a9ddebdbc3ae41b54b42f98dcf9de94b0150adca434487e",
+        "sha256": "1a14ca05b0ad3969047912eded22aad63574ea0ce5ce717e44944bf3b54b0a27",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -153,3 +153,17 @@ def test_malformed_claim_names_file_and_key(tmp_path, claim, key):
     msg = str(exc.value)
     assert str(p) in msg and "[[claims]][0] (x)" in msg and key in msg
     assert "\n" not in msg
+
+
+def test_two_points_eq03_by_exact_evaluation():
+    """Two points on two frequencies: eq03 is decided through exact rational evaluation
+    (the numerator is too large to expand), and a printed dM with one sign changed is
+    refuted by the same test."""
+    law = derive.load_law("two_masses")
+    model = derive.derive(law)
+    eq03 = next(c for c in law.claims if c["id"] == "eq03")
+    wrong = {**eq03, "id": "eq03-wrong", "expected": "refuted",
+             "rhs": [eq03["rhs"][0], "-m*v1*(c1*omega - c2_t)", *eq03["rhs"][2:]]}
+    good, bad = check(law, model, eq03, wrong)
+    assert good.status == "proved" and "dM = printed (exact evaluation)" in good.detail
+    assert bad.status == "refuted" and "dM: derived" in bad.detail
