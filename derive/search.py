@@ -127,11 +127,22 @@ class _Ring:
         return e
 
     def reduce(self, p):
-        """Polynomial in state, S, C with C**2 replaced by 1 - S**2."""
-        p = sp.expand(p)
-        if p.has(self.C):
-            p = sp.expand(sp.rem(p, self.C**2 + self.S**2 - 1, self.C))
-        return p
+        """Polynomial in state, S, C with C**2 replaced by 1 - S**2 (expanded and reduced in
+        sympy's polynomial rings, with the parameters in the coefficient domain)."""
+        gens = (self.C, self.S, *self.state)
+        try:
+            poly = sp.Poly(p, *gens)
+        except sp.PolynomialError:
+            poly = None
+        if poly is None or not (poly.domain.is_Field or poly.domain.is_Ring) or \
+                poly.domain.is_EX:
+            p = sp.expand(p)
+            if p.has(self.C):
+                p = sp.expand(sp.rem(p, self.C**2 + self.S**2 - 1, self.C))
+            return p
+        if poly.degree(self.C) >= 2:
+            poly = poly.rem(sp.Poly(self.C**2 + self.S**2 - 1, *gens, domain=poly.domain))
+        return sp.expand(poly.as_expr())
 
     def basis(self, order: int):
         """(label expression in theta, expression in S, C, its theta-derivative in S, C)."""

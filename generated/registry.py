@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "7924c1d1ff81864710911f0b193066f06a49058ce80e92dc93a42e245385a35d",
+        "sha256": "b548a0412b5968241d9f3db59c5eae7dc3d42bedbb63e863d5bc3554781e7b44",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "651472c36f2f0f3f81f577a0d6b98c13ae7df7e75ad32eeaa07b9b8bf7df4d94",
+        "sha256": "deaf1b08ae93f5eaf679da4a95b16c0f0203120e3361484ffc253c7dccc3e9cd",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "9ed94a48d34a1d2a45b7c545da8d4f9f10873f3ce6c57fc42a2b8b5701178902",
+        "sha256": "1a7dbcf576396be1a96efc61f1a384ef5ab61062fdf32b740f77fbacbc08fe42",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "6d2fc492c4eb8f35f37fe0fe4281a64c39167fe1957db84f85f063025edfada2",
+        "sha256": "ac0af0a8e3d918b18ce5e1a463858057453d4eb63337d46f5f1874b602ce4655",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "7aca7ba14bc4d46ae934cdecbfaee62ce7d6329f2530e691e44fa6df0a5d3a58",
+        "sha256": "90bf4af83881ab6ea73d2a34b1d51061d2b0200023cf1a9247adc96f797da75c",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "1a14ca05b0ad3969047912eded22aad63574ea0ce5ce717e44944bf3b54b0a27",
+        "sha256": "ad6b2a9b5765568777fc39502dec84046ed74dc055136d5ae54c3b1514af8e84",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
