@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ensemble import RK8
+from .ensemble import rk_step
 from .errors import SleighError
 from .integrate import (
     BLOWUP,
@@ -164,7 +164,7 @@ class NumpyPeriodMap:
             z[:, -1] = 0.0
             with np.errstate(all="ignore"):
                 for j in range(self.steps):
-                    z = _rk8(fun, t0 + j * h, z, h)
+                    z = rk_step(fun, t0 + j * h, z, h)
                 Qk = z[:, n:n + m * m].reshape(N, m, m)
                 finite = np.all(np.isfinite(z), axis=-1)
                 Qk = np.where(finite[:, None, None], Qk, np.eye(m))
@@ -176,19 +176,6 @@ class NumpyPeriodMap:
             fail = np.where((fail < 0) & bad, k, fail)
             z[:, n:n + m * m] = q.reshape(N, m * m)
         return z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail
-
-
-def _rk8(fun, t, z, h):
-    A, b, c = RK8.A, RK8.b, RK8.c
-    hh = h[:, None]
-    ks = []
-    for i in range(RK8.stages):
-        zi = z
-        for j in range(i):
-            if A[i, j] != 0.0:
-                zi = zi + (hh * A[i, j]) * ks[j]
-        ks.append(fun(t + c[i] * h, zi))
-    return z + hh * sum(b[i] * ks[i] for i in range(RK8.stages) if b[i] != 0.0)
 
 
 # ------------------------------------------------------------------ driver
