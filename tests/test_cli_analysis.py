@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from sleigh.cli import main
+from .cli import run
 
 FIG22 = ["-p", "alpha=0.5", "-p", "delta=0.3", "-p", "mu=0.64", "-p", "J=0.25"]
 BAL = ["-p", "alpha=0.3333", "-p", "delta=0", "-p", "mu=0.25", "-p", "J=0.0625"]
@@ -16,13 +16,6 @@ SCATT = ["-p", "alpha=0", "-p", "delta=0.3", "-p", "mu=0.6", "-p", "J=0.7"]
 FAST = ["--rtol", "1e-7"]
 
 
-def run(argv, capsys):
-    try:
-        rc = main(argv)
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 @pytest.mark.parametrize("argv", [

@@ -7,18 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from sleigh.cli import main
+from .cli import run
 
 FIG22 = ["-p", "alpha=0.5", "-p", "delta=0.3", "-p", "mu=0.64", "-p", "J=0.25"]
 
 
-def run(argv, capsys):
-    try:
-        rc = main(argv)
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_simulate_summary(capsys):

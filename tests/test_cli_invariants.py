@@ -7,17 +7,12 @@ from pathlib import Path
 import sympy as sp
 
 import derive
-from sleigh.cli import main
 
-
-def run(capsys, *argv):
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
+from .cli import run
 
 
 def test_verify_json(capsys):
-    rc, out, _ = run(capsys, "verify", "classic", "--json")
+    rc, out, _ = run(["verify", "classic", "--json"], capsys)
     assert rc == 0
     rows = json.loads(out)
     assert {tuple(sorted(r)) for r in rows} == {("detail", "id", "kind", "status")}
@@ -25,7 +20,7 @@ def test_verify_json(capsys):
 
 
 def test_verify_table_and_numeric(capsys):
-    rc, out, _ = run(capsys, "verify", "balanced", "--numeric")
+    rc, out, _ = run(["verify", "balanced", "--numeric"], capsys)
     assert rc == 0
     assert "eqL" in out and "numeric passed" in out
     assert "every status as the law file expects" in out
@@ -41,28 +36,28 @@ def law_file(tmp_path: Path, claims: str) -> Path:
 def test_verify_exit_1_when_a_status_differs(tmp_path, capsys):
     p = law_file(tmp_path, '[[claims]]\nid = "wrong"\nkind = "first_integral"\n'
                  'form = "dimensional"\nexpr = "P"\n')
-    rc, out, _ = run(capsys, "verify", str(p))
+    rc, out, _ = run(["verify", str(p)], capsys)
     assert rc == 1 and "NOT as expected" in out
     p = law_file(tmp_path, '[[claims]]\nid = "wrong"\nkind = "first_integral"\n'
                  'form = "dimensional"\nexpr = "P"\nexpected = "refuted"\n')
-    rc, out, _ = run(capsys, "verify", str(p), "--json")
+    rc, out, _ = run(["verify", str(p), "--json"], capsys)
     assert rc == 0 and json.loads(out)[0]["status"] == "refuted"
 
 
 def test_malformed_claim_is_one_line_exit_2(tmp_path, capsys):
     p = law_file(tmp_path, '[[claims]]\nid = "bad"\nkind = "lyapunov"\nform = "dimensional"\n'
                  'expr = "P"\nderivative = 3j\n')
-    rc, out, err = run(capsys, "verify", str(p))
+    rc, out, err = run(["verify", str(p)], capsys)
     assert rc == 2
     p2 = law_file(tmp_path, '[[claims]]\nid = "bad"\nkind = "lyapunov"\nform = "dimensional"\n'
                   'expr = "P"\nregions = "Z1 > 0"\n')
-    rc, out, err = run(capsys, "verify", str(p2))
+    rc, out, err = run(["verify", str(p2)], capsys)
     assert rc == 2 and err.count("\n") == 1
     assert str(p2) in err and "[[claims]][0] (bad) regions" in err
 
 
 def test_invariants_json(capsys):
-    rc, out, _ = run(capsys, "invariants", "classic", "--degree", "2", "--json")
+    rc, out, _ = run(["invariants", "classic", "--degree", "2", "--json"], capsys)
     assert rc == 0
     found = json.loads(out)
     kinds = {f["kind"] for f in found}
@@ -72,7 +67,7 @@ def test_invariants_json(capsys):
             sp.sympify(f["expression"])
         for c in f["conditions"]:
             sp.sympify(c)
-    rc, out, err = run(capsys, "invariants", "classic", "--degree", "9")
+    rc, out, err = run(["invariants", "classic", "--degree", "9"], capsys)
     assert rc == 2 and "--degree" in err
 
 
