@@ -160,10 +160,7 @@ def _check_types(c: Claim) -> None:
                 raise _err(c, "rhs", f"expected {n_l} right-hand side(s), one per "
                            f"{sources[0]}, got {len(c.strings('rhs'))}")
     if "regions" in d:
-        regs = d["regions"]
-        if not isinstance(regs, list) or not all(isinstance(r, dict) for r in regs):
-            raise _err(c, "regions", "expected a list of inline tables "
-                       "{ state = ..., params = ..., sign = ... }")
+        regs = _tables(c, d["regions"], "regions", "{ state = ..., params = ..., sign = ... }")
         for i, r in enumerate(regs):
             key = f"regions[{i}]"
             unknown = sorted(set(r) - REGION_KEYS)
@@ -188,9 +185,7 @@ def _check_types(c: Claim) -> None:
                 or not all(isinstance(x, str) for x in cs["splits"]):
             raise _err(c, "cases", "expected { parameter = \"NAME\", splits = [\"Z1 > 0\", ...], "
                        "expected = [{ from = ..., to = ..., \"Z1 > 0\" = SIGN }, ...] }")
-        exp = cs.get("expected", [])
-        if not isinstance(exp, list) or not all(isinstance(x, dict) for x in exp):
-            raise _err(c, "cases.expected", "expected a list of inline tables")
+        exp = _tables(c, cs.get("expected", []), "cases.expected")
         for i, e in enumerate(exp):
             for k in ("from", "to"):
                 if not isinstance(e.get(k), str):
@@ -216,10 +211,7 @@ def _check_types(c: Claim) -> None:
             raise _err(c, "grows_on", "expected { state = \"Z1 > 0\", parameter = \"NAME\", "
                        "intervals = [[\"FROM\", \"TO\"], ...] }")
     if "examples" in d:
-        ex = d["examples"]
-        if not isinstance(ex, list) or not all(isinstance(x, dict) for x in ex):
-            raise _err(c, "examples", "expected a list of inline tables "
-                       "{ label = \"...\", NAME = VALUE, ... }")
+        ex = _tables(c, d["examples"], "examples", "{ label = \"...\", NAME = VALUE, ... }")
         for i, e in enumerate(ex):
             for k, v in e.items():
                 if k == "label":
@@ -227,6 +219,13 @@ def _check_types(c: Claim) -> None:
                         raise _err(c, f"examples[{i}].label", "expected a string")
                 elif not (isinstance(v, (int, float)) and not isinstance(v, bool)):
                     raise _err(c, f"examples[{i}].{k}", f"expected a number, got {v!r}")
+
+
+def _tables(c, value, key: str, shape: str = ""):
+    """``value`` when it is a list of inline tables, else one error naming ``key``."""
+    if not isinstance(value, list) or not all(isinstance(x, dict) for x in value):
+        raise _err(c, key, "expected a list of inline tables" + (f" {shape}" if shape else ""))
+    return value
 
 
 __all__ = ["Claim", "EXPECTED", "read_claims"]

@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "b548a0412b5968241d9f3db59c5eae7dc3d42bedbb63e863d5bc3554781e7b44",
+        "sha256": "2b22c4d55b92e43ed9eab725ec888d5cb504f1432eabfbe637d1b2a3f7d0d2d4",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "deaf1b08ae93f5eaf679da4a95b16c0f0203120e3361484ffc253c7dccc3e9cd",
+        "sha256": "115ea5139d84bbdd60999f3031d12cdaf5f5c17e9d10a4e3cd149a5e6aa7bf76",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "1a7dbcf576396be1a96efc61f1a384ef5ab61062fdf32b740f77fbacbc08fe42",
+        "sha256": "bf276dd725b977ea5c0e63e9bb90b7ca28a1f1432b671867e394abbfe2325999",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "ac0af0a8e3d918b18ce5e1a463858057453d4eb63337d46f5f1874b602ce4655",
+        "sha256": "6ada47dca2f8884c1458906983942340a255c430dbc2cbf7013c5b2b65378018",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "90bf4af83881ab6ea73d2a34b1d51061d2b0200023cf1a9247adc96f797da75c",
+        "sha256": "312915f914c24fb57e6e57786ea518850b9a1cd6a56b885c53b2d297f859a73b",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "ad6b2a9b5765568777fc39502dec84046ed74dc055136d5ae54c3b1514af8e84",
+        "sha256": "8c05784fe96a4eadad2a42bede6e57af64d4b7f6ab3d2191a712e9c91e4be3c9",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
