@@ -50,8 +50,8 @@ from pathlib import Path
 import numpy as np
 
 import sleigh
-from sleigh import compiled
-from sleigh.lyapunov import lyapunov_spectrum
+from sleigh.analysis.lyapunov import lyapunov_spectrum
+from sleigh.tangent import compiled
 
 PARAMS = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)
 TWO_PI = 2 * math.pi
@@ -412,7 +412,7 @@ def main(argv=None) -> int:
           f"{np.round(np.nanmean(res_ours.exponents, axis=0), 4)}")
 
     # ---- floating-point work
-    from sleigh.lyapunov import MAX_GROUP, MIN_CALL
+    from sleigh.analysis.lyapunov import MAX_GROUP, MIN_CALL
 
     st = compiled.kernel_stats(system)
     main_ops = sum(st["main"].values())

@@ -7,9 +7,9 @@
 This package never imports sympy or derive (the CLI's derive commands excepted).
 """
 
-from .errors import ParameterError, SleighError
-from .registry import entries as _entries
-from .system import System, load
+from sleigh.core.errors import ParameterError, SleighError
+from sleigh.core.registry import entries as _entries
+from sleigh.core.system import System, load
 
 
 def laws(path=None) -> dict[str, str]:
@@ -17,8 +17,8 @@ def laws(path=None) -> dict[str, str]:
     return {name: e.summary for name, e in sorted(_entries(path).items())}
 
 
-_LAZY = {"lyapunov_spectrum": "lyapunov", "solve": "integrate", "solve_casadi": "integrate",
-         "solve_ensemble": "ensemble"}
+_LAZY = {"lyapunov_spectrum": "sleigh.analysis.lyapunov", "solve": "sleigh.integrate.adaptive",
+         "solve_casadi": "sleigh.integrate.adaptive", "solve_ensemble": "sleigh.integrate.ensemble"}
 
 
 def __getattr__(name):
@@ -26,7 +26,7 @@ def __getattr__(name):
     if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'sleigh' has no attribute {name!r}")
 
 

@@ -25,10 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from . import registry
-from .errors import SleighError
+from sleigh.core import registry
+from sleigh.core.errors import SleighError
+from sleigh.integrate.adaptive import solve_raw
 
 RTOL, ATOL = 1e-11, 1e-12
 
@@ -84,7 +84,7 @@ def _integrate(mod, p, t0, t1, y0, *, events=None, dense=True):
     def f(t, y):
         return mod.rhs(t, y, p)
 
-    sol = solve_ivp(f, (t0, t1), np.asarray(y0, dtype=float), method="DOP853", rtol=RTOL,
+    sol = solve_raw(f, (t0, t1), np.asarray(y0, dtype=float), method="DOP853", rtol=RTOL,
                     atol=ATOL, dense_output=dense, events=events)
     return sol
 
@@ -366,7 +366,7 @@ def _density(cid, mod, entry, rng) -> Check:
     def f(t, Y):
         return mod.rhs(t, Y.reshape(-1, n), p).reshape(-1)
 
-    sol = solve_ivp(f, (0.0, T), np.concatenate([c, pts.reshape(-1)]), method="DOP853",
+    sol = solve_raw(f, (0.0, T), np.concatenate([c, pts.reshape(-1)]), method="DOP853",
                     rtol=RTOL, atol=1e-14)
     end = sol.y[:, -1].reshape(-1, n)
     cen, ring = end[0], end[1:]

@@ -37,8 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from . import _flow
-from .errors import SleighError
+from sleigh.core.errors import SleighError
+from sleigh.integrate import flow
+from sleigh.integrate.base import period_of, whole_number
 
 
 @dataclass
@@ -179,16 +180,15 @@ def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
     With ``trajectories = K > 1`` the segments are split among K trajectories started at
     ``y0 + spread * noise`` (seeded) and advanced together.
     """
-    from .poincare import _count
 
     if system.batch_shape:
         raise SleighError("diffusion works on one parameter set")
-    N = _count(segment_periods, "segment_periods")
-    segments = _count(segments, "segments")
-    transient = _count(transient, "transient", zero=True)
-    K = _count(trajectories, "trajectories")
-    T = _flow.period_of(system, period)
-    rows, _, _ = _flow.broadcast_states(system, y0)
+    N = whole_number(segment_periods, "segment_periods")
+    segments = whole_number(segments, "segments")
+    transient = whole_number(transient, "transient", zero=True)
+    K = whole_number(trajectories, "trajectories")
+    T = period_of(system, period)
+    rows, _, _ = flow.broadcast_states(system, y0)
     if rows.shape[0] != 1:
         raise SleighError("diffusion takes one initial state (use trajectories=K for more)")
     rng = np.random.default_rng(seed)
@@ -196,7 +196,7 @@ def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
     per_traj = -(-segments // K)
     total = transient + per_traj * N
     times = t0 + T * np.arange(1, total + 1)
-    _, Q, st = _flow.trajectory(system, start, t0, times, q0=np.zeros((K, 3)), rtol=rtol,
+    _, Q, st = flow.trajectory(system, start, t0, times, q0=np.zeros((K, 3)), rtol=rtol,
                                 atol=atol, progress=progress)
     if st.failed.any():
         raise SleighError(f"integration failed: {next(iter(st.messages.values()))}")
@@ -208,36 +208,3 @@ def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
                                    trajectories=K)
 
 
-def plot(result: DiffusionResult, path=None, *, title: str = ""):
-    """Segments' end points from a common origin, and the empirical against the fitted
-    Rayleigh and uniform distribution functions."""
-    from .cliutil import pyplot
-
-    plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
-    axes[0].plot(result.dX, result.dY, ".", ms=3)
-    axes[0].plot(0, 0, "k+")
-    axes[0].set_aspect("equal", adjustable="datalim")
-    axes[0].set_xlabel("dX")
-    axes[0].set_ylabel("dY")
-    axes[0].set_title(f"{result.segments} displacements over t = {result.segment_time:.4g}",
-                      fontsize=8)
-    r = np.sort(result.r)
-    ecdf = np.arange(1, r.size + 1) / r.size
-    axes[1].step(r, ecdf, where="post", label="segments")
-    rr = np.linspace(0, r[-1] * 1.05, 200)
-    axes[1].plot(rr, stats.rayleigh.cdf(rr, scale=result.rayleigh_scale),
-                 label=f"Rayleigh, sigma = {result.rayleigh_scale:.3g}")
-    axes[1].set_xlabel("distance r")
-    axes[1].set_title(f"KS p = {result.rayleigh_p:.3g} (fitted: {result.rayleigh_p_fitted:.3g})",
-                      fontsize=8)
-    th = np.sort(result.theta)
-    axes[2].step(th, np.arange(1, th.size + 1) / th.size, where="post", label="segments")
-    axes[2].plot([0, 2 * np.pi], [0, 1], label="uniform")
-    axes[2].set_xlabel("azimuth")
-    axes[2].set_title(f"KS p = {result.uniform_p:.3g}", fontsize=8)
-    for ax in axes[1:]:
-        ax.legend(fontsize=7)
-    fig.suptitle(title or f"D = {result.D:.4g} +- {result.D_stderr:.2g}", fontsize=9)
-    fig.tight_layout()
-    return fig

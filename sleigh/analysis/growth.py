@@ -23,74 +23,14 @@ integrated flow; for delta = 0 it equals ``<g>``, whose closed form is
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
-from . import _flow
-from .errors import SleighError
-
-
-def _interval(confidence: float, dof: int) -> float:
-    if not 0 < confidence < 1:
-        raise SleighError(f"confidence: expected a number in (0, 1), got {confidence}")
-    return float(stats.t.ppf(0.5 + confidence / 2, dof)) if dof > 0 else math.inf
-
-
-def linear_fit(x, y, *, confidence: float = 0.95) -> dict:
-    """Least-squares line ``y = a + b x``: slope, intercept, standard error of the slope and
-    its Student-t interval at ``confidence``."""
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    n = x.size
-    if n < 3:
-        raise SleighError(f"a fit needs at least 3 samples, got {n}")
-    xm, ym = x.mean(), y.mean()
-    sxx = np.sum((x - xm) ** 2)
-    if sxx == 0:
-        raise SleighError("a fit needs samples at more than one time")
-    b = np.sum((x - xm) * (y - ym)) / sxx
-    a = ym - b * xm
-    resid = y - (a + b * x)
-    s2 = np.sum(resid ** 2) / (n - 2)
-    se = math.sqrt(s2 / sxx)
-    h = _interval(confidence, n - 2) * se
-    return {"slope": float(b), "intercept": float(a), "stderr": se,
-            "interval": [float(b - h), float(b + h)], "n": int(n)}
-
-
-def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float = 0.1) -> dict:
-    """Fit ``|values| ~ C tau^k`` on samples with ``tau > 0``; decide ``accelerating`` by the
-    rule of the module docstring. Returns ``exponent``, ``interval``, ``stderr``,
-    ``prefactor``, ``accelerating``, ``reason``, ``n``."""
-    tau, values = np.asarray(tau, dtype=float), np.asarray(values, dtype=float)
-    ok = np.isfinite(values) & (tau > 0)
-    tau, values = tau[ok], values[ok]
-    out = {"exponent": math.nan, "interval": [math.nan, math.nan], "stderr": math.nan,
-           "prefactor": math.nan, "accelerating": False, "n": int(tau.size)}
-    mag = np.abs(values)
-    pos = mag > 0
-    if pos.sum() < 3:
-        out["reason"] = "fewer than 3 non-zero samples"
-        return out
-    fit = linear_fit(np.log(tau[pos]), np.log(mag[pos]), confidence=confidence)
-    out.update(exponent=fit["slope"], interval=fit["interval"], stderr=fit["stderr"],
-               prefactor=math.exp(fit["intercept"]), n=fit["n"])
-    signs = np.sign(values)
-    n = values.size
-    if not (np.all(signs > 0) or np.all(signs < 0)):
-        out["reason"] = "changes sign in the fit window"
-    elif not fit["interval"][0] > min_exponent:
-        out["reason"] = (f"exponent interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g}"
-                         f" does not lie above {min_exponent:g}")
-    elif not np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]):
-        out["reason"] = "late values do not exceed the early ones"
-    else:
-        out["accelerating"] = True
-        out["reason"] = (f"|value| ~ tau^{fit['slope']:.3g}, interval "
-                         f"{fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} > {min_exponent:g}")
-    return out
+from sleigh.analysis.stats import linear_fit, power_law_fit  # noqa: F401  (API of this module)
+from sleigh.core.errors import SleighError
+from sleigh.integrate import flow
+from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
 
 
 @dataclass
@@ -132,16 +72,15 @@ class GrowthResult:
 
 def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction: float = 0.5,
                confidence: float = 0.95, min_exponent: float = 0.1, component: int | str = 0,
-               period=None, rtol=_flow.RTOL, atol=_flow.ATOL, method=_flow.METHOD,
+               period=None, rtol=RTOL, atol=ATOL, method=METHOD,
                progress=None) -> GrowthResult:
     """Integrate from ``y0`` at ``t0`` for ``periods`` periods and fit the growth law of
     ``component`` (index or name, default the first state variable, Z1) on the last
     ``fit_fraction`` of the period samples. One parameter set (no batch)."""
     if system.batch_shape:
         raise SleighError("fit_growth works on one parameter set; loop over the batch")
-    from .poincare import _count
 
-    periods = _count(periods, "periods")
+    periods = whole_number(periods, "periods")
     if not 0 < fit_fraction <= 1:
         raise SleighError(f"fit_fraction: expected a number in (0, 1], got {fit_fraction}")
     if isinstance(component, str):
@@ -149,13 +88,13 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
             raise SleighError(f"component {component!r}: expected one of "
                               f"{', '.join(system.state)}")
         component = system.state.index(component)
-    T = _flow.period_of(system, period)
+    T = period_of(system, period)
     y0 = np.asarray(y0, dtype=float)
-    rows, _, _ = _flow.broadcast_states(system, y0)
+    rows, _, _ = flow.broadcast_states(system, y0)
     if rows.shape[0] != 1:
         raise SleighError("fit_growth takes one initial state")
     times = t0 + T * np.arange(1, periods + 1)
-    Y, _, st = _flow.trajectory(system, rows, t0, times, rtol=rtol, atol=atol, method=method,
+    Y, _, st = flow.trajectory(system, rows, t0, times, rtol=rtol, atol=atol, method=method,
                                 progress=progress)
     if st.failed[0]:
         raise SleighError(f"integration failed near tau = {st.t:g}: {st.messages.get(0, '')}; "
@@ -178,18 +117,18 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
 
 
 def average_growth_rate(system, y0, *, t0: float = 0.0, periods: int = 1, component: int = 0,
-                        period=None, rtol=_flow.RTOL, atol=_flow.ATOL):
+                        period=None, rtol=RTOL, atol=ATOL):
     """Mean slope ``(Z1(t0 + kT) - Z1(t0)) / (kT)`` of the integrated flow over ``k =
     periods`` periods; vectorised over states ``(..., n)`` and parameter batches.
 
     For delta = 0 it is ``<g>`` of eq1713 (3.8) whatever the state (Z2 = C0 is then a first
     integral and Z1 - <g> tau is periodic).
     """
-    from .poincare import _count, period_map
+    from sleigh.analysis.poincare import period_map
 
-    periods = _count(periods, "periods")
-    T = _flow.period_of(system, period)
-    rows, _, shape = _flow.broadcast_states(system, y0)
+    periods = whole_number(periods, "periods")
+    T = period_of(system, period)
+    rows, _, shape = flow.broadcast_states(system, y0)
     img = period_map(system, np.broadcast_to(y0, shape + (system.dimension,)), t0=t0,
                      k=periods, period=period, rtol=rtol, atol=atol)
     start = rows.reshape(shape + (system.dimension,))

@@ -24,35 +24,27 @@ are nearly independent). Liouville's formula gives ``sum(exponents) = <div f>``:
 average of the generated divergence is integrated alongside (same RK weights) and returned
 as ``divergence_mean``, and ``sum_error`` is the difference.
 
-Integration is the fixed-step 8th-order Runge–Kutta method of :mod:`sleigh.ensemble` with
+Integration is the fixed-step 8th-order Runge–Kutta method of :mod:`sleigh.integrate.ensemble` with
 ``steps_per_period`` steps per period, vectorised over the batch (``backend="numpy"``), or
 the same scheme compiled to C for the whole ensemble (``backend="compiled"``, see
-:mod:`sleigh.compiled`); ``"auto"`` takes the compiled one when a C compiler is available.
+:mod:`sleigh.tangent`); ``"auto"`` takes the compiled one when a C compiler is available.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ensemble import rk_step
-from .errors import SleighError
-from .integrate import (
-    BLOWUP,
-    DEFAULT_BLOWUP,
-    NAN,
-    OK,
-    batch_of,
-    module_of,
-    period_of,
-    time_derivative,
-)
+from sleigh.analysis.stats import block_stderr
+from sleigh.core.errors import SleighError
+from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
+from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPeriodMap: API)
+from sleigh.tangent.base import KMAX
 
 DEFAULT_STEPS_PER_PERIOD = 48
 MIN_CALL = 50  # periods per call of the period map where blocks are short
-MAX_GROUP = 32  # blocks per call (the compiled map returns at most 32)
+MAX_GROUP = KMAX  # blocks per call: what one call of a period map can return
 
 
 @dataclass
@@ -108,103 +100,6 @@ class LyapunovResult:
         }
 
 
-# ------------------------------------------------------------------ numpy backend
-class NumpyPeriodMap:
-    """Advance states and tangent frames by whole periods with numpy (the reference path).
-
-    The combined state is ``(y, Q, I)``: ``Q`` the tangent frame (``n x n``, or
-    ``(n + 1) x (n + 1)`` with the time row), ``I`` the integral of the divergence.
-    """
-
-    name = "numpy"
-
-    def __init__(self, system, *, steps: int, time_direction: str = "exact"):
-        self.system = system
-        self.mod = module_of(system)
-        self.n = system.dimension
-        self.steps = int(steps)
-        self.tangent = time_direction == "tangent"
-        self.m = self.n + 1 if self.tangent else self.n
-
-    def _fun(self, p):
-        n, m, mod, system = self.n, self.m, self.mod, self.system
-        tangent = self.tangent
-
-        def fun(t, z):
-            y = z[..., :n]
-            Q = z[..., n:n + m * m].reshape(z.shape[:-1] + (m, m))
-            f = mod.rhs(t, y, p)
-            Jy = mod.jacobian(t, y, p)
-            div = mod.divergence(t, y, p)
-            if tangent:
-                ft = time_derivative(system, t, y, p=p)
-                top = Jy @ Q[..., :n, :] + ft[..., :, None] * Q[..., n:, :]
-                dQ = np.concatenate([top, np.zeros_like(Q[..., n:, :])], axis=-2)
-            else:
-                dQ = Jy @ Q
-            return np.concatenate([f, dQ.reshape(z.shape[:-1] + (m * m,)), div[..., None]],
-                                  axis=-1)
-
-        return fun
-
-    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
-        """``nper`` periods from phase ``t0``: returns ``(y, Q, logsum, divint, fail)``;
-        ``logsum`` (shape ``(N, blocks, m)``) holds the sums of ``log |R_ii|`` over each
-        block of ``block`` periods (default: one block), ``fail`` the period index (in
-        this call) of the first failure, or -1."""
-        n, m = self.n, self.m
-        N = y.shape[0]
-        block = nper if block is None else int(block)
-        fun = self._fun(p)
-        z = np.concatenate([y, Q.reshape(N, m * m), np.zeros((N, 1))], axis=-1)
-        logsum = np.zeros((N, -(-nper // block), m))
-        divint = np.zeros(N)
-        fail = np.full(N, -1)
-        for k in range(nper):
-            z[:, -1] = 0.0
-            with np.errstate(all="ignore"):
-                for j in range(self.steps):
-                    z = rk_step(fun, t0 + j * h, z, h)
-                Qk = z[:, n:n + m * m].reshape(N, m, m)
-                finite = np.all(np.isfinite(z), axis=-1)
-                Qk = np.where(finite[:, None, None], Qk, np.eye(m))
-                q, r = np.linalg.qr(Qk)
-                d = np.abs(np.diagonal(r, axis1=-2, axis2=-1))
-                logsum[:, k // block] += np.log(d)
-                divint += z[:, -1]
-                bad = ~finite | np.any(~(np.abs(z[:, :n]) <= blowup), axis=-1)
-            fail = np.where((fail < 0) & bad, k, fail)
-            z[:, n:n + m * m] = q.reshape(N, m * m)
-        return z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail
-
-
-# ------------------------------------------------------------------ driver
-def period_map(system, *, steps: int, time_direction: str = "exact", backend: str = "auto",
-               threads: int | None = None):
-    """The object that advances ensembles by whole periods for the given backend."""
-    if backend not in ("auto", "numpy", "compiled"):
-        raise SleighError(f"backend: expected auto, numpy or compiled, got {backend!r}")
-    if time_direction not in ("exact", "tangent"):
-        raise SleighError(f"time_direction: expected exact or tangent, got {time_direction!r}")
-    if backend in ("auto", "compiled"):
-        from . import compiled
-
-        reason = compiled.unavailable_reason()
-        if reason is None:
-            try:
-                return compiled.CompiledPeriodMap(system, steps=steps,
-                                                  time_direction=time_direction,
-                                                  threads=threads)
-            except (SleighError, RuntimeError, OSError) as exc:
-                if backend == "compiled":
-                    raise SleighError(f"backend='compiled' failed: {exc}") from None
-                warnings.warn(f"compiled backend unavailable ({exc}); using numpy",
-                              RuntimeWarning, stacklevel=3)
-        elif backend == "compiled":
-            raise SleighError(f"backend='compiled' is not available: {reason}")
-    return NumpyPeriodMap(system, steps=steps, time_direction=time_direction)
-
-
 def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
                       steps_per_period: int = DEFAULT_STEPS_PER_PERIOD, blocks: int = 10,
                       t0: float = 0.0, period=None, time_direction: str = "exact",
@@ -236,7 +131,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     N = int(np.prod(shape, dtype=int))
     y = np.array(y0b.reshape(N, n))
     p = np.ascontiguousarray(pb.reshape(N, -1))
-    per = np.broadcast_to(np.asarray(period_of(system, period), dtype=float), shape).reshape(N)
+    per = np.broadcast_to(np.asarray(period_of(system, period, batch=True), dtype=float), shape).reshape(N)
     h = per / int(steps_per_period)
     pm = period_map(system, steps=int(steps_per_period), time_direction=time_direction,
                     backend=backend, threads=threads)
@@ -301,7 +196,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     order = np.argsort(-lam, axis=-1, kind="stable")
     lam = np.take_along_axis(lam, order, axis=-1)
     est = np.take_along_axis(est, order[:, None, :], axis=-1)
-    err = est.std(axis=1, ddof=1) / np.sqrt(blocks)
+    err = block_stderr(est, axis=1)
     divm = divint / T
     bad = status != OK
     lam[bad], err[bad], divm[bad] = np.nan, np.nan, np.nan

@@ -15,7 +15,7 @@ Classification (:func:`classify`) of the forward orbit of each initial point, in
 ``"escape"``
     the state left the ball ``|y| < threshold``, the integration failed (blow-up, NaN), or
     the norms of the iterates grow as a power of time with a significantly positive
-    exponent (:func:`sleigh.growth.power_law_fit` on the second half of the run, the same
+    exponent (:func:`sleigh.analysis.stats.power_law_fit` on the second half of the run, the same
     test as ``sleigh growth``); the paper's acceleration regime.
 ``"periodic"``
     the iterates return, within ``tol``, to a point after ``p <= max_period`` periods over the
@@ -57,10 +57,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 
-from . import _flow
-from .errors import SleighError
+from sleigh.analysis.stats import block_stderr, power_law_fit, t_quantile
+from sleigh.core.errors import SleighError
+from sleigh.integrate import flow
+from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
 
 CLASSES = ("escape", "periodic", "quasi-periodic", "chaotic")
 
@@ -90,12 +91,12 @@ class MapOrbits:
         return self.t0 + k * self.period
 
 
-def period_map(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=_flow.RTOL,
-               atol=_flow.ATOL, method=_flow.METHOD) -> np.ndarray:
+def period_map(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=RTOL,
+               atol=ATOL, method=METHOD) -> np.ndarray:
     """``P^k(y)`` for states ``y`` of shape ``(..., n)``; ``k < 0`` iterates backwards."""
-    T = _flow.period_of(system, period)
-    rows, p, shape = _flow.broadcast_states(system, y)
-    st = _flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
+    T = period_of(system, period)
+    rows, p, shape = flow.broadcast_states(system, y)
+    st = flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
     step = 1 if k >= 0 else -1
     for j in range(1, abs(int(k)) + 1):
         st.advance(t0 + step * j * T)
@@ -103,18 +104,18 @@ def period_map(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=_flo
 
 
 def stroboscopic_map(system, y0, *, periods: int, t0: float = 0.0, transient: int = 0,
-                     threshold: float = 1e3, period=None, rtol=_flow.RTOL, atol=_flow.ATOL,
-                     method=_flow.METHOD, progress=None) -> MapOrbits:
+                     threshold: float = 1e3, period=None, rtol=RTOL, atol=ATOL,
+                     method=METHOD, progress=None) -> MapOrbits:
     """Orbits of the stroboscopic map from ``y0`` (shape ``(..., n)``, broadcast against the
     parameter batch): ``periods`` iterates after ``transient`` ones.
 
     An orbit escapes when its norm exceeds ``threshold``; it is then no longer advanced.
     ``progress(done, total)`` is called after each period.
     """
-    periods, transient = _count(periods, "periods"), _count(transient, "transient", zero=True)
-    T = _flow.period_of(system, period)
-    rows, p, shape = _flow.broadcast_states(system, y0)
-    st = _flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
+    periods, transient = whole_number(periods, "periods"), whole_number(transient, "transient", zero=True)
+    T = period_of(system, period)
+    rows, p, shape = flow.broadcast_states(system, y0)
+    st = flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
     m, n = rows.shape
     pts = np.full((periods + 1, m, n), np.nan)
     esc_at = np.full(m, -1)
@@ -143,15 +144,15 @@ def stroboscopic_map(system, y0, *, periods: int, t0: float = 0.0, transient: in
 
 
 # ---------------------------------------------------------------------- variational
-def monodromy(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=_flow.RTOL,
-              atol=_flow.ATOL) -> tuple[np.ndarray, np.ndarray]:
+def monodromy(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=RTOL,
+              atol=ATOL) -> tuple[np.ndarray, np.ndarray]:
     """``(P^k(y), M)`` with ``M = dP^k/dy`` from the variational equations; shapes
     ``(..., n)`` and ``(..., n, n)``. Rows that fail to integrate are NaN."""
-    T = _flow.period_of(system, period)
-    rows, p, shape = _flow.broadcast_states(system, y)
+    T = period_of(system, period)
+    rows, p, shape = flow.broadcast_states(system, y)
     m, n = rows.shape
     V = np.broadcast_to(np.eye(n), (m, n, n))
-    st = _flow.Stack(system, rows, t0=t0, p=p, V=V, rtol=rtol, atol=atol)
+    st = flow.Stack(system, rows, t0=t0, p=p, V=V, rtol=rtol, atol=atol)
     step = 1 if k >= 0 else -1
     for j in range(1, abs(int(k)) + 1):
         st.advance(t0 + step * j * T)
@@ -198,7 +199,7 @@ class PeriodicPoint:
 def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: float = 1e-10,
                         maxiter: int = 30, max_step: float = 1.0, neutral_tol: float = 1e-6,
                         threshold: float = 1e3, max_distance: float = np.inf, period=None,
-                        rtol=_flow.RTOL, atol=_flow.ATOL) -> PeriodicPoint:
+                        rtol=RTOL, atol=ATOL) -> PeriodicPoint:
     """Periodic points of period ``k`` by Newton's method from ``guess`` (shape ``(..., n)``,
     batched like every map function).
 
@@ -210,8 +211,8 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
     the monodromy matrix at the converged point. Points beyond ``threshold``, or farther than
     ``max_distance`` from their guess, are refused.
     """
-    k = _count(k, "k")
-    rows, p, shape = _flow.broadcast_states(system, guess)
+    k = whole_number(k, "k")
+    rows, p, shape = flow.broadcast_states(system, guess)
     m, n = rows.shape
     sub = _batched(system, p)
 
@@ -327,20 +328,18 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     ``periods`` periods are measured after ``transient`` ones. Periodic orbits are refined
     by Newton's method (``refine``) to give their multipliers.
     """
-    from .growth import power_law_fit
-
-    periods, transient = _count(periods, "periods"), _count(transient, "transient", zero=True)
+    periods, transient = whole_number(periods, "periods"), whole_number(transient, "transient", zero=True)
     if periods < 4 * blocks:
         raise SleighError(f"periods: need at least {4 * blocks} measured periods "
                           f"({blocks} blocks of 4) to classify, got {periods}")
     if not 0.5 < confidence < 1:
         raise SleighError(f"confidence: expected a number in (0.5, 1), got {confidence}")
-    T = _flow.period_of(system, period)
-    rows, p, shape = _flow.broadcast_states(system, y0)
+    T = period_of(system, period)
+    rows, p, shape = flow.broadcast_states(system, y0)
     m, n = rows.shape
     v0 = np.zeros((m, n, 1))
     v0[:, :, 0] = 1.0 / np.sqrt(n)
-    st = _flow.Stack(system, rows, t0=t0, p=p, V=v0, rtol=rtol, atol=atol)
+    st = flow.Stack(system, rows, t0=t0, p=p, V=v0, rtol=rtol, atol=atol)
     pts = np.full((periods + 1, m, n), np.nan)
     logs = np.full((periods, m), np.nan)
     esc_at = np.full(m, -1)
@@ -375,7 +374,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     per = np.zeros(m, dtype=int)
     lam = np.full(m, np.nan)
     lse = np.full(m, np.nan)
-    tq = stats.t.ppf(confidence, blocks - 1)
+    tq = t_quantile(confidence, blocks - 1)
     times = t0 + (transient + np.arange(periods + 1)) * T
     for i in range(m):
         if st.failed[i]:
@@ -391,7 +390,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             reason[i] = f"returns within {tol:g} after {q} period(s)"
         L = logs[:, i] / T
         lam[i] = L.mean()
-        lse[i] = np.std([b.mean() for b in np.array_split(L, blocks)], ddof=1) / np.sqrt(blocks)
+        lse[i] = block_stderr([b.mean() for b in np.array_split(L, blocks)])
         if q:
             continue
         late = slice(periods // 2, None)
@@ -481,14 +480,3 @@ class _batched:
         s = self.system
         vals = {name: self.p[idx, j] for j, name in enumerate(s.parameters)}
         return s.with_parameters(**vals)
-
-
-def _count(v, name: str, *, zero: bool = False) -> int:
-    try:
-        i = int(v)
-    except (TypeError, ValueError):
-        raise SleighError(f"{name}: expected a whole number, got {v!r}") from None
-    if i != v or i < (0 if zero else 1):
-        raise SleighError(f"{name}: expected a {'non-negative' if zero else 'positive'} "
-                          f"whole number, got {v!r}")
-    return i

@@ -1,5 +1,5 @@
 """The scattering map ``Pi_{eps, tau0}: Z1^- -> Z1^+`` of the transverse law with alpha = 0
-(paper section 3.2, figures fig16 and Scatt).
+(paper section 3.2; figures fig16 and Scatt in :mod:`sleigh.plotting.figures`).
 
 For alpha = 0 the line ``Sigma_s = {Z2 = 0}`` is invariant and filled with fixed points,
 unstable for ``Z1 < 0`` and asymptotically stable for ``Z1 > 0``. A trajectory started at
@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _flow
-from .errors import SleighError
+from sleigh.core.errors import SleighError
+from sleigh.integrate import flow
+from sleigh.integrate.base import RTOL, period_of, whole_number
 
 
 @dataclass
@@ -64,25 +65,24 @@ def check_invariant_line(system) -> None:
 
 def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
                    max_periods: int = 2000, z1_tol: float = 1e-10, period=None,
-                   rtol=_flow.RTOL, atol: float = 1e-14, progress=None) -> ScatteringResult:
+                   rtol=RTOL, atol: float = 1e-14, progress=None) -> ScatteringResult:
     """``Z1^+`` for each ``Z1^-`` in ``z1_minus`` (any shape, vectorised), starting from
     ``(Z1^-, eps)`` at ``tau0``. ``atol`` is small by default because ``Z2`` starts at ``eps``."""
-    from .poincare import _count
 
     if system.batch_shape:
         raise SleighError("scattering_map works on one parameter set")
     check_invariant_line(system)
     if not (np.isfinite(eps) and eps > 0):
         raise SleighError(f"eps: expected a positive number, got {eps}")
-    max_periods = _count(max_periods, "max_periods")
-    T = _flow.period_of(system, period)
+    max_periods = whole_number(max_periods, "max_periods")
+    T = period_of(system, period)
     z1m = np.asarray(z1_minus, dtype=float)
     if not np.all(np.isfinite(z1m)):
         raise SleighError("Z1^-: expected finite numbers")
     flat = z1m.ravel()
     m = flat.size
     y0 = np.stack([flat, np.full(m, float(eps))], axis=-1)
-    st = _flow.Stack(system, y0, t0=tau0, rtol=rtol, atol=atol)
+    st = flow.Stack(system, y0, t0=tau0, rtol=rtol, atol=atol)
     prev = y0.copy()
     z2max = y0[:, 1].copy()
     done = np.zeros(m, dtype=bool)
@@ -110,63 +110,3 @@ def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
                             delta=(z1p + flat).reshape(shape), converged=done.reshape(shape),
                             periods=used.reshape(shape), z2_max=z2max.reshape(shape),
                             eps=float(eps), tau0=float(tau0))
-
-
-# ------------------------------------------------------------------------ figures
-SCATT = {"alpha": 0.0, "delta": 0.3, "mu": 0.6, "J": 0.7}
-
-
-def _grid(points: int, z1_min: float, z1_max: float) -> np.ndarray:
-    return np.linspace(z1_min, z1_max, points)
-
-
-def fig16(*, points: int = 200, z1_min: float = -10.0, z1_max: float = -0.1,
-          eps: float = 1e-7, params=None, progress=None):
-    """``Z1^+(Z1^-)`` for delta = 0.3, mu = 0.6, J = 0.7, eps = 1e-7 and a) tau0 = 0,
-    b) tau0 = pi/5, with the symmetry line ``Z1^+ = -Z1^-``."""
-    from .cliutil import pyplot
-    from .contact import _fmt, _merge
-    from .system import load
-
-    p = _merge(SCATT, params)
-    s = load("transverse", **p)
-    z = _grid(points, z1_min, z1_max)
-    plt = pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, tau0, label in ((axes[0], 0.0, "a) $\\tau_0$ = 0"),
-                            (axes[1], np.pi / 5, "b) $\\tau_0$ = $\\pi$/5")):
-        res = scattering_map(s, z, eps=eps, tau0=tau0, progress=progress)
-        ok = res.converged
-        ax.plot(z[ok], res.z1_plus[ok], ".-", ms=2, lw=0.6, label="$Z_1^+$")
-        ax.plot(z, -z, "k:", lw=0.7, label="$Z_1^+ = -Z_1^-$")
-        ax.set_xlabel("$Z_1^-$")
-        ax.set_ylabel("$Z_1^+$")
-        ax.set_title(label, fontsize=9)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"fig16: {_fmt(p)}, eps = {eps:g}", fontsize=9)
-    fig.tight_layout()
-    return fig
-
-
-def fig_scatt(*, points: int = 240, z1_min: float = -3.0, z1_max: float = -0.05,
-              eps: float = 1e-7, params=None, progress=None):
-    """``Delta Z(Z1^-) = Z1^+ + Z1^-`` for delta = 0.3, mu = 0.6, J = 0.7, eps = 1e-7,
-    tau0 = 0 (figure Scatt): oscillations whose frequency grows as ``Z1^- -> 0``."""
-    from .cliutil import pyplot
-    from .contact import _fmt, _merge
-    from .system import load
-
-    p = _merge(SCATT, params)
-    s = load("transverse", **p)
-    z = _grid(points, z1_min, z1_max)
-    res = scattering_map(s, z, eps=eps, tau0=0.0, progress=progress)
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ok = res.converged
-    ax.plot(z[ok], res.delta[ok], ".-", ms=2, lw=0.6)
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("$Z_1^-$")
-    ax.set_ylabel("$\\Delta Z = Z_1^+ + Z_1^-$")
-    ax.set_title(f"Scatt: {_fmt(p)}, eps = {eps:g}, tau0 = 0", fontsize=9)
-    fig.tight_layout()
-    return fig

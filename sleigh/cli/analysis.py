@@ -1,7 +1,7 @@
 """CLI commands of the map and trajectory analyses: ``sleigh poincare``, ``sleigh growth``,
 ``sleigh diffusion``, ``sleigh scattering`` and ``sleigh figure``.
 
-Each takes the shared options of :mod:`sleigh.cliutil` (``-p NAME=VALUE``, ``--y0 Z1,Z2``,
+Each takes the shared options of :mod:`sleigh.cli.options` (``-p NAME=VALUE``, ``--y0 Z1,Z2``,
 ``--periods N``, ``--json``, ``--out FILE.csv|.npz``, ``--plot FILE.png``), prints a short
 summary by default and shows a progress bar on a terminal. ``sleigh figure`` draws one of
 the paper's figures from its caption (``-p`` overrides caption parameters).
@@ -11,33 +11,35 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import cliutil
-from .errors import SleighError
+from sleigh.cli import options
+from sleigh.core.errors import SleighError
+from sleigh.plotting import analyses as plots
+from sleigh.plotting.base import pyplot, save_figure
 
 DEFAULT_Y0 = (0.0, 0.3)
 
 
 # ---------------------------------------------------------------------- helpers
 def _int_option(name: str, *, zero: bool = False):
-    return cliutil.number_option(name, positive=True, whole=True, zero=zero)
+    return options.number_option(name, positive=True, whole=True, zero=zero)
 
 
 def _float_option(name: str, *, positive: bool = False):
-    return cliutil.number_option(name, positive=positive)
+    return options.number_option(name, positive=positive)
 
 
-_check_out = cliutil.check_out_path
+_check_out = options.check_out_path
 
 
 def _prepare(args):
     """System, checked output paths; common to every command."""
-    cliutil.check_plot_path(getattr(args, "plot", None))
+    options.check_plot_path(getattr(args, "plot", None))
     _check_out(getattr(args, "out", None))
-    return cliutil.system_from_args(args)
+    return options.system_from_args(args)
 
 
 class _Bar:
-    """A cliutil.Progress as a ``progress(done, total)`` callback."""
+    """A options.Progress as a ``progress(done, total)`` callback."""
 
     def __init__(self, label: str):
         self.label = label
@@ -47,7 +49,7 @@ class _Bar:
         if self.bar is None or self.bar.total != max(int(total), 1):
             if self.bar is not None:
                 self.bar.close()
-            self.bar = cliutil.Progress(total, self.label)
+            self.bar = options.Progress(total, self.label)
         self.bar.update(done)
 
     def close(self) -> None:
@@ -93,7 +95,7 @@ def _initial_points(args, system) -> np.ndarray:
         mesh = np.meshgrid(*axes, indexing="ij")
         return np.stack([m.ravel() for m in mesh], axis=-1)
     default = DEFAULT_Y0 if system.dimension == 2 else np.zeros(system.dimension)
-    return cliutil.y0_from_args(args, system, default)[None, :]
+    return options.y0_from_args(args, system, default)[None, :]
 
 
 def _params_json(system) -> dict:
@@ -103,7 +105,7 @@ def _params_json(system) -> dict:
 
 # ---------------------------------------------------------------------- poincare
 def cmd_poincare(args) -> int:
-    from . import poincare
+    from sleigh.analysis import poincare
 
     system = _prepare(args)
     y0 = _initial_points(args, system)
@@ -135,9 +137,9 @@ def cmd_poincare(args) -> int:
     if args.out:
         _write_orbits(args.out, orbits)
     if args.plot:
-        _plot_orbits(args.plot, system, orbits, out)
+        plots.plot_orbits(args.plot, system, orbits, out)
     if args.json:
-        cliutil.print_json(out)
+        options.print_json(out)
         return 0
     print(f"{system!r}: stroboscopic map at t0 = {args.t0:g}, period {orbits.period:.6g}, "
           f"{args.periods} iterates after {args.transient}")
@@ -164,40 +166,22 @@ def _write_orbits(path: str, orbits) -> None:
     pts = orbits.points.reshape(orbits.points.shape[0], -1, orbits.points.shape[-1])
     K, m, n = pts.shape
     if path.lower().endswith(".npz"):
-        cliutil.write_data(path, {"tau": orbits.times, "points": pts,
+        options.write_data(path, {"tau": orbits.times, "points": pts,
                                   "escaped": orbits.escaped, "state": np.array(orbits.state)})
         return
     cols = {"orbit": np.repeat(np.arange(m), K), "iterate": np.tile(np.arange(K), m),
             "tau": np.tile(orbits.times, m)}
     for j, name in enumerate(orbits.state):
         cols[name] = pts[:, :, j].T.ravel()
-    cliutil.write_data(path, cols)
-
-
-def _plot_orbits(path, system, orbits, out) -> None:
-    plt = cliutil.pyplot()
-    fig, ax = plt.subplots(figsize=(6, 5))
-    pts = orbits.points.reshape(orbits.points.shape[0], -1, orbits.points.shape[-1])
-    size = 1.0 if pts.shape[1] > 4 else 3.0
-    for i in range(pts.shape[1]):
-        ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size)
-    for d in out.get("periodic_points", []):
-        if d["converged"]:
-            ax.plot(d["point"][0], d["point"][1], "r*", ms=8)
-    ax.set_xlabel(system.state[0])
-    ax.set_ylabel(system.state[1])
-    ax.set_title(f"stroboscopic map, {system!r}"[:90], fontsize=8)
-    fig.tight_layout()
-    cliutil.save_figure(fig, path)
-    plt.close(fig)
+    options.write_data(path, cols)
 
 
 # ---------------------------------------------------------------------- growth
 def cmd_growth(args) -> int:
-    from . import growth
+    from sleigh.analysis import growth
 
     system = _prepare(args)
-    y0 = cliutil.y0_from_args(args, system, DEFAULT_Y0 if system.dimension == 2 else
+    y0 = options.y0_from_args(args, system, DEFAULT_Y0 if system.dimension == 2 else
                               np.zeros(system.dimension))
     res = _run("growth", growth.fit_growth, system, y0, periods=args.periods, t0=args.t0,
                fit_fraction=args.fit_fraction, confidence=args.confidence,
@@ -208,11 +192,11 @@ def cmd_growth(args) -> int:
     if args.out:
         cols = {"tau": res.tau}
         cols.update({name: res.y[:, j] for j, name in enumerate(system.state)})
-        cliutil.write_data(args.out, cols)
+        options.write_data(args.out, cols)
     if args.plot:
-        _plot_growth(args.plot, system, res)
+        plots.plot_growth(args.plot, system, res)
     if args.json:
-        cliutil.print_json(out)
+        options.print_json(out)
         return 0
     lo, hi = res.interval
     t = system.time
@@ -225,34 +209,12 @@ def cmd_growth(args) -> int:
     return 0
 
 
-def _plot_growth(path, system, res) -> None:
-    plt = cliutil.pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    j = system.state.index(res.component)
-    axes[0].plot(res.tau, res.y[:, j], ".", ms=2)
-    axes[0].set_xlabel("time")
-    axes[0].set_ylabel(res.component)
-    ok = res.tau > 0
-    axes[1].loglog(res.tau[ok], np.abs(res.y[ok, j]), ".", ms=2, label="period samples")
-    if np.isfinite(res.exponent):
-        t = res.tau[res.tau >= res.fit_from]
-        axes[1].loglog(t, res.prefactor * t ** res.exponent, "r-",
-                       label=f"fit k = {res.exponent:.4g}")
-    axes[1].set_xlabel("time")
-    axes[1].set_ylabel(f"|{res.component}|")
-    axes[1].legend(fontsize=7)
-    fig.suptitle(f"growth: {system!r}"[:100], fontsize=8)
-    fig.tight_layout()
-    cliutil.save_figure(fig, path)
-    plt.close(fig)
-
-
 # ---------------------------------------------------------------------- diffusion
 def cmd_diffusion(args) -> int:
-    from . import diffusion
+    from sleigh.analysis import diffusion
 
     system = _prepare(args)
-    y0 = cliutil.y0_from_args(args, system, DEFAULT_Y0 if system.dimension == 2 else
+    y0 = options.y0_from_args(args, system, DEFAULT_Y0 if system.dimension == 2 else
                               np.zeros(system.dimension))
     res = _run("diffusion", diffusion.diffusion, system, y0, segment_periods=args.periods,
                segments=args.segments, transient=args.transient,
@@ -261,14 +223,14 @@ def cmd_diffusion(args) -> int:
                seed=args.seed)
     out = dict(_params_json(system), y0=y0, **res.summary())
     if args.out:
-        cliutil.write_data(args.out, {"dX": res.dX, "dY": res.dY, "r": res.r,
+        options.write_data(args.out, {"dX": res.dX, "dY": res.dY, "r": res.r,
                                       "theta": res.theta})
     if args.plot:
-        fig = diffusion.plot(res, title=f"diffusion: {system!r}"[:100])
-        cliutil.save_figure(fig, args.plot)
-        cliutil.pyplot().close(fig)
+        fig = plots.plot_diffusion(res, title=f"diffusion: {system!r}"[:100])
+        save_figure(fig, args.plot)
+        pyplot().close(fig)
     if args.json:
-        cliutil.print_json(out)
+        options.print_json(out)
         return 0
     print(f"{system!r}: {res.segments} segments of {args.periods} periods "
           f"(t = {res.segment_time:.6g}) from {res.trajectories} trajectory(ies)")
@@ -281,14 +243,14 @@ def cmd_diffusion(args) -> int:
 
 # ---------------------------------------------------------------------- scattering
 def cmd_scattering(args) -> int:
-    from . import scattering
+    from sleigh.analysis import scattering
 
     system = _prepare(args)
     eps = args.eps
     if args.y0 and args.z1:
         raise SleighError("give --y0 Z1,EPS or --z1, not both")
     if args.y0:
-        y0 = cliutil.parse_vector(args.y0, system.dimension)
+        y0 = options.parse_vector(args.y0, system.dimension)
         z1, eps = y0[:1], float(y0[1])
     else:
         z1 = _range(args.z1 or "-3:-0.1:30", "--z1")
@@ -300,11 +262,11 @@ def cmd_scattering(args) -> int:
                        for a, b, c, d, e in zip(res.z1_minus, res.z1_plus, res.delta,
                                                 res.converged, res.periods, strict=True)])
     if args.out:
-        cliutil.write_data(args.out, res.columns())
+        options.write_data(args.out, res.columns())
     if args.plot:
-        _plot_scattering(args.plot, system, res)
+        plots.plot_scattering(args.plot, system, res)
     if args.json:
-        cliutil.print_json(out)
+        options.print_json(out)
         return 0
     print(f"{system!r}: scattering map from (Z1^-, {eps:g}) at tau0 = {args.tau0:g}")
     print(f"  {'Z1^-':>12} {'Z1^+':>14} {'Delta Z':>14}  periods")
@@ -315,30 +277,9 @@ def cmd_scattering(args) -> int:
     return 0
 
 
-def _plot_scattering(path, system, res) -> None:
-    plt = cliutil.pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    ok = res.converged
-    z = res.z1_minus
-    axes[0].plot(z[ok], res.z1_plus[ok], ".-", ms=3, lw=0.6)
-    axes[0].plot(z, -z, "k:", lw=0.7, label="$Z_1^+ = -Z_1^-$")
-    axes[0].set_xlabel("$Z_1^-$")
-    axes[0].set_ylabel("$Z_1^+$")
-    axes[0].legend(fontsize=7)
-    axes[1].plot(z[ok], res.delta[ok], ".-", ms=3, lw=0.6)
-    axes[1].axhline(0, color="k", lw=0.5)
-    axes[1].set_xlabel("$Z_1^-$")
-    axes[1].set_ylabel(r"$\Delta Z$")
-    fig.suptitle(f"scattering map, eps = {res.eps:g}, tau0 = {res.tau0:g}: {system!r}"[:110],
-                 fontsize=8)
-    fig.tight_layout()
-    cliutil.save_figure(fig, path)
-    plt.close(fig)
-
-
 # ---------------------------------------------------------------------- figure
 def cmd_figure(args) -> int:
-    from .figures import FIGURES, make_figure
+    from sleigh.plotting.figures import FIGURES, make_figure
 
     if args.list:
         for name, (_f, what, params, _s) in FIGURES.items():
@@ -350,21 +291,21 @@ def cmd_figure(args) -> int:
         raise SleighError(f"figure {args.name!r}: expected one of {', '.join(FIGURES)}")
     if args.plot is None:
         raise SleighError("give --plot FILE.png to write the figure")
-    cliutil.check_plot_path(args.plot)
-    params = cliutil.parse_params(args.param) or None
+    options.check_plot_path(args.plot)
+    params = options.parse_params(args.param) or None
     bar = _Bar(args.name)
     try:
         fig = make_figure(args.name, periods=args.periods, points=args.points, params=params,
                           progress=bar)
     finally:
         bar.close()
-    cliutil.save_figure(fig, args.plot)
-    cliutil.pyplot().close(fig)
+    save_figure(fig, args.plot)
+    pyplot().close(fig)
     _f, what, base, _s = FIGURES[args.name]
     info = {"figure": args.name, "what": what, "parameters": dict(base, **(params or {})),
             "plot": args.plot}
     if args.json:
-        cliutil.print_json(info)
+        options.print_json(info)
     else:
         print(f"{args.name}: {what} -> {args.plot}")
     return 0
@@ -372,10 +313,10 @@ def cmd_figure(args) -> int:
 
 # ---------------------------------------------------------------------- parsers
 def _common(p, *, periods: int, tolerance: float = 1e-10) -> None:
-    cliutil.add_system_args(p, periods=periods)
+    options.add_system_args(p, periods=periods)
     p.add_argument("--t0", type=_float_option("--t0"), default=0.0,
                    help="phase (start time) of the map (default 0)")
-    cliutil.add_period_option(p)
+    options.add_period_option(p)
     p.add_argument("--rtol", type=_float_option("--rtol", positive=True), default=tolerance,
                    help=f"relative tolerance of the integrator (default {tolerance:g}; "
                         "atol = rtol / 100)")
@@ -428,7 +369,7 @@ def register(sub) -> None:
                        "test the distances against the Rayleigh law and the azimuths against "
                        "the uniform one (Kolmogorov-Smirnov) and estimate D from "
                        "<r^2> = 4 D t with an error bar from groups of segments.")
-    cliutil.add_system_args(p, periods=None)
+    options.add_system_args(p, periods=None)
     p.add_argument("--periods", type=_int_option("--periods"), default=20,
                    help="periods per segment, the paper's N (default 20)")
     p.add_argument("--segments", type=_int_option("--segments"), default=200,
@@ -441,7 +382,7 @@ def register(sub) -> None:
                    help="groups of segments for the error bar (default 20)")
     p.add_argument("--seed", type=_int_option("--seed", zero=True), default=0)
     p.add_argument("--t0", type=_float_option("--t0"), default=0.0)
-    cliutil.add_period_option(p)
+    options.add_period_option(p)
     p.add_argument("--rtol", type=_float_option("--rtol", positive=True), default=1e-9,
                    help="relative tolerance of the integrator (default 1e-9)")
     p.set_defaults(func=cmd_diffusion)

@@ -13,7 +13,7 @@ import sys
 import tomllib
 from pathlib import Path
 
-from .errors import SleighError
+from sleigh.core.errors import SleighError
 
 EXIT_USAGE = 2
 
@@ -36,7 +36,7 @@ def _user_errors():
 
 # ---------------------------------------------------------------- laws
 def cmd_laws(args) -> int:
-    from . import registry
+    from sleigh.core import registry
 
     rows = {}
     laws_dir = Path(__file__).resolve().parent.parent / "derive" / "laws"
@@ -174,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands():
     """Analysis and invariant commands, each a function that adds its sub-parser."""
-    from .commands import REGISTER
+    from sleigh.cli.commands import REGISTER
 
     return REGISTER
 

@@ -2,7 +2,9 @@
 ``register(subparsers)`` that adds its commands; every command function returns an exit
 status. Imported only when the parser is built."""
 
-from . import cli_analysis, cli_dynamics, cli_invariants
+from sleigh.cli import analysis as cli_analysis
+from sleigh.cli import dynamics as cli_dynamics
+from sleigh.cli import invariants as cli_invariants
 
 #: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify, invariants)
 REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register]

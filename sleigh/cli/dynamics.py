@@ -4,7 +4,7 @@
 system together with the configuration (phi, X, Y) from zero and prints the final state,
 the largest |state| reached and the status; ``sleigh lyapunov ... --json`` prints at least
 ``{"exponents": [...], "stderr": [...], "divergence_mean": ...}``. Both take the shared
-options of :mod:`sleigh.cliutil` (``--json``, ``--out FILE.csv|.npz``, ``--plot FILE.png``)
+options of :mod:`sleigh.cli.options` (``--json``, ``--out FILE.csv|.npz``, ``--plot FILE.png``)
 and show a progress bar on a terminal.
 """
 
@@ -12,37 +12,34 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import cliutil
-from .errors import SleighError
+from sleigh.cli import options
+from sleigh.core.errors import SleighError
+from sleigh.integrate.base import period_of
+from sleigh.plotting import analyses as plots
 
 DEFAULT_Y0 = (0.0, 0.3)  # fig22: the strange attractor of section 4
 METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA", "cvodes", "rk8")
 
 
-_number = cliutil.number_option
+_number = options.number_option
 
 
-_check_out = cliutil.check_out_path
+_check_out = options.check_out_path
 
 
 def _prepare(args):
-    cliutil.check_plot_path(args.plot)
+    options.check_plot_path(args.plot)
     _check_out(args.out)
-    system = cliutil.system_from_args(args)
+    system = options.system_from_args(args)
     default = DEFAULT_Y0 if system.dimension == 2 else np.zeros(system.dimension)
-    y0 = cliutil.y0_from_args(args, system, default)
+    y0 = options.y0_from_args(args, system, default)
     if system.batch_shape != ():
         raise SleighError("give one value per parameter on the command line")
     return system, y0
 
 
 def _period(system, args) -> float:
-    if args.period_length is not None:
-        return float(args.period_length)
-    if system.period is None:
-        raise SleighError(f"{system.law} ({system.form}) is autonomous: give a time unit "
-                          "with --period-length T")
-    return float(system.period)
+    return period_of(system, args.period_length)
 
 
 def _header(system) -> dict:
@@ -56,14 +53,15 @@ def _fmt_state(names, values) -> str:
 
 # ---------------------------------------------------------------------- simulate
 def cmd_simulate(args) -> int:
-    from . import ensemble, integrate
+    from sleigh import integrate
+    from sleigh.integrate import ensemble
 
     system, y0 = _prepare(args)
     T = _period(system, args)
     t1 = args.periods * T
     n_samples = args.periods * args.samples_per_period
     grid = np.linspace(0.0, t1, n_samples + 1)
-    bar = cliutil.Progress(args.periods, "simulate")
+    bar = options.Progress(args.periods, "simulate")
     try:
         if args.method == "cvodes":
             sol = integrate.solve_casadi(system, y0, grid, rtol=args.rtol, atol=args.atol,
@@ -99,11 +97,11 @@ def cmd_simulate(args) -> int:
         cols = {system.time: t}
         cols.update({name: y[:, i] for i, name in enumerate(system.state)})
         cols.update({name: q[:, i] for i, name in enumerate(cfg)})
-        cliutil.write_data(args.out, cols)
+        options.write_data(args.out, cols)
     if args.plot:
-        _plot_simulation(args.plot, system, y, q, result)
+        plots.plot_simulation(args.plot, system, y, q, result)
     if args.json:
-        cliutil.print_json(result)
+        options.print_json(result)
         return 0
     print(f"{system!r}")
     print(f"integrated {args.periods} periods ({system.time} from 0 to {t1:.6g}) with "
@@ -116,36 +114,15 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _plot_simulation(path, system, y, q, result) -> None:
-    plt = cliutil.pyplot()
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.5))
-    a.plot(y[:, 0], y[:, 1], lw=0.5)
-    a.plot(y[:1, 0], y[:1, 1], "o", ms=4)
-    a.set_xlabel(system.state[0])
-    a.set_ylabel(system.state[1] if system.dimension > 1 else "")
-    a.set_title("reduced system")
-    names = system.configuration_names
-    b.plot(q[:, 1], q[:, 2], lw=0.5)
-    b.set_aspect("equal", adjustable="datalim")
-    b.set_xlabel(names[1])
-    b.set_ylabel(names[2])
-    b.set_title("contact point")
-    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
-    fig.suptitle(f"{system.law} ({system.form}): {pars}; {result['periods']} periods, "
-                 f"{result['status']}", fontsize=9)
-    cliutil.save_figure(fig, path)
-    plt.close(fig)
-
-
 # ---------------------------------------------------------------------- lyapunov
 def cmd_lyapunov(args) -> int:
-    from .lyapunov import lyapunov_spectrum
+    from sleigh.analysis.lyapunov import lyapunov_spectrum
 
     system, y0 = _prepare(args)
     period = _period(system, args) if system.period is None else None
     if args.blocks > args.periods:
         raise SleighError(f"--blocks {args.blocks}: at most --periods ({args.periods})")
-    bar = cliutil.Progress(args.periods + args.transient, "lyapunov")
+    bar = options.Progress(args.periods + args.transient, "lyapunov")
     try:
         r = lyapunov_spectrum(system, y0, periods=args.periods, transient=args.transient,
                               steps_per_period=args.steps_per_period, blocks=args.blocks,
@@ -159,17 +136,17 @@ def cmd_lyapunov(args) -> int:
         k = r.exponents.shape[-1]
         blocks = r.blocks
         if args.out.lower().endswith(".npz"):
-            cliutil.write_data(args.out, {"exponents": r.exponents, "stderr": r.stderr,
+            options.write_data(args.out, {"exponents": r.exponents, "stderr": r.stderr,
                                           "blocks": blocks,
                                           "divergence_mean": np.asarray(r.divergence_mean)})
         else:
             cols = {"block": np.arange(1, blocks.shape[0] + 1)}
             cols.update({f"lambda{i + 1}": blocks[:, i] for i in range(k)})
-            cliutil.write_data(args.out, cols)
+            options.write_data(args.out, cols)
     if args.plot:
-        _plot_lyapunov(args.plot, system, r)
+        plots.plot_lyapunov(args.plot, system, r)
     if args.json:
-        cliutil.print_json(result)
+        options.print_json(result)
         return 0
     start = ", ".join(f"{v:g}" for v in y0)
     print(f"Lyapunov spectrum of {system!r} from ({', '.join(system.state)}) = ({start})")
@@ -189,30 +166,11 @@ def cmd_lyapunov(args) -> int:
     return 0
 
 
-def _plot_lyapunov(path, system, r) -> None:
-    plt = cliutil.pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    K = r.blocks.shape[-2]
-    x = np.arange(1, K + 1)
-    for i in range(r.exponents.shape[-1]):
-        line, = ax.plot(x, r.blocks[:, i], "o", ms=3, label=f"lambda{i + 1}")
-        ax.axhline(r.exponents[i], color=line.get_color(), lw=0.8)
-        ax.axhspan(r.exponents[i] - r.stderr[i], r.exponents[i] + r.stderr[i],
-                   color=line.get_color(), alpha=0.15)
-    ax.set_xlabel(f"block ({r.periods // K} periods each)")
-    ax.set_ylabel("exponent")
-    ax.legend(fontsize=8)
-    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
-    ax.set_title(f"{system.law}: {pars}", fontsize=9)
-    cliutil.save_figure(fig, path)
-    plt.close(fig)
-
-
 # ---------------------------------------------------------------------- registration
 def register(sub) -> None:
     """Add ``simulate`` and ``lyapunov`` to the ``sleigh`` parser."""
     p = sub.add_parser("simulate", help="integrate the reduced system and the contact point")
-    cliutil.add_system_args(p, periods=20)
+    options.add_system_args(p, periods=20)
     p.add_argument("--method", choices=METHODS, default="DOP853",
                    help="solve_ivp method, cvodes (CasADi) or rk8 (fixed step); default DOP853")
     p.add_argument("--rtol", type=_number("--rtol", positive=True), default=1e-10)
@@ -224,11 +182,11 @@ def register(sub) -> None:
                    help="RK8 steps per period for --method rk8 (default 64)")
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8,
                    help="stop and report when a state component exceeds this (default 1e8)")
-    cliutil.add_period_option(p)
+    options.add_period_option(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("lyapunov", help="Lyapunov spectrum (state and time) with error bars")
-    cliutil.add_system_args(p, periods=1000)
+    options.add_system_args(p, periods=1000)
     p.add_argument("--transient", type=_number("--transient", positive=True, whole=True,
                                                zero=True), default=100,
                    help="periods discarded first (default 100)")
@@ -241,5 +199,5 @@ def register(sub) -> None:
     p.add_argument("--time-direction", choices=("exact", "tangent"), default="exact",
                    help="exact zero for the time direction (default) or integrate it")
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8)
-    cliutil.add_period_option(p)
+    options.add_period_option(p)
     p.set_defaults(func=cmd_lyapunov)

@@ -9,7 +9,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from .errors import SleighError
+from sleigh.core.errors import SleighError
 
 _STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable"}
 
@@ -23,8 +23,8 @@ def _numeric_checks(law_arg: str, law) -> list:
     """Crosscheck on generated code that matches the law file: the shipped generated/
     when it is current, else code generated into a temporary folder."""
     from derive import codegen
-
-    from . import crosscheck, registry
+    from sleigh.analysis import crosscheck
+    from sleigh.core import registry
 
     try:
         entry = registry.find(law.name)

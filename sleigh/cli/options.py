@@ -1,4 +1,4 @@
-"""Conventions shared by the analysis commands of the CLI (DESIGN.md, "Runtime"):
+"""Conventions shared by the analysis commands of the CLI (docs/architecture.md, "Runtime conventions"):
 ``-p NAME=VALUE`` (repeatable), ``--form``, ``--path``, ``--allow-unphysical``,
 ``--y0 Z1,Z2``, ``--periods N``, ``--json``, ``--out FILE`` (CSV or NPZ), ``--plot FILE.png``,
 and a progress bar on a terminal."""
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SleighError
+from sleigh.core.errors import SleighError
 
 
 def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
@@ -98,7 +98,7 @@ def parse_vector(text: str | None, n: int, option: str = "--y0") -> np.ndarray |
 
 
 def system_from_args(args):
-    from .system import load
+    from sleigh.core.system import load
 
     return load(args.law, form=args.form, path=args.path,
                 allow_unphysical=args.allow_unphysical, **parse_params(args.param))
@@ -172,31 +172,6 @@ def check_plot_path(path: str | None) -> None:
         raise SleighError(f"--plot {path}: expected a file name ending in .png")
     if not target.parent.exists():
         raise SleighError(f"--plot {path}: folder {target.parent} does not exist")
-
-
-def save_figure(fig, path: str) -> None:
-    """Save a matplotlib figure atomically."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
-def pyplot():
-    """matplotlib.pyplot with a file-only backend (the plot extra)."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise SleighError("--plot needs matplotlib: pip install 'sleigh[plot]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 class Progress:

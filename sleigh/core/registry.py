@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from .errors import SleighError
+from sleigh.core.errors import SleighError
 
 _MODULES: dict[tuple, ModuleType] = {}
 

@@ -8,8 +8,8 @@ from types import ModuleType
 
 import numpy as np
 
-from . import registry
-from .errors import ParameterError, SleighError
+from sleigh.core import registry
+from sleigh.core.errors import ParameterError, SleighError
 
 
 class System:
@@ -82,6 +82,13 @@ class System:
             return None
         per = np.asarray(per, dtype=float)
         return float(per) if per.ndim == 0 else per
+
+    @property
+    def functions(self) -> ModuleType:
+        """The generated numpy module of this law and form: ``rhs``, ``jacobian``, ... as
+        functions of ``(t, y, p)`` with an explicit parameter array (rows may carry their own
+        parameters), and its constants ``STATE``, ``PARAMETERS``, ..."""
+        return self._np
 
     @property
     def casadi(self) -> ModuleType:

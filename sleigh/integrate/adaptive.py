@@ -18,116 +18,36 @@ each trajectory and reported in ``status`` and ``message``; later samples are Na
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from .errors import SleighError
-
-OK, BLOWUP, NAN, FAILED = 0, 1, 2, 3
-STATUS_NAMES = {OK: "ok", BLOWUP: "blowup", NAN: "nan", FAILED: "failed"}
-IMPLICIT = ("Radau", "BDF", "LSODA")
-DEFAULT_BLOWUP = 1e8
-
-
-@dataclass
-class Solution:
-    """Trajectories on a common time grid.
-
-    ``t``: shape ``(n_t,)``; ``y``: ``batch + (n_t, n)``; ``status``: ``batch`` integers
-    (``OK``, ``BLOWUP``, ``NAN``, ``FAILED``); ``message``: ``batch`` strings (a ``str`` for
-    one trajectory);
-    ``t_final``: ``batch``, the last time each trajectory reached with a finite state below
-    the blow-up threshold. ``sol`` is scipy's dense output (one trajectory, ``dense=True``).
-    ``q``: ``batch + (n_t, 3)``, the configuration ``(phi, X, Y)`` where it was integrated.
-    """
-
-    t: np.ndarray
-    y: np.ndarray
-    status: np.ndarray
-    message: np.ndarray
-    t_final: np.ndarray
-    method: str = ""
-    nfev: np.ndarray | None = None
-    sol: object | None = None
-    q: np.ndarray | None = None
-    extra: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        if isinstance(self.message, np.ndarray) and self.message.ndim == 0:
-            self.message = str(self.message.item())
-
-    @property
-    def ok(self) -> np.ndarray:
-        """Boolean mask of the trajectories that reached the end of the interval."""
-        return self.status == OK
-
-    @property
-    def success(self) -> bool:
-        return bool(np.all(self.ok))
-
-    @property
-    def status_names(self) -> np.ndarray:
-        return np.vectorize(STATUS_NAMES.get, otypes=[object])(self.status)
-
-    def summary(self) -> dict:
-        """Counts of each status (for a human or JSON summary)."""
-        names, counts = np.unique(self.status, return_counts=True)
-        return {STATUS_NAMES[int(k)]: int(c) for k, c in zip(names, counts, strict=True)}
+from sleigh.core.errors import SleighError
+from sleigh.integrate.base import (
+    ATOL,
+    BLOWUP,
+    DEFAULT_BLOWUP,
+    FAILED,
+    IMPLICIT,
+    METHOD,
+    NAN,
+    OK,
+    RTOL,
+    Solution,
+    _message,
+    batch_of,
+    check_finite,
+    module_of,
+)
 
 
-# ------------------------------------------------------------------ helpers
-def module_of(system):
-    """The generated numpy module of a system (functions of ``(t, y, p)``)."""
-    return system._np
+def solve_raw(fun, t_span, y0, *, method: str = METHOD, rtol: float = RTOL, atol: float = ATOL,
+              **options):
+    """scipy's ``solve_ivp`` on a right-hand side ``fun(t, y)`` of the caller's own (a form
+    of the equations that the generated code does not hold, e.g. the complex contact-point
+    form or a whole cloud of points as one state); ``options`` go to ``solve_ivp``
+    (``t_eval``, ``dense_output``, ``events``). Returns scipy's result unchanged."""
+    from scipy.integrate import solve_ivp
 
-
-def batch_of(system, y0) -> tuple[np.ndarray, np.ndarray, tuple]:
-    """``y0`` and the parameter array broadcast to a common batch shape."""
-    n = system.dimension
-    y0 = np.asarray(y0, dtype=float)
-    if y0.ndim == 0 or y0.shape[-1] != n:
-        raise SleighError(f"initial state: expected {n} components ({', '.join(system.state)}) in "
-                          f"the last axis, got shape {y0.shape}")
-    p = np.asarray(system.p, dtype=float)
-    try:
-        shape = np.broadcast_shapes(y0.shape[:-1], p.shape[:-1])
-    except ValueError:
-        raise SleighError(f"initial states of shape {y0.shape} do not broadcast with the "
-                          f"parameters' batch shape {p.shape[:-1]}") from None
-    y0 = np.broadcast_to(y0, shape + (n,))
-    p = np.broadcast_to(p, shape + p.shape[-1:])
-    return y0, p, shape
-
-
-def period_of(system, period=None) -> np.ndarray | float:
-    """The excitation period (``period`` overrides it; required for an autonomous law)."""
-    if period is not None:
-        return period
-    per = system.period
-    if per is None:
-        raise SleighError(f"{system.law} ({system.form}) is autonomous: give a time unit "
-                          "(period=..., CLI --period-length)")
-    return per
-
-
-def check_finite(y, blowup):
-    """Per-trajectory status of states ``y`` (last axis the state): OK, NAN or BLOWUP."""
-    y = np.asarray(y)
-    nan = ~np.all(np.isfinite(y), axis=-1)
-    with np.errstate(invalid="ignore"):
-        big = np.any(np.abs(y) > blowup, axis=-1) & ~nan
-    return np.where(nan, NAN, np.where(big, BLOWUP, OK))
-
-
-def _message(status, t, blowup):
-    if status == OK:
-        return "ok"
-    if status == BLOWUP:
-        return f"blow-up: |y| > {blowup:g} at t = {t:.6g}"
-    if status == NAN:
-        return f"NaN or infinity in the state or right-hand side near t = {t:.6g}"
-    return f"integrator failed near t = {t:.6g}"
+    return solve_ivp(fun, t_span, y0, method=method, rtol=rtol, atol=atol, **options)
 
 
 # ------------------------------------------------------------------ extended form
@@ -217,8 +137,8 @@ def _configuration_start(system, shape, q0):
     return np.broadcast_to(q0, shape + (ncfg,))
 
 
-def solve(system, y0, t_span, *, method: str = "DOP853", rtol: float = 1e-10,
-          atol: float = 1e-12, t_eval=None, dense: bool = False,
+def solve(system, y0, t_span, *, method: str = METHOD, rtol: float = RTOL,
+          atol: float = ATOL, t_eval=None, dense: bool = False,
           blowup: float = DEFAULT_BLOWUP, max_step: float = np.inf,
           configuration: bool = False, q0=None, progress=None) -> Solution:
     """Integrate with scipy's ``solve_ivp`` on the generated right-hand side.
@@ -386,7 +306,7 @@ def _cvodes(system, t0, t_out, rtol, atol, max_steps, configuration):
     return _CVODES_CACHE[key]
 
 
-def solve_casadi(system, y0, t_grid, *, rtol: float = 1e-10, atol: float = 1e-12,
+def solve_casadi(system, y0, t_grid, *, rtol: float = RTOL, atol: float = ATOL,
                  blowup: float = DEFAULT_BLOWUP, max_steps: int = 1_000_000,
                  configuration: bool = False, q0=None) -> Solution:
     """Integrate with CasADi's CVODES (variable-order BDF, Newton iterations on the exact

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SleighError
-from .integrate import BLOWUP, DEFAULT_BLOWUP, NAN, OK, Solution, batch_of, module_of, period_of
+from sleigh.core.errors import SleighError
+from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, Solution, batch_of, module_of, period_of
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,7 @@ def solve_ensemble(system, y0, t_span, *, steps: int | None = None,
     the interval is rounded to a whole number of steps). ``configuration=True`` integrates
     ``(phi, X, Y)`` alongside from ``q0`` (default zeros) into ``Solution.q``.
     """
-    from .integrate import _configuration_start
+    from sleigh.integrate.adaptive import _configuration_start
 
     mod = module_of(system)
     n = system.dimension
@@ -169,7 +169,7 @@ def solve_ensemble(system, y0, t_span, *, steps: int | None = None,
         raise SleighError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     t0, t1 = float(t_span[0]), float(t_span[1])
     if steps is None:
-        per = np.asarray(period_of(system, period), dtype=float)
+        per = np.asarray(period_of(system, period, batch=True), dtype=float)
         n_per = (t1 - t0) / per
         steps_f = np.max(n_per) * steps_per_period
         steps = max(1, int(round(float(steps_f))))

@@ -31,38 +31,8 @@ import numpy as np
 from scipy import sparse
 from scipy.integrate import solve_ivp
 
-from .errors import SleighError
-from .integrate import batch_of
-
-RTOL = 1e-10
-ATOL = 1e-12
-METHOD = "DOP853"
-IMPLICIT = ("Radau", "BDF", "LSODA")
-EXPLICIT = ("DOP853", "RK45", "RK23")
-
-
-def period_of(system, period=None) -> float:
-    """The sampling period: ``period`` if given, else the system's excitation period."""
-    if period is not None:
-        period = float(period)
-        if not (math.isfinite(period) and period > 0):
-            raise SleighError(f"period: expected a positive number, got {period!r}")
-        return period
-    per = system.period
-    if per is None:
-        raise SleighError(f"{system.law} ({system.form}) has no excitation period; "
-                          "give the time unit explicitly (period=..., CLI --period-length T)")
-    per = np.asarray(per, dtype=float)
-    if per.ndim and not np.allclose(per, per.flat[0]):
-        raise SleighError("parameters in a batch have different excitation periods; "
-                          "use the dimensionless form or one period at a time")
-    return float(per.flat[0])
-
-
-def check_method(method: str) -> str:
-    if method not in EXPLICIT + IMPLICIT:
-        raise SleighError(f"method {method!r}: expected one of {', '.join(EXPLICIT + IMPLICIT)}")
-    return method
+from sleigh.core.errors import SleighError
+from sleigh.integrate.base import ATOL, IMPLICIT, METHOD, RTOL, batch_of, check_method
 
 
 def broadcast_states(system, y0) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -97,7 +67,7 @@ class Stack:
     def __init__(self, system, y, *, t0: float = 0.0, p=None, q=None, V=None,
                  rtol: float = RTOL, atol: float = ATOL, method: str = METHOD):
         self.system = system
-        self._mod = system._np
+        self._mod = system.functions
         self.y = np.array(y, dtype=float).reshape(-1, system.dimension)
         m, n = self.y.shape
         if p is None:

@@ -13,7 +13,7 @@ import sleigh
 from derive.simplify import is_zero
 from sleigh import cli
 
-LAWS = Path(__file__).resolve().parent.parent / "derive" / "laws"
+LAWS = Path(__file__).resolve().parents[2] / "derive" / "laws"
 
 
 def test_laws_lists_name_and_summary(capsys):

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from .cli import run
+from ..runner import run
 
 FIG22 = ["-p", "alpha=0.5", "-p", "delta=0.3", "-p", "mu=0.64", "-p", "J=0.25"]
 BAL = ["-p", "alpha=0.3333", "-p", "delta=0", "-p", "mu=0.25", "-p", "J=0.0625"]

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from .cli import run
+from ..runner import run
 
 FIG22 = ["-p", "alpha=0.5", "-p", "delta=0.3", "-p", "mu=0.64", "-p", "J=0.25"]
 

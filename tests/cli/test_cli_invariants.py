@@ -8,7 +8,7 @@ import sympy as sp
 
 import derive
 
-from .cli import run
+from ..runner import run
 
 
 def test_verify_json(capsys):
@@ -72,12 +72,12 @@ def test_invariants_json(capsys):
 
 
 def test_cli_module_imports_derive_lazily():
-    src = Path(__file__).resolve().parents[1] / "sleigh" / "cli_invariants.py"
+    src = Path(__file__).resolve().parents[2] / "sleigh" / "cli" / "invariants.py"
     tree = ast.parse(src.read_text())
     top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
     names = {(n.module or "") if isinstance(n, ast.ImportFrom) else n.names[0].name for n in top}
     assert not any(x.startswith(("derive", "sympy")) for x in names)
-    src = Path(__file__).resolve().parents[1] / "sleigh" / "crosscheck.py"
+    src = Path(__file__).resolve().parents[2] / "sleigh" / "analysis" / "crosscheck.py"
     tree = ast.parse(src.read_text())
     mods = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     mods |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}

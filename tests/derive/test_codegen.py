@@ -14,12 +14,12 @@ import sympy as sp
 
 import sleigh
 from derive import codegen
-from sleigh import registry
+from sleigh.core import registry
 
-from .conftest import SHIPPED
+from ..conftest import SHIPPED
 
 FORMS = [(name, form) for name in SHIPPED for form in registry.find(name).forms]
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _system(models, name, form):

@@ -12,8 +12,8 @@ import derive
 from derive.law import M, P, omega, phi, t, v1, v2
 from derive.simplify import is_zero, rational_zero
 
-from . import paper
-from .conftest import SHIPPED
+from .. import paper
+from ..conftest import SHIPPED
 
 
 @pytest.mark.parametrize("name", SHIPPED)

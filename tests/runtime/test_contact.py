@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh import contact
-from sleigh.errors import SleighError
-from sleigh.growth import mean_growth_closed_form
+from sleigh.analysis import contact
+from sleigh.analysis.growth import mean_growth_closed_form
+from sleigh.core.errors import SleighError
+from sleigh.plotting import figures
 
 TWO_PI = 2 * np.pi
 MU, J = 0.25, 1 / 16
@@ -42,8 +43,8 @@ def test_fig20_cases():
     """alpha = delta = 0: velocities bounded and 2pi-periodic; Omega_0 even -> the path is
     2pi-periodic, p/q = 3/2 -> closed after 4pi only, odd -> a fixed drift per period,
     irrational -> bounded and not closed."""
-    s = sleigh.load("transverse", **contact.FIG20)
-    Om = np.array([w for _, w, _ in contact.FIG20_CASES])  # sqrt(2)/2, 2, 3/2, 1
+    s = sleigh.load("transverse", **figures.FIG20)
+    Om = np.array([w for _, w, _ in figures.FIG20_CASES])  # sqrt(2)/2, 2, 3/2, 1
     C0 = contact.c0_for_rotation(Om, MU, J)
     path = contact.contact_path(s, np.stack([0 * C0, C0], -1), periods=8, samples_per_period=32)
     k = path.period_index
@@ -66,8 +67,8 @@ def test_fig20_cases():
 
 def test_complex_form_cross_check():
     """eq0044 (3.3) through the generated configuration against eq15 (3.6)."""
-    for params, y0, periods in ((contact.FIG07, [0.0, 0.11], 5),
-                                (contact.FIG22, [0.0, 0.3], 2)):
+    for params, y0, periods in ((figures.FIG07, [0.0, 0.11], 5),
+                                (figures.FIG22, [0.0, 0.3], 2)):
         s = sleigh.load("transverse", **params)
         a = contact.contact_path(s, y0, periods=periods, samples_per_period=16)
         b = contact.contact_path_complex(s, y0, periods=periods, samples_per_period=16)
@@ -85,7 +86,7 @@ def test_complex_form_refuses_other_laws():
 def test_distance_grows_like_tau_or_tau_squared():
     """alpha = 1/3, delta = 0 (fig07, fig25): |z| = O(tau) for Omega_0 = 1/2, ~ tau^2 for
     Omega_0 = 1 (section 3.1, case <g> != 0)."""
-    s = sleigh.load("transverse", **contact.FIG07)
+    s = sleigh.load("transverse", **figures.FIG07)
     C0 = contact.c0_for_rotation(np.array([0.5, 1.0]), MU, J)
     path = contact.contact_path(s, np.stack([0 * C0, C0], -1), periods=40, samples_per_period=16)
     spp = path.period_index[1]
@@ -97,7 +98,7 @@ def test_distance_grows_like_tau_or_tau_squared():
 
 
 def test_figure_functions(tmp_path):
-    from sleigh.figures import FIGURES, make_figure
+    from sleigh.plotting.figures import FIGURES, make_figure
 
     assert {"fig20", "fig07", "fig25", "fig50", "fig22", "fig55", "fig16", "Scatt"} <= set(FIGURES)
     fig = make_figure("fig20", periods=2)

@@ -5,7 +5,8 @@ import types
 import numpy as np
 import pytest
 
-from sleigh import crosscheck, registry
+from sleigh.analysis import crosscheck
+from sleigh.core import registry
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh import diffusion
-from sleigh.errors import SleighError
+from sleigh.analysis import diffusion
+from sleigh.core.errors import SleighError
 
 
 def _walk(D, dt, steps, seed, anisotropy=1.0):

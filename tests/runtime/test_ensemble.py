@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh.ensemble import RK4, RK8, integrate, rk_step, solve_ensemble
 from sleigh.integrate import BLOWUP, OK
+from sleigh.integrate.ensemble import RK4, RK8, integrate, rk_step, solve_ensemble
 
 ALPHA, MU, J, C0 = 0.1, 0.5, 0.05, 0.3  # physical (eqN) with delta = 0; B**2 = 5
 

@@ -5,8 +5,8 @@ import pytest
 from scipy.integrate import quad
 
 import sleigh
-from sleigh import growth
-from sleigh.errors import SleighError
+from sleigh.analysis import growth
+from sleigh.core.errors import SleighError
 
 # (alpha, mu, J), all in the physical region for delta = 0
 SETS = [(1 / 3, 0.25, 1 / 16), (0.5, 0.4, 0.3), (-0.2, 0.1, 0.05), (0.6, 0.6, 0.8)]

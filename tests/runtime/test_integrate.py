@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh.ensemble import solve_ensemble
 from sleigh.integrate import (
     BLOWUP,
     FAILED,
@@ -23,6 +22,7 @@ from sleigh.integrate import (
     solve_casadi,
     time_derivative,
 )
+from sleigh.integrate.ensemble import solve_ensemble
 
 TWO_PI = 2 * np.pi
 FIG50 = dict(alpha=0.5, delta=0.3, mu=0.25, J=0.25)  # quasi-periodic orbit from (0, 0.2)

@@ -7,10 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 STDLIB = set(sys.stdlib_module_names)
 # CLI modules may import derive / sympy lazily, inside the functions of derive commands
-CLI_MODULES = {"cli.py", "cli_invariants.py"}
+CLI_MODULES = {"app.py", "invariants.py"}
 
 
 def _imports(path: Path):
@@ -54,7 +54,7 @@ def test_sleigh_never_imports_sympy_or_derive_outside_lazy_cli_code():
     for f in _files("sleigh"):
         for mod, in_function in _imports(f):
             if mod in {"sympy", "derive"}:
-                assert f.name in CLI_MODULES and in_function, f"{f}: imports {mod}"
+                assert f.parent.name == "cli" and f.name in CLI_MODULES and in_function, f"{f}: imports {mod}"
 
 
 def test_the_import_rule_can_fail(tmp_path):

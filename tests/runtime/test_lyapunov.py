@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh import compiled, registry
+from sleigh.analysis.lyapunov import lyapunov_spectrum
+from sleigh.core import registry
 from sleigh.integrate import BLOWUP, NAN, OK
-from sleigh.lyapunov import lyapunov_spectrum
+from sleigh.tangent import compiled
 
 CHART_B = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)  # fig "chart"b and fig22
 FIG50 = dict(alpha=0.5, delta=0.3, mu=0.25, J=0.25)    # fig "chart"a and fig50

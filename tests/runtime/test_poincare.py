@@ -5,8 +5,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import sleigh
-from sleigh import poincare
-from sleigh.errors import SleighError
+from sleigh.analysis import poincare
+from sleigh.core.errors import SleighError
 
 TWO_PI = 2 * np.pi
 FIG22 = {"alpha": 0.5, "delta": 0.3, "mu": 0.64, "J": 0.25}

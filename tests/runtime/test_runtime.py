@@ -8,7 +8,7 @@ import pytest
 import sleigh
 from sleigh import ParameterError, SleighError
 
-from . import paper
+from .. import paper
 
 PAPER = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)
 

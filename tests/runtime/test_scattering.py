@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 import sleigh
-from sleigh import scattering
-from sleigh.errors import SleighError
+from sleigh.analysis import scattering
+from sleigh.core.errors import SleighError
+from sleigh.plotting import figures
 
 
 @pytest.fixture(scope="module")
 def system():
-    return sleigh.load("transverse", **scattering.SCATT)
+    return sleigh.load("transverse", **figures.SCATT)
 
 
 def test_large_z1_approaches_the_symmetry(system):

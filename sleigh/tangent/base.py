@@ -1,0 +1,39 @@
+"""The tangent layer's common ground: the :class:`PeriodMap` protocol that every backend
+implements, and :data:`KMAX`, the most blocks of Lyapunov sums one call may return.
+
+A period map advances states ``y`` (N, n) and tangent frames ``Q`` (N, m, m) by whole
+excitation periods of fixed RK8 steps, re-orthonormalising the frame each period and summing
+``log |R_ii|`` over blocks of periods. Backends: :class:`sleigh.tangent.numpy_map.NumpyPeriodMap`
+(the reference) and :class:`sleigh.tangent.compiled.CompiledPeriodMap` (C); see
+docs/architecture.md.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+#: blocks of Lyapunov sums one call of a period map can return (the compiled kernel's table
+#: has this many rows; callers group at most this many blocks per call)
+KMAX = 32
+
+
+@runtime_checkable
+class PeriodMap(Protocol):
+    """Advance ensembles of states and tangent frames by whole periods."""
+
+    name: str  # "numpy" or "compiled"
+    n: int  # state dimension
+    m: int  # tangent frame size (n, or n + 1 with the time row)
+    steps: int  # RK8 steps per period
+
+    def advance(self, y: np.ndarray, Q: np.ndarray, t0, p, h, nper: int, blowup: float,
+                block: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                    np.ndarray, np.ndarray]:
+        """``nper`` periods from phase ``t0`` with step ``h``: returns ``(y, Q, logsum,
+        divint, fail)``; ``logsum`` (N, blocks, m) the sums of ``log |R_ii|`` over each
+        block of ``block`` periods (default one block, at most :data:`KMAX`), ``divint``
+        the integral of the divergence, ``fail`` the period index (in this call) of the
+        first failure or -1."""
+        ...

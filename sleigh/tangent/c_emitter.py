@@ -1,0 +1,406 @@
+"""The C emitter of the compiled period map: the instruction list of the CasADi RK8 step
+(:mod:`sleigh.tangent.casadi_step`) written out as C on GCC vectors of ``LANES``
+trajectories, with the time/parameter part hoisted into a table, inside a driver with the
+casadi external calling convention (see :mod:`sleigh.tangent.compiled` for the whole
+design)."""
+
+from __future__ import annotations
+
+from sleigh.core.errors import SleighError
+from sleigh.tangent.base import KMAX
+from sleigh.tangent.casadi_step import step_function
+
+LANES = 8  # trajectories per GCC vector
+GROUPS = 1  # independent groups of lanes interleaved in one call
+
+
+class UnsupportedOperation(SleighError):
+    """The step function uses an operation the C emitter does not translate."""
+
+
+_BINARY = {"OP_ADD": "+", "OP_SUB": "-", "OP_MUL": "*", "OP_DIV": "/"}
+_LIBM1 = {"OP_EXP": "exp", "OP_LOG": "log", "OP_TAN": "tan", "OP_ASIN": "asin",
+          "OP_ACOS": "acos", "OP_ATAN": "atan", "OP_SINH": "sinh", "OP_COSH": "cosh",
+          "OP_TANH": "tanh", "OP_ASINH": "asinh", "OP_ACOSH": "acosh", "OP_ATANH": "atanh",
+          "OP_FLOOR": "floor", "OP_CEIL": "ceil", "OP_ERF": "erf", "OP_LOG1P": "log1p",
+          "OP_EXPM1": "expm1"}
+_LIBM2 = {"OP_POW": "pow", "OP_CONSTPOW": "pow", "OP_ATAN2": "atan2", "OP_FMOD": "fmod",
+          "OP_HYPOT": "hypot", "OP_COPYSIGN": "copysign", "OP_FMIN": "fmin",
+          "OP_FMAX": "fmax"}
+_CMP = {"OP_LT": "<", "OP_LE": "<=", "OP_EQ": "==", "OP_NE": "!="}
+
+PRELUDE = r"""
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#define W @LANES@
+typedef double vd __attribute__((vector_size(W * 8)));
+typedef long long vl __attribute__((vector_size(W * 8)));
+#define ALWAYS static inline __attribute__((always_inline))
+ALWAYS vd vbc(double c) { vd r; for (int l = 0; l < W; ++l) r[l] = c; return r; }
+ALWAYS vd vsel(vl m, vd a, vd b) { return (vd)((m & (vl)a) | (~m & (vl)b)); }
+ALWAYS vd vabs(vd x) { return (vd)((vl)x & 0x7fffffffffffffffLL); }
+ALWAYS vd vsqrt(vd x) { vd r; for (int l = 0; l < W; ++l) r[l] = __builtin_sqrt(x[l]); return r; }
+ALWAYS vd vtrue(vl m) { return vsel(m, vbc(1.0), vbc(0.0)); }
+ALWAYS vd vsign(vd x) { return vsel(x > 0, vbc(1.0), vsel(x < 0, vbc(-1.0), x)); }
+#define LIBM1(f, x) ({ vd r_, x_ = (x); for (int l = 0; l < W; ++l) r_[l] = f(x_[l]); r_; })
+#define LIBM2(f, x, y) ({ vd r_, x_ = (x), y_ = (y); \
+    for (int l = 0; l < W; ++l) r_[l] = f(x_[l], y_[l]); r_; })
+
+/* sin and cos on vectors: x = k pi/2 + r, |r| <= pi/4 (Cody-Waite, fdlibm constants), then
+   fdlibm's __kernel_sin / __kernel_cos polynomials; lanes with |x| > 1e6 use libm. */
+ALWAYS vd vsincos(vd x, long long shift) {
+    const double M = 6755399441055744.0; /* 1.5 * 2**52: rounds to the nearest integer */
+    vd k = (x * 6.36619772367581382433e-01 + M) - M;
+    vd r = x - k * 1.57079632673412561417e+00;
+    r = r - k * 6.07710050630396597660e-11;
+    r = r - k * 2.02226624871116645580e-21;
+    vl q = __builtin_convertvector(k, vl) + shift;
+    vd z = r * r;
+    vd s = r + (z * r) * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+        + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+        + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+    vd hz = 0.5 * z, w = 1.0 - hz;
+    vd c = w + (((1.0 - w) - hz) + (z * z) * (4.16666666666666019037e-02
+        + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+        + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+        + z * -1.13596475577881948265e-11))))));
+    vd v = vsel((q & 1) != 0, c, s);
+    v = vsel((q & 2) != 0, -v, v);
+    vl big = vabs(x) > 1e6;
+    for (int l = 0; l < W; ++l)
+        if (big[l]) v[l] = shift ? cos(x[l]) : sin(x[l]);
+    return v;
+}
+ALWAYS vd vsin(vd x) { return vsincos(x, 0); }
+ALWAYS vd vcos(vd x) { return vsincos(x, 1); }
+ALWAYS vd vload(const double* p) { vd v; memcpy(&v, p, sizeof v); return v; }
+ALWAYS void vstore(double* p, vd v) { memcpy(p, &v, sizeof v); }
+"""
+
+
+def _expression(op, a, ins, const):
+    """The C expression of one CasADi instruction on vectors (``a``: operand names)."""
+    if op == "OP_ASSIGN":
+        return a[0]
+    if op in _BINARY:
+        return f"{a[0]} {_BINARY[op]} {a[1]}"
+    if op == "OP_NEG":
+        return f"-{a[0]}"
+    if op == "OP_SQ":
+        return f"{a[0]} * {a[0]}"
+    if op == "OP_TWICE":
+        return f"{a[0]} + {a[0]}"
+    if op == "OP_INV":
+        return f"1.0 / {a[0]}"
+    if op == "OP_SQRT":
+        return f"vsqrt({a[0]})"
+    if op == "OP_SIN":
+        return f"vsin({a[0]})"
+    if op == "OP_COS":
+        return f"vcos({a[0]})"
+    if op == "OP_FABS":
+        return f"vabs({a[0]})"
+    if op == "OP_SIGN":
+        return f"vsign({a[0]})"
+    if op in ("OP_POW", "OP_CONSTPOW") and ins[1] in const \
+            and float(const[ins[1]]).is_integer() and abs(const[ins[1]]) <= 16:
+        return _int_power(a[0], int(const[ins[1]]))
+    if op in _LIBM1:
+        return f"LIBM1({_LIBM1[op]}, {a[0]})"
+    if op in _LIBM2:
+        return f"LIBM2({_LIBM2[op]}, {a[0]}, {a[1]})"
+    if op in _CMP:
+        return f"vtrue({a[0]} {_CMP[op]} {a[1]})"
+    if op == "OP_NOT":
+        return f"vtrue({a[0]} == 0)"
+    if op == "OP_AND":
+        return f"vtrue(({a[0]} != 0) & ({a[1]} != 0))"
+    if op == "OP_OR":
+        return f"vtrue(({a[0]} != 0) | ({a[1]} != 0))"
+    if op == "OP_IF_ELSE_ZERO":
+        return f"vsel({a[0]} != 0, {a[1]}, vbc(0.0))"
+    raise UnsupportedOperation(f"compiled backend: CasADi operation {op} is not supported; "
+                               "use backend='numpy'")
+
+
+def emit_split(fn, hoisted_inputs=(), *, name: str = "kstep",
+               stats: dict | None = None) -> tuple[str, int]:
+    """C for a CasADi SX function (built with ``live_variables=False``) on vectors of lanes.
+
+    Instructions that depend only on the inputs in ``hoisted_inputs`` (and constants) go to
+    ``{name}_pre(i..., tab)``, which stores the values the rest needs in ``tab``; the other
+    instructions form ``{name}(tab, i..., o...)``. A division of a non-hoisted value by a
+    hoisted one becomes a product with a hoisted reciprocal. Returns the C code and the
+    number of table entries. With no hoisted inputs, ``{name}_pre`` is empty. ``stats``, if
+    given, receives the operation counts of each part (``{"pre": {...}, "main": {...}}``).
+    """
+    import casadi as ca
+
+    opname = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
+    hoisted_inputs = set(hoisted_inputs)
+    n_in, n_out = fn.n_in(), fn.n_out()
+    instr = []
+    for k in range(fn.n_instructions()):
+        op = opname.get(fn.instruction_id(k), str(fn.instruction_id(k)))
+        instr.append((op, list(fn.instruction_input(k)), list(fn.instruction_output(k)),
+                      float(fn.instruction_constant(k)) if op == "OP_CONST" else None))
+    written = [o[0] for op, _i, o, _c in instr if op != "OP_OUTPUT"]
+    if len(set(written)) != len(written):
+        raise SleighError("emit_split needs a CasADi function built with live_variables=False")
+    kind: dict[int, str] = {}  # slot -> "const" | "pre" | "main"
+    for op, ins, outs, _c in instr:
+        if op == "OP_OUTPUT":
+            continue
+        if op == "OP_CONST":
+            kind[outs[0]] = "const"
+        elif op == "OP_INPUT":
+            kind[outs[0]] = "pre" if ins[0] in hoisted_inputs else "main"
+        else:
+            kinds = {kind[v] for v in ins}
+            kind[outs[0]] = "main" if "main" in kinds else ("pre" if "pre" in kinds else "const")
+    if not hoisted_inputs:
+        kind = {s: ("main" if k == "pre" else k) for s, k in kind.items()}
+    const: dict[int, float] = {}
+    table: dict[str, int] = {}
+    pre = [f"ALWAYS void {name}_pre("
+           + ", ".join([f"const vd* restrict i{k}" for k in sorted(hoisted_inputs)]
+                       + ["vd* restrict tab"]) + ") {"]
+    main = [f"ALWAYS void {name}(const vd* restrict tab, "
+            + ", ".join([f"const vd* restrict i{k}" for k in range(n_in)
+                         if k not in hoisted_inputs]
+                        + [f"vd* restrict o{k}" for k in range(n_out)]) + ") {"]
+    pre_only_const: list[str] = []
+
+    def ref(v):
+        if kind[v] == "pre":
+            key = f"w{v}"
+            if key not in table:
+                table[key] = len(table)
+            return f"tab[{table[key]}]"
+        return f"w{v}"
+
+    def inv_ref(v):
+        key = f"inv{v}"
+        if key not in table:
+            table[key] = len(table)
+        return f"tab[{table[key]}]"
+
+    counts: dict = {"pre": {}, "main": {}, "const": {}}
+    for op, ins, outs, c in instr:
+        if op == "OP_OUTPUT":
+            main.append(f"  o{outs[0]}[{outs[1]}] = {ref(ins[0])};")
+            continue
+        if op not in ("OP_CONST", "OP_INPUT"):
+            part = counts[kind[outs[0]]]
+            name_ = op[3:].lower()
+            if op == "OP_DIV" and kind[outs[0]] == "main" and kind[ins[1]] == "pre":
+                name_ = "mul"  # a product with a hoisted reciprocal
+                counts["pre"]["inv"] = counts["pre"].get("inv", 0) + 1
+            part[name_] = part.get(name_, 0) + 1
+        o = outs[0]
+        if op == "OP_CONST":
+            const[o] = c
+            line = f"  const vd w{o} = vbc({c!r});"
+            main.append(line)
+            pre_only_const.append(line)
+            continue
+        if op == "OP_INPUT":
+            line = f"  const vd w{o} = i{ins[0]}[{ins[1]}];"
+            (pre if kind[o] == "pre" else main).append(line)
+            continue
+        if kind[o] in ("pre", "const"):
+            expr = _expression(op, [f"w{v}" for v in ins], ins, const)
+            (pre if kind[o] == "pre" else main).append(f"  const vd w{o} = {expr};")
+            if kind[o] == "const":
+                pre_only_const.append(f"  const vd w{o} = {expr};")
+            continue
+        if op == "OP_DIV" and kind[ins[1]] == "pre":
+            expr = f"{ref(ins[0])} * {inv_ref(ins[1])}"
+        else:
+            expr = _expression(op, [ref(v) for v in ins], ins, const)
+        main.append(f"  const vd w{o} = {expr};")
+    # pre: store the table (values and reciprocals) once everything is computed
+    for key, idx in table.items():
+        if key.startswith("inv"):
+            pre.append(f"  tab[{idx}] = 1.0 / w{key[3:]};")
+        else:
+            pre.append(f"  tab[{idx}] = {key};")
+    # constants used by pre instructions must be defined in pre as well
+    pre = pre[:1] + pre_only_const + pre[1:]
+    if not table:
+        pre.append("  (void)tab;")
+    for k in sorted(hoisted_inputs):
+        pre.append(f"  (void)i{k};")
+    pre.append("}")
+    main.append("  (void)tab;")
+    main.append("}")
+    if stats is not None:
+        stats.update(counts)
+        stats["table"] = len(table)
+    return "\n".join(pre) + "\n" + "\n".join(main), len(table)
+
+
+def _int_power(x: str, e: int) -> str:
+    if e == 0:
+        return "vbc(1.0)"
+    base = "*".join([f"({x})"] * abs(e)) if abs(e) <= 4 else f"LIBM2(pow, {x}, vbc({e}.0))"
+    return base if e > 0 else f"1.0 / ({base})"
+
+
+DRIVER = r"""
+/* casadi external: advance BL = G * W trajectories (G groups of W lanes) by nper periods.
+   in:  y (BL x N), t0 (BL x 1), Q (BL x M*M), p (BL x NP), h (BL x 1), ctrl (1 x 4)
+        = (nper, steps per period, blowup, periods per block)
+   out: y, Q, logsum (BL x M*KMAX): the sums of log |R_ii| of each block of the call,
+        dI (BL x 1), fail (BL x 1): first failing period or -1.
+   The G groups are independent; their steps are interleaved so that the processor can
+   overlap one group's chain of stages with the other's. */
+#define N @N@
+#define M @M@
+#define NP @NP@
+#define TAB @TAB@
+#define KMAX @KMAX@
+#define G @G@
+#define BL (G * W)
+int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem) {
+  (void)iw; (void)wk; (void)mem;
+  const int nper = (int)arg[5][0], nsteps = (int)arg[5][1];
+  const double blow = arg[5][2];
+  const int blen = (int)arg[5][3] > 0 ? (int)arg[5][3] : 1;
+  if (nper > KMAX * blen) return 1;
+  vd y[G][N], Q[G][M * M], P[G][NP > 0 ? NP : 1], yn[G][N], Qn[G][M * M], dI[G][1];
+  vd lg[G][M * KMAX], t0[G], h[G], acc[G], fail[G];
+  for (int g = 0; g < G; ++g) {
+    for (int i = 0; i < N; ++i) y[g][i] = vload(arg[0] + i * BL + g * W);
+    t0[g] = vload(arg[1] + g * W);
+    for (int i = 0; i < M * M; ++i) Q[g][i] = vload(arg[2] + i * BL + g * W);
+    for (int i = 0; i < NP; ++i) P[g][i] = vload(arg[3] + i * BL + g * W);
+    h[g] = vload(arg[4] + g * W);
+    acc[g] = vbc(0.0);
+    fail[g] = vbc(-1.0);
+    for (int i = 0; i < M * KMAX; ++i) lg[g][i] = vbc(0.0);
+  }
+  /* values that depend only on time and parameters: the same every period (the step
+     times within a period do not change), computed once per call */
+  const size_t per_group = (size_t)TAB * (size_t)nsteps;
+  vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * per_group * G) : 0;
+  if (TAB > 0 && !tab) return 1;
+  for (int g = 0; g < G; ++g) {
+    const vd hv[1] = {h[g]};
+    for (int j = 0; TAB > 0 && j < nsteps; ++j) {
+      const vd tv[1] = {t0[g] + (double)j * h[g]};
+      PRE_CALL;
+    }
+  }
+  for (int k = 0; k < nper; ++k) {
+    for (int j = 0; j < nsteps; ++j) {
+      for (int g = 0; g < G; ++g) {
+        const vd tv[1] = {t0[g] + (double)j * h[g]}, hv[1] = {h[g]};
+        (void)tv; (void)hv;
+        MAIN_CALL;
+      }
+      for (int g = 0; g < G; ++g) {
+        for (int i = 0; i < N; ++i) y[g][i] = yn[g][i];
+        for (int i = 0; i < M * M; ++i) Q[g][i] = Qn[g][i];
+        acc[g] += dI[g][0];
+      }
+    }
+    for (int g = 0; g < G; ++g) {
+      vl bad = (vl){0};
+      vd* q = Q[g];
+      for (int c = 0; c < M; ++c) {
+        for (int d = 0; d < c; ++d) {
+          vd s = vbc(0.0);
+          for (int r = 0; r < M; ++r) s += q[r * M + d] * q[r * M + c];
+          for (int r = 0; r < M; ++r) q[r * M + c] -= s * q[r * M + d];
+        }
+        vd s = vbc(0.0);
+        for (int r = 0; r < M; ++r) s += q[r * M + c] * q[r * M + c];
+        vd nrm = vsqrt(s);
+        bad |= ~(nrm < 1e300) | ~(nrm > 1e-300);
+        vd inv = 1.0 / nrm;
+        for (int r = 0; r < M; ++r) q[r * M + c] *= inv;
+        vd l = LIBM1(log, nrm);
+        lg[g][(k / blen) * M + c] += l;
+      }
+      for (int i = 0; i < N; ++i) bad |= ~(vabs(y[g][i]) <= blow);
+      fail[g] = vsel((fail[g] < 0) & bad, vbc((double)k), fail[g]);
+    }
+  }
+  free(tab);
+  for (int g = 0; g < G; ++g) {
+    if (res[0]) for (int i = 0; i < N; ++i) vstore(res[0] + i * BL + g * W, y[g][i]);
+    if (res[1]) for (int i = 0; i < M * M; ++i) vstore(res[1] + i * BL + g * W, Q[g][i]);
+    if (res[2]) for (int i = 0; i < M * KMAX; ++i) vstore(res[2] + i * BL + g * W, lg[g][i]);
+    if (res[3]) vstore(res[3] + g * W, acc[g]);
+    if (res[4]) vstore(res[4] + g * W, fail[g]);
+  }
+  return 0;
+}
+static const long long s_y[3] = {BL, N, 1}, s_1[3] = {BL, 1, 1}, s_q[3] = {BL, M * M, 1},
+  s_p[3] = {BL, NP, 1}, s_c[3] = {1, 4, 1}, s_m[3] = {BL, M * KMAX, 1};
+long long @NAME@_n_in(void) { return 6; }
+long long @NAME@_n_out(void) { return 5; }
+const long long* @NAME@_sparsity_in(long long i) {
+  switch (i) { case 0: return s_y; case 1: return s_1; case 2: return s_q; case 3: return s_p;
+               case 4: return s_1; case 5: return s_c; default: return 0; } }
+const long long* @NAME@_sparsity_out(long long i) {
+  switch (i) { case 0: return s_y; case 1: return s_q; case 2: return s_m; case 3: return s_1;
+               case 4: return s_1; default: return 0; } }
+const char* @NAME@_name_in(long long i) {
+  switch (i) { case 0: return "y"; case 1: return "t0"; case 2: return "Q"; case 3: return "p";
+               case 4: return "h"; case 5: return "ctrl"; default: return 0; } }
+const char* @NAME@_name_out(long long i) {
+  switch (i) { case 0: return "y_out"; case 1: return "Q_out"; case 2: return "logsum";
+               case 3: return "dI"; case 4: return "fail"; default: return 0; } }
+int @NAME@_work(long long* sz_arg, long long* sz_res, long long* sz_iw, long long* sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+int @NAME@_checkout(void) { return 0; }
+void @NAME@_release(int mem) { (void)mem; }
+void @NAME@_incref(void) {}
+void @NAME@_decref(void) {}
+"""
+
+
+def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist: bool = True,
+             groups: int = 1, name: str = "sleigh_period_map") -> str:
+    """The complete C file of the block period map for ``system``'s law and form.
+
+    ``hoist``: compute what depends only on time and parameters (for the transverse law the
+    sines, cosines and every division) once per call instead of every period; this relies
+    on the law being periodic with its period, which derive checks.
+    """
+    fn = step_function(system, time_direction=time_direction)
+    n, npar = system.dimension, len(system.parameters)
+    m = n + 1 if time_direction == "tangent" else n
+    kernel, ntab = emit_split(fn, (0, 1, 4) if hoist else ())
+    if hoist and not ntab:
+        kernel, ntab = emit_split(fn, ())
+    if ntab:
+        pre_call = "kstep_pre(tv, hv, P[g], tab + g * per_group + (size_t)j * TAB)"
+        main_call = "kstep(tab + g * per_group + (size_t)j * TAB, y[g], Q[g], yn[g], Qn[g], dI[g])"
+    else:
+        pre_call = "(void)0"
+        main_call = "kstep(0, tv, hv, y[g], Q[g], P[g], yn[g], Qn[g], dI[g])"
+        ntab = 0
+    head = (f"/* period map of {system.law} ({system.form}), RK8 variational step, "
+            f"time direction {time_direction}, {lanes} lanes, hoisted table {ntab} */\n")
+    driver = (DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
+              .replace("@N@", str(n)).replace("@M@", str(m)).replace("@TAB@", str(ntab))
+              .replace("@KMAX@", str(KMAX)).replace("@G@", str(int(groups)))
+              .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
+    return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver
+
+
+def kernel_stats(system, *, time_direction: str = "exact") -> dict:
+    """Operation counts of one compiled RK8 step: ``main`` (per step and trajectory), ``pre``
+    (time/parameter part, once per step of a period and per call) and the table size."""
+    stats: dict = {}
+    emit_split(step_function(system, time_direction=time_direction), (0, 1, 4), stats=stats)
+    return stats
