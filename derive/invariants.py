@@ -8,7 +8,7 @@ reason. ``sleigh verify`` compares every status with the one the law file expect
 Format of a claim
 =================
 
-Keys of every claim (DESIGN.md's ``id kind form expr when`` and the ones below)::
+Keys of every claim (docs/laws.md's ``id kind form expr when`` and the ones below)::
 
     id       = "eq31"            # the paper's label where it has one, else section + name
     kind     = "lyapunov"        # first_integral | invariant_relation | invariant_measure |

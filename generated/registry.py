@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2b22c4d55b92e43ed9eab725ec888d5cb504f1432eabfbe637d1b2a3f7d0d2d4",
+        "sha256": "cf2fb6dad66207f3aca9e6ff3ad9e24ed301f68f9bca45e598fc48aa1f682390",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "115ea5139d84bbdd60999f3031d12cdaf5f5c17e9d10a4e3cd149a5e6aa7bf76",
+        "sha256": "18b93cbd8cbb29c248d2dc64f5be6ee1b013d5ea1a1becf0b06f583ef5b3e44e",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "bf276dd725b977ea5c0e63e9bb90b7ca28a1f1432b671867e394abbfe2325999",
+        "sha256": "6e4a9f14c0c4ad599fc2137936bac4a612251bb3322cf2274081a7de0c0c02cb",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "6ada47dca2f8884c1458906983942340a255c430dbc2cbf7013c5b2b65378018",
+        "sha256": "531269595276b7b05adfb91e7d1398468241b36e25d84ea8b1305b6143375cd8",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "312915f914c24fb57e6e57786ea518850b9a1cd6a56b885c53b2d297f859a73b",
+        "sha256": "9daf08730423b029546771970791717ab43f24172f9032227762e719e3302f25",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8c05784fe96a4eadad2a42bede6e57af64d4b7f6ab3d2191a712e9c91e4be3c9",
+        "sha256": "ba016bd66cf963a5ef1ca0af8f8f92ec9a5e656251414f97338acdc95cfc718b",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

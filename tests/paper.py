@@ -1,6 +1,6 @@
 """The paper's printed equations, typed in as the test oracle (never used by derive).
 
-Labels follow DESIGN.md: eq001 (1.4), eq02 (1.6), eq03 (1.7), eq004 (1.8), eq04 (3.2).
+Labels follow docs/architecture.md: eq001 (1.4), eq02 (1.6), eq03 (1.7), eq004 (1.8), eq04 (3.2).
 """
 
 from __future__ import annotations
