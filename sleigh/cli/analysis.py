@@ -24,8 +24,9 @@ def _int_option(name: str, *, zero: bool = False):
     return options.number_option(name, positive=True, whole=True, zero=zero)
 
 
-def _float_option(name: str, *, positive: bool = False):
-    return options.number_option(name, positive=positive)
+def _float_option(name: str, *, positive: bool = False, below: float | None = None,
+                  closed: bool = False):
+    return options.number_option(name, positive=positive, below=below, closed=closed)
 
 
 _check_out = options.check_out_path
@@ -226,7 +227,7 @@ def cmd_diffusion(args) -> int:
         options.write_data(args.out, {"dX": res.dX, "dY": res.dY, "r": res.r,
                                       "theta": res.theta})
     if args.plot:
-        fig = plots.plot_diffusion(res, title=f"diffusion: {system!r}"[:100])
+        fig = plots.plot_diffusion(res, title=f"diffusion: {system}")
         save_figure(fig, args.plot)
         pyplot().close(fig)
     if args.json:
@@ -352,9 +353,9 @@ def register(sub) -> None:
                        "|Z1| ~ tau^k (log-log least squares, Student-t interval) and Z1 ~ r tau "
                        "on the late part of the run.")
     _common(p, periods=200)
-    p.add_argument("--fit-fraction", type=_float_option("--fit-fraction", positive=True),
-                   default=0.5, help="fraction of the run (at its end) used in the fit")
-    p.add_argument("--confidence", type=_float_option("--confidence", positive=True),
+    p.add_argument("--fit-fraction", type=_float_option("--fit-fraction", positive=True,
+                                                        below=1, closed=True), default=0.5, help="fraction of the run (at its end) used in the fit")
+    p.add_argument("--confidence", type=_float_option("--confidence", positive=True, below=1),
                    default=0.95, help="confidence level of the intervals (default 0.95)")
     p.add_argument("--min-exponent", type=_float_option("--min-exponent"), default=0.1,
                    help="growth counts as acceleration when the interval of k lies above "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tomllib
 from pathlib import Path
@@ -21,6 +22,15 @@ EXIT_USAGE = 2
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+    def add_argument(self, *names, **kw):
+        """As argparse's; the help of an option whose type is a checked number
+        (:func:`sleigh.cli.options.number_option`) also says what values it takes."""
+        constraint = getattr(kw.get("type"), "constraint", None)
+        if constraint and kw.get("help") != argparse.SUPPRESS and \
+                constraint not in (kw.get("help") or ""):
+            kw["help"] = f"{kw['help']}; {constraint}" if kw.get("help") else constraint
+        return super().add_argument(*names, **kw)
 
 
 def _user_errors():
@@ -126,19 +136,37 @@ def format_system(law, system, *, latex: bool = False) -> str:
 # ---------------------------------------------------------------- generate
 def cmd_generate(args) -> int:
     from derive import codegen
+    from sleigh.cli import options
 
     if args.check:
-        problems = codegen.check(Path(args.out) if args.out else codegen.GENERATED_DIR)
-        if problems:
-            print("\n".join(problems))
-            print("generated/ is stale: run make generate", file=sys.stderr)
-            return 1
-        print("generated/ is up to date")
-        return 0
-    folder, names = codegen.generate(args.laws or None, Path(args.out) if args.out else None)
+        return _check_generated(args, codegen)
+    out = options.check_out_folder("--out", args.out) if args.out else None
+    folder, names = codegen.generate(args.laws or None, out)
     print(f"generated {', '.join(names)} into {folder}")
     if args.out:
         print(f"use it with sleigh.load(NAME, path={str(folder)!r}) or SLEIGH_PATH={folder}")
+    return 0
+
+
+def _check_generated(args, codegen) -> int:
+    """``generate --check``: regenerate in memory and compare with the folder (``--out`` or
+    generated/); with laws named, only what generating those laws there would write."""
+    folder = Path(args.out).expanduser() if args.out else codegen.GENERATED_DIR
+    if not folder.is_dir():
+        what = "is a file" if folder.exists() else "does not exist"
+        raise SleighError(f"--out {args.out}: {what}; expected a folder written by "
+                          "sleigh generate --out")
+    problems = codegen.check(folder, args.laws or None)
+    shown = "generated/" if folder == codegen.GENERATED_DIR else str(folder)
+    laws = f" for {', '.join(args.laws)}" if args.laws else ""
+    if problems:
+        print("\n".join(problems))
+        again = " ".join(["sleigh generate", *args.laws] + (["--out", str(folder)]
+                                                            if args.out else []))
+        fix = "run make generate" if not args.out and not args.laws else f"run {again}"
+        print(f"{shown} is stale{laws}: {fix}", file=sys.stderr)
+        return 1
+    print(f"{shown} is up to date{laws}")
     return 0
 
 
@@ -162,9 +190,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("generate", help="derive and generate numpy and CasADi code")
     p.add_argument("laws", nargs="*", help="law names or .toml paths (default: every shipped law)")
-    p.add_argument("--out", help="folder to write into (default: the repository's generated/)")
+    p.add_argument("--out", help="folder to write into (default: the repository's generated/); "
+                   "laws generated there before stay listed in its registry and manifest")
     p.add_argument("--check", action="store_true",
-                   help="regenerate into a temporary folder and diff against generated/")
+                   help="regenerate in memory and diff against the folder (--out, default "
+                   "generated/) instead of writing; with laws named, check only those laws")
     p.set_defaults(func=cmd_generate)
 
     for register in _extra_commands():
@@ -180,16 +210,33 @@ def _extra_commands():
 
 
 def main(argv=None) -> int:
-    ap = build_parser()
-    args = ap.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
-    except _user_errors() as exc:
-        print(f"sleigh: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        ap = build_parser()
+        args = ap.parse_args(argv)
+        try:
+            rc = int(args.func(args) or 0)
+        except _user_errors() as exc:
+            print(f"sleigh: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        sys.stdout.flush()
+        return rc
     except KeyboardInterrupt:
         print("sleigh: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`sleigh simulate --json | head`): stop quietly, as Unix tools
+        # do, with the status of a process ended by SIGPIPE
+        _silence_stdout()
+        return 128 + 13
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout is not a real file (in tests)
+        pass
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ import json
 import tempfile
 from pathlib import Path
 
+from sleigh.cli.options import number_option
 from sleigh.core.errors import SleighError
 
 _STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable"}
@@ -99,17 +100,11 @@ def cmd_invariants(args) -> int:
     import derive
     from derive import search
 
-    if args.degree < 1 or args.degree > 6:
-        raise SleighError(f"--degree: expected a whole number from 1 to 6, got {args.degree}")
-    if args.trig_order < 0 or args.trig_order > 6:
-        raise SleighError(f"--trig-order: expected 0 to 6, got {args.trig_order}")
     law = derive.load_law(args.law)
     model = derive.derive(law)
     forms = [args.form] if args.form else None
     if forms:
         model.form(args.form)
-    if args.max_terms < 1:
-        raise SleighError(f"--max-terms: expected a positive whole number, got {args.max_terms}")
     rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
                         depth=args.depth, forms=forms, max_terms=args.max_terms)
     if args.json:
@@ -136,6 +131,10 @@ def search_max_terms() -> int:
     return 4
 
 
+def _count(name: str, *, zero: bool = False, most: int | None = None):
+    return number_option(name, positive=True, whole=True, zero=zero, most=most)
+
+
 def register(sub) -> None:
     p = sub.add_parser("verify", help="prove or refute the paper's claims about a law "
                        "(exit 1 unless every claim has the status its law file expects)")
@@ -151,12 +150,13 @@ def register(sub) -> None:
     p = sub.add_parser("invariants", help="search first integrals, invariant relations, "
                        "densities and symmetries of a law, with the conditions on parameters")
     p.add_argument("law", help="a law name or a .toml path")
-    p.add_argument("--degree", type=int, default=2, help="highest degree in the state (default 2)")
-    p.add_argument("--trig-order", type=int, default=2,
+    p.add_argument("--degree", type=_count("--degree", most=6), default=2,
+                   help="highest degree in the state (default 2)")
+    p.add_argument("--trig-order", type=_count("--trig-order", zero=True, most=6), default=2,
                    help="highest harmonic of the time coefficients (default 2)")
-    p.add_argument("--depth", type=int, default=2,
+    p.add_argument("--depth", type=_count("--depth", zero=True), default=2,
                    help="how many conditions on the parameters to combine (default 2)")
-    p.add_argument("--max-terms", type=int, default=search_max_terms(),
+    p.add_argument("--max-terms", type=_count("--max-terms"), default=search_max_terms(),
                    help="branch only on conditions g = 0 whose factor g has at most this many "
                    f"terms (default {search_max_terms()})")
     p.add_argument("--form", choices=("dimensional", "dimensionless"))

@@ -5,6 +5,7 @@ and a progress bar on a terminal."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -35,27 +36,58 @@ def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
                        default=periods,
                        help=f"number of excitation periods (default {periods})")
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
-    p.add_argument("--out", help="write data to FILE.csv or FILE.npz")
-    p.add_argument("--plot", help="write a picture to FILE.png")
+    p.add_argument("--out", metavar="FILE", help="write data to FILE.csv or FILE.npz (its "
+                   "folder must exist and be writable; checked before the run)")
+    p.add_argument("--plot", metavar="FILE", help="write a picture to FILE.png (checked "
+                   "before the run)")
+
+
+class OptionError(SleighError, argparse.ArgumentTypeError):
+    """A bad option value: argparse prints it as ``argument --NAME: <message>``, one line."""
 
 
 def number_option(name: str, *, positive: bool = False, whole: bool = False,
-                  zero: bool = False):
-    """An argparse ``type`` for the option ``name``: a finite number (``whole``: an integer),
-    ``positive`` (with ``zero``: non-negative); bad text raises one line naming the option."""
+                  zero: bool = False, below: float | None = None, closed: bool = False,
+                  most: int | None = None):
+    """An argparse ``type`` for the option ``name``: a finite number (``whole``: a whole
+    number; ``1e3`` counts, ``2.5`` does not), ``positive`` (with ``zero``: non-negative),
+    less than ``below`` (``closed``: at most ``below``), a whole number at most ``most``.
+    Bad text raises one line saying what is expected; the parser names the option. The
+    returned function's ``constraint`` is that expectation, which the parser adds to the
+    option's help."""
     kind = "whole number" if whole else "number"
     sign = ("non-negative " if zero else "positive ") if positive else ""
+    lo = (0 if zero else 1) if (positive and whole) else None
+    if whole and most is not None:
+        expected = (f"a whole number from {lo} to {most}" if lo is not None
+                    else f"a whole number at most {most}")
+    elif below is not None:
+        op = "<=" if closed else "<"
+        expected = (f"a number in {'[' if zero else '('}0, {below:g}{']' if closed else ')'}"
+                    if positive else f"a number {op} {below:g}")
+    else:
+        expected = f"a {sign or ('finite ' if not whole else '')}{kind}"
 
     def parse(text: str):
         try:
-            v = int(text) if whole else float(text)
+            v = float(text)
+            if whole:
+                if not (math.isfinite(v) and v.is_integer()):
+                    raise ValueError
+                v = int(v)
         except ValueError:
-            raise SleighError(f"{name}: expected a {sign}{kind}, got {text!r}") from None
-        if not math.isfinite(v) or (positive and (v < 0 if zero else v <= 0)):
-            raise SleighError(f"{name}: expected a {sign or 'finite '}{kind}, got {text!r}")
+            raise OptionError(f"expected {expected}, got {text!r}") from None
+        bad = not math.isfinite(v) or (positive and (v < 0 if zero else v <= 0))
+        if below is not None:
+            bad = bad or (v > below if closed else v >= below)
+        if most is not None:
+            bad = bad or v > most
+        if bad:
+            raise OptionError(f"expected {expected}, got {text!r}")
         return v
 
     parse.__name__ = name.lstrip("-").replace("-", "_")
+    parse.constraint = expected
     return parse
 
 
@@ -130,21 +162,63 @@ def print_json(result: dict) -> None:
     print(json.dumps(to_jsonable(result), indent=2))
 
 
+def check_writable(option: str, path: str | os.PathLike) -> Path:
+    """Refuse, before anything is computed, an output file that cannot be written: its
+    folder missing, not a folder or not writable (tried with a temporary file, removed at
+    once), or the name itself a folder. ``~`` is the home folder. The path to write."""
+    target = Path(path).expanduser()
+    folder = target.parent
+    if target.is_dir():
+        raise SleighError(f"{option} {path}: is a folder; expected a file name")
+    if not folder.exists():
+        raise SleighError(f"{option} {path}: folder {folder} does not exist")
+    if not folder.is_dir():
+        raise SleighError(f"{option} {path}: {folder} is not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".tmp-probe-")
+    except OSError as exc:
+        raise SleighError(f"{option} {path}: cannot write into {folder} "
+                          f"({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return target
+
+
+def check_out_folder(option: str, path: str | os.PathLike) -> Path:
+    """Refuse, before anything is derived, an output folder that is a file or cannot be
+    created or written (its nearest existing parent is checked). ``~`` is the home folder.
+    The folder to write."""
+    target = Path(path).expanduser()
+    if target.exists() and not target.is_dir():
+        raise SleighError(f"{option} {path}: is a file; expected a folder")
+    existing = target
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise SleighError(f"{option} {path}: {existing} is a file; expected a folder")
+    try:
+        fd, probe = tempfile.mkstemp(dir=existing, prefix=".tmp-probe-")
+    except OSError as exc:
+        raise SleighError(f"{option} {path}: cannot write into {existing} "
+                          f"({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return target
+
+
 def check_out_path(path: str | None) -> None:
     """Refuse a bad ``--out`` before anything is computed."""
     if path is None:
         return
-    target = Path(path)
-    if target.suffix.lower() not in (".csv", ".npz"):
+    if Path(path).suffix.lower() not in (".csv", ".npz"):
         raise SleighError(f"--out {path}: expected a file name ending in .csv or .npz")
-    if not target.parent.exists():
-        raise SleighError(f"--out {path}: folder {target.parent} does not exist")
+    check_writable("--out", path)
 
 
 def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
     """Columns to CSV (1-D, same length) or NPZ (any shapes), atomically."""
     check_out_path(path)
-    target = Path(path)
+    target = Path(path).expanduser()
     suffix = target.suffix.lower()
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=suffix)
     os.close(fd)
@@ -165,13 +239,12 @@ def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
 
 
 def check_plot_path(path: str | None) -> None:
+    """Refuse a bad ``--plot`` before anything is computed."""
     if path is None:
         return
-    target = Path(path)
-    if target.suffix.lower() != ".png":
+    if Path(path).suffix.lower() != ".png":
         raise SleighError(f"--plot {path}: expected a file name ending in .png")
-    if not target.parent.exists():
-        raise SleighError(f"--plot {path}: folder {target.parent} does not exist")
+    check_writable("--plot", path)
 
 
 class Progress:

@@ -1,8 +1,9 @@
 """Where the runtime finds generated laws.
 
 Search order: folders passed as ``path=``; the folders of the environment variable
-``SLEIGH_PATH`` (separated by ``os.pathsep``); the shipped ``generated`` package. Each folder
-holds a ``registry.py`` written by ``sleigh generate`` and one sub-folder per law.
+``SLEIGH_PATH`` (separated by ``os.pathsep``); the shipped ``generated`` package. A leading
+``~`` in any of them is the user's home folder. Each folder holds a ``registry.py`` written by
+``sleigh generate`` and one sub-folder per law.
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ def search_folders(path=None) -> list[Path]:
     folders: list[Path] = []
     if path is not None:
         items = [path] if isinstance(path, (str, os.PathLike)) else list(path)
-        folders += [Path(p) for p in items]
+        folders += [Path(p).expanduser() for p in items]
     env = os.environ.get("SLEIGH_PATH", "")
-    folders += [Path(p) for p in env.split(os.pathsep) if p]
+    folders += [Path(p).expanduser() for p in env.split(os.pathsep) if p]
     folders.append(shipped_folder())
     return folders
 
@@ -80,10 +81,14 @@ def entries(path=None) -> dict[str, Entry]:
     for folder in reversed(search_folders(path)):
         reg = folder / "registry.py"
         if not reg.is_file():
-            if folder != shipped_folder():
-                raise SleighError(f"{folder}: no registry.py here (generate into it with "
-                                  "`sleigh generate LAW.toml --out {folder}`)")
-            continue
+            if folder == shipped_folder():
+                continue
+            if not folder.is_dir():
+                what = "not a folder" if folder.exists() else "no such folder"
+                raise SleighError(f"{folder}: {what} (a folder written by "
+                                  f"`sleigh generate LAW.toml --out {folder}` is expected)")
+            raise SleighError(f"{folder}: no registry.py here (generate into it with "
+                              f"`sleigh generate LAW.toml --out {folder}`)")
         laws = getattr(import_file(reg), "LAWS", {})
         for name, data in laws.items():
             out[name] = Entry(name, folder, data)

@@ -55,6 +55,24 @@ class System:
         vals = ", ".join(f"{n}={_fmt(self.values[n])}" for n in self.parameters)
         return f"<sleigh.System {self.law} ({self.form}) {vals}>"
 
+    def __str__(self) -> str:
+        return self.description
+
+    @property
+    def description(self) -> str:
+        """A short readable description for titles and summaries: the law, the form where it
+        is not the dimensionless one, and the parameters with their values, named as the
+        paper names them, e.g. ``transverse: α=0.5, δ=0.3, μ=0.64, J=0.25``."""
+        return self.describe()
+
+    def describe(self, *, greek: bool = True) -> str:
+        """:attr:`description`; ``greek=False`` keeps the parameter names as the law file
+        spells them (``alpha=0.5``), for plain-ASCII output."""
+        name = (lambda n: n) if not greek else greek_name
+        vals = ", ".join(f"{name(n)}={_short(self.values[n])}" for n in self.parameters)
+        form = "" if self.form == "dimensionless" else f" ({self.form})"
+        return f"{self.law}{form}: {vals}" if vals else f"{self.law}{form}"
+
     # the generated functions with the parameters bound
     def rhs(self, t, y):
         return self._np.rhs(t, y, self.p)
@@ -106,6 +124,34 @@ class System:
 def _fmt(v) -> str:
     a = np.asarray(v)
     return f"{float(a):g}" if a.ndim == 0 else f"array{a.shape}"
+
+
+def _short(v) -> str:
+    """A value for :meth:`System.describe`: ``0.64``; a batch as its range and size."""
+    a = np.asarray(v, dtype=float)
+    if a.ndim == 0:
+        return f"{float(a):.4g}"
+    lo, hi = float(a.min()), float(a.max())
+    if lo == hi:
+        return f"{lo:.4g} ({a.size} values)"
+    return f"{lo:.4g}…{hi:.4g} ({a.size} values)"
+
+
+#: Greek letters for parameter names spelled out in a law file (alpha -> α, Omega -> Ω).
+_GREEK = {
+    "alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "zeta": "ζ",
+    "eta": "η", "theta": "θ", "kappa": "κ", "lambda": "λ", "mu": "μ", "nu": "ν", "xi": "ξ",
+    "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ", "chi": "χ", "psi": "ψ", "omega": "ω",
+    "Gamma": "Γ", "Delta": "Δ", "Theta": "Θ", "Lambda": "Λ", "Xi": "Ξ", "Sigma": "Σ",
+    "Phi": "Φ", "Psi": "Ψ", "Omega": "Ω",
+}
+
+
+def greek_name(name: str) -> str:
+    """A parameter or time name with its Greek head spelled as a letter: ``alpha`` -> α,
+    ``Omega_0`` -> Ω_0; other names unchanged."""
+    head, sep, tail = name.partition("_")
+    return _GREEK.get(head, head) + sep + tail
 
 
 def _check_names(law, form, names, params) -> dict:

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sleigh.plotting.base import pyplot, save_figure
+from sleigh.core.system import greek_name
+from sleigh.plotting.base import pyplot, save_figure, set_title
 
 
 def plot_orbits(path, system, orbits, out) -> None:
@@ -22,7 +23,7 @@ def plot_orbits(path, system, orbits, out) -> None:
             ax.plot(d["point"][0], d["point"][1], "r*", ms=8)
     ax.set_xlabel(system.state[0])
     ax.set_ylabel(system.state[1])
-    ax.set_title(f"stroboscopic map, {system!r}"[:90], fontsize=8)
+    set_title(fig, f"stroboscopic map, {system}", ax=ax, fontsize=8)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
@@ -45,7 +46,7 @@ def plot_growth(path, system, res) -> None:
     axes[1].set_xlabel("time")
     axes[1].set_ylabel(f"|{res.component}|")
     axes[1].legend(fontsize=7)
-    fig.suptitle(f"growth: {system!r}"[:100], fontsize=8)
+    set_title(fig, f"growth: {system}", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
@@ -81,7 +82,7 @@ def plot_diffusion(result, path=None, *, title: str = ""):
     axes[2].set_title(f"KS p = {result.uniform_p:.3g}", fontsize=8)
     for ax in axes[1:]:
         ax.legend(fontsize=7)
-    fig.suptitle(title or f"D = {result.D:.4g} +- {result.D_stderr:.2g}", fontsize=9)
+    set_title(fig, title or f"D = {result.D:.4g} ± {result.D_stderr:.2g}", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -101,8 +102,8 @@ def plot_scattering(path, system, res) -> None:
     axes[1].axhline(0, color="k", lw=0.5)
     axes[1].set_xlabel("$Z_1^-$")
     axes[1].set_ylabel(r"$\Delta Z$")
-    fig.suptitle(f"scattering map, eps = {res.eps:g}, tau0 = {res.tau0:g}: {system!r}"[:110],
-                 fontsize=8)
+    set_title(fig, f"scattering map, ε = {res.eps:g}, {greek_name(system.time)}0 = {res.tau0:g}: {system}",
+              fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
@@ -123,9 +124,8 @@ def plot_simulation(path, system, y, q, result) -> None:
     b.set_xlabel(names[1])
     b.set_ylabel(names[2])
     b.set_title("contact point")
-    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
-    fig.suptitle(f"{system.law} ({system.form}): {pars}; {result['periods']} periods, "
-                 f"{result['status']}", fontsize=9)
+    set_title(fig, f"{system}; {result['periods']} periods, {result['status']}", fontsize=9)
+    fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
 
@@ -144,7 +144,7 @@ def plot_lyapunov(path, system, r) -> None:
     ax.set_xlabel(f"block ({r.periods // K} periods each)")
     ax.set_ylabel("exponent")
     ax.legend(fontsize=8)
-    pars = ", ".join(f"{k}={v:g}" for k, v in system.values.items())
-    ax.set_title(f"{system.law}: {pars}", fontsize=9)
+    set_title(fig, f"Lyapunov spectrum, {system}", ax=ax, fontsize=9)
+    fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
