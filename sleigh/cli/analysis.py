@@ -354,9 +354,11 @@ def register(sub) -> None:
                        "on the late part of the run.")
     _common(p, periods=200)
     p.add_argument("--fit-fraction", type=_float_option("--fit-fraction", positive=True,
-                                                        below=1, closed=True), default=0.5, help="fraction of the run (at its end) used in the fit")
-    p.add_argument("--confidence", type=_float_option("--confidence", positive=True, below=1),
-                   default=0.95, help="confidence level of the intervals (default 0.95)")
+                                                        below=1, closed=True), default=0.5,
+                   help="fraction of the run (at its end) used in the fit")
+    p.add_argument("--confidence", type=_float_option("--confidence", positive=True,
+                                                      below=1), default=0.95,
+                   help="confidence level of the intervals (default 0.95)")
     p.add_argument("--min-exponent", type=_float_option("--min-exponent"), default=0.1,
                    help="growth counts as acceleration when the interval of k lies above "
                         "this (default 0.1)")
