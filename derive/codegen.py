@@ -305,8 +305,46 @@ def read_registry(folder: Path) -> dict[str, dict]:
     return {}
 
 
-def render_all(laws: list[Law], *, existing: dict[str, dict] | None = None) -> dict[str, bytes]:
-    """Every file of a generated folder for ``laws`` (merged into ``existing`` entries)."""
+def read_manifest(folder: Path) -> dict[str, str]:
+    """The ``files`` of ``folder/MANIFEST.json`` (relative path -> sha256); empty if none."""
+    p = folder / "MANIFEST.json"
+    if not p.is_file():
+        return {}
+    try:
+        files = json.loads(p.read_text()).get("files", {})
+    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+        return {}
+    return dict(files) if isinstance(files, dict) else {}
+
+
+def kept_files(folder: Path, existing: dict[str, dict], replaced) -> dict[str, str]:
+    """The manifest entries (relative path -> sha256) of the laws in ``existing`` (the
+    folder's registry) that are not regenerated now (not in ``replaced``): the files their
+    registry entry names and those the old manifest lists under their folder. A hash comes
+    from the old manifest, or from the file on disk where the manifest lacks it."""
+    old = read_manifest(folder)
+    kept: dict[str, str] = {}
+    for name, entry in existing.items():
+        if name in replaced:
+            continue
+        rels = {rel for rel in old if rel.startswith(f"{name}/")}
+        for form in entry.get("forms", {}).values():
+            rels |= {form[b] for b in ("numpy", "casadi") if isinstance(form.get(b), str)}
+        if isinstance(entry.get("report"), str):
+            rels.add(entry["report"])
+        for rel in rels:
+            if rel in old:
+                kept[rel] = old[rel]
+            elif (folder / rel).is_file():
+                kept[rel] = hashlib.sha256((folder / rel).read_bytes()).hexdigest()
+    return kept
+
+
+def render_all(laws: list[Law], *, existing: dict[str, dict] | None = None,
+               kept: dict[str, str] | None = None) -> dict[str, bytes]:
+    """Every file of a generated folder for ``laws``, merged into the folder's ``existing``
+    registry entries; ``kept`` (from :func:`kept_files`) are the manifest entries of the
+    laws already there, so the manifest lists every law of the folder, not only ``laws``."""
     files: dict[str, bytes] = {}
     entries = dict(existing or {})
     for law in laws:
@@ -319,7 +357,9 @@ def render_all(laws: list[Law], *, existing: dict[str, dict] | None = None) -> d
         'registry.py lists the laws; each law folder holds one numpy and one CasADi module per\n'
         'form. This package imports numpy, casadi and math only."""\n'
     ).encode()
-    manifest = {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
+    manifest = dict(kept or {})
+    manifest.update({name: hashlib.sha256(data).hexdigest() for name, data in files.items()})
+    manifest = dict(sorted(manifest.items()))
     files["MANIFEST.json"] = (json.dumps({"generated_by": COMMAND, "sympy": sp.__version__,
                                           "files": manifest}, indent=2, sort_keys=True)
                               + "\n").encode()
@@ -328,7 +368,8 @@ def render_all(laws: list[Law], *, existing: dict[str, dict] | None = None) -> d
 
 def write_files(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[Path]:
     """Write every file atomically (temporary file, then rename). With ``prune``, files of
-    the folder's old manifest that are no longer generated are removed."""
+    the folder's old manifest that the new one (``files["MANIFEST.json"]``) no longer lists
+    are removed."""
     folder.mkdir(parents=True, exist_ok=True)
     old = set()
     if prune and (folder / "MANIFEST.json").is_file():
@@ -344,7 +385,10 @@ def write_files(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[P
             fh.write(data)
         os.replace(tmp, target)
         written.append(target)
-    for rel in sorted(old - set(files)):
+    listed = set(files)
+    if "MANIFEST.json" in files:  # with the files of other laws kept in the folder
+        listed |= set(json.loads(files["MANIFEST.json"]).get("files", {}))
+    for rel in sorted(old - listed):
         p = folder / rel
         if p.is_file():
             p.unlink()
@@ -365,20 +409,37 @@ def generate(targets: list[str] | None = None, out: Path | None = None) -> tuple
         return folder, [law.name for law in laws]
     laws = [load_law(n) for n in targets]
     folder = Path(out) if out else GENERATED_DIR
-    files = render_all(laws, existing=read_registry(folder))
-    write_files(folder, files, prune=False)
+    files = _render_into(folder, laws)
+    # the merged manifest lists the other laws' files, so pruning removes only what the
+    # regenerated laws no longer produce
+    write_files(folder, files, prune=True)
     return folder, [law.name for law in laws]
 
 
-def check(folder: Path = GENERATED_DIR) -> list[str]:
-    """Regenerate into a temporary folder and compare with ``folder``; the differences, as
-    unified diffs (empty when up to date)."""
+def _render_into(folder: Path, laws: list[Law]) -> dict[str, bytes]:
+    """The files generating ``laws`` into ``folder`` writes, merged with what is there."""
+    existing = read_registry(folder)
+    kept = kept_files(folder, existing, {law.name for law in laws})
+    return render_all(laws, existing=existing, kept=kept)
+
+
+def check(folder: Path = GENERATED_DIR, targets: list[str] | None = None) -> list[str]:
+    """Regenerate in memory and compare with ``folder``; the differences, as unified diffs
+    (empty when up to date). No targets: every shipped law, and a file of ``folder`` that no
+    law generates is stale. With targets (law names or .toml paths): only the files that
+    ``generate(targets, folder)`` would write, each compared with the one in ``folder``."""
     import difflib
 
-    fresh = render_all([load_law(n) for n in shipped_laws()])
+    if targets:
+        laws = [load_law(n) for n in targets]
+        fresh = _render_into(folder, laws)
+    else:
+        fresh = render_all([load_law(n) for n in shipped_laws()])
     problems = []
     present = {p.relative_to(folder).as_posix() for p in folder.rglob("*")
                if p.is_file() and "__pycache__" not in p.parts and not p.name.startswith(".")}
+    if targets:
+        present &= set(fresh)
     for rel in sorted(set(fresh) | present):
         if rel not in fresh:
             problems.append(f"{folder / rel}: not generated by any law (stale file)")
@@ -396,4 +457,5 @@ def check(folder: Path = GENERATED_DIR) -> list[str]:
     return problems
 
 
-__all__ = ["check", "generate", "render_all", "render_law", "read_registry", "LAWS_DIR"]
+__all__ = ["check", "generate", "kept_files", "render_all", "render_law", "read_manifest",
+           "read_registry", "LAWS_DIR"]
