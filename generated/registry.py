@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "cf2fb6dad66207f3aca9e6ff3ad9e24ed301f68f9bca45e598fc48aa1f682390",
+        "sha256": "6df1a23e7e67e99e9c74d05943a1e245797c96a08560860c854e4368acc68c81",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "18b93cbd8cbb29c248d2dc64f5be6ee1b013d5ea1a1becf0b06f583ef5b3e44e",
+        "sha256": "b0dc51612ce0cbc6a548ffa2f29156a12c5129ed541345c3c6cf3b46b46c02ab",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "6e4a9f14c0c4ad599fc2137936bac4a612251bb3322cf2274081a7de0c0c02cb",
+        "sha256": "fadf36f6dd6d3396299ea9e59498f94c0806a40950186d75635cb896fcd2f472",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "531269595276b7b05adfb91e7d1398468241b36e25d84ea8b1305b6143375cd8",
+        "sha256": "95fc3e47b145e7faf72cca6c74c38cf721210c149b321fc1f2787bbc547f9a15",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "9daf08730423b029546771970791717ab43f24172f9032227762e719e3302f25",
+        "sha256": "22113360bce6eb9099eed3b843770f60d63d749904c18fcdaf90cd41a7b300f8",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "ba016bd66cf963a5ef1ca0af8f8f92ec9a5e656251414f97338acdc95cfc718b",
+        "sha256": "a28f621ce1cc436ea398d7c44dcab372ed1e7eed7cd0bd9028f40b62ed7c6995",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
