@@ -5,6 +5,7 @@ of an ``--out`` folder; output files checked before any work; a closed pipe; cou
 from __future__ import annotations
 
 import argparse
+import hashlib
 import io
 import json
 import os
@@ -65,10 +66,8 @@ def test_manifest_lists_every_law_generated_into_the_folder(two_laws):
     for law in ("classic", "my_classic"):
         assert f"{law}/dimensional_numpy.py" in manifest and f"{law}/REPORT.md" in manifest
     # every file of the folder is listed with its hash, nothing else
-    import hashlib
-    listed = {rel: digest for rel, digest in manifest.items()}
-    assert set(listed) == set(tree) - {"MANIFEST.json"}
-    for rel, digest in listed.items():
+    assert set(manifest) == set(tree) - {"MANIFEST.json"}
+    for rel, digest in manifest.items():
         assert hashlib.sha256(tree[rel]).hexdigest() == digest, rel
     assert set(sleigh.laws(path=out)) >= {"classic", "my_classic"}
 
