@@ -10,8 +10,16 @@ and, on the late part of the run (the last ``fit_fraction`` of the samples), fit
   sleigh (delta = 0) ``Z1(tau) = <g> tau + f(tau)`` with f 2pi-periodic (eq1714 (3.7)), so the
   period samples lie exactly on a line of slope ``<g>``, eq1713 (3.8).
 
+The regression interval of k only measures the scatter about one line. On many laws the
+local exponent drifts with the window (it falls slowly as the run gets longer), so k is also
+fitted on ``windows`` consecutive sub-windows of the fit window and the interval is widened
+to cover them (:func:`sleigh.analysis.stats.power_law_fit`); ``converged`` is False, with
+the drift in ``convergence``, when the first and last sub-window exponents differ by more
+than three standard errors.
+
 The trajectory is "accelerating" when, over the fit window, the component keeps one sign,
-the lower end of the interval of k exceeds ``min_exponent``, and the late values exceed the
+the lower end of the widened interval of k exceeds ``min_exponent`` (so every sub-window
+agrees and the verdict does not depend on the window), and the late values exceed the
 early ones (the median of the last tenth is above the maximum of the first half). A bounded
 orbit fails the last test once the run covers the orbit's recurrences; an orbit converging
 to a periodic one has ``k -> 0``.
@@ -23,7 +31,7 @@ integrated flow; for delta = 0 it equals ``<g>``, whose closed form is
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,7 +48,10 @@ class GrowthResult:
     ``exponent`` k and its ``interval`` / ``stderr`` (fit of ``|component| ~ tau^k``);
     ``accelerating`` and the ``reason``; ``rate`` (slope of the component against tau) with
     ``rate_interval``; ``tau`` and ``y`` the period samples (``y`` of shape (K+1, n));
-    ``fit_from`` the first time in the fit window; ``component`` its name.
+    ``fit_from`` the first time in the fit window; ``component`` its name;
+    ``regression_interval`` the interval of the one regression, ``window_exponents`` the
+    exponents of the sub-windows, ``converged`` and ``convergence`` the drift verdict;
+    ``time_name`` the law's time (tau or t).
     """
 
     exponent: float
@@ -58,9 +69,17 @@ class GrowthResult:
     confidence: float
     component: str
     state: tuple
+    regression_interval: list = field(default_factory=list)
+    window_exponents: list = field(default_factory=list)
+    converged: bool = False
+    convergence: str = ""
+    time_name: str = "tau"
 
     def summary(self) -> dict:
         return {"exponent": self.exponent, "interval": self.interval, "stderr": self.stderr,
+                "regression_interval": self.regression_interval,
+                "window_exponents": self.window_exponents, "converged": bool(self.converged),
+                "convergence": self.convergence, "time": self.time_name,
                 "accelerating": bool(self.accelerating), "reason": self.reason,
                 "rate": self.rate, "rate_interval": self.rate_interval,
                 "rate_stderr": self.rate_stderr, "prefactor": self.prefactor,
@@ -72,11 +91,12 @@ class GrowthResult:
 
 def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction: float = 0.5,
                confidence: float = 0.95, min_exponent: float = 0.1, component: int | str = 0,
-               period=None, rtol=RTOL, atol=ATOL, method=METHOD,
+               windows: int = 4, period=None, rtol=RTOL, atol=ATOL, method=METHOD,
                progress=None) -> GrowthResult:
     """Integrate from ``y0`` at ``t0`` for ``periods`` periods and fit the growth law of
     ``component`` (index or name, default the first state variable, Z1) on the last
-    ``fit_fraction`` of the period samples. One parameter set (no batch)."""
+    ``fit_fraction`` of the period samples, and on ``windows`` sub-windows of them for the
+    drift of the exponent. One parameter set (no batch)."""
     if system.batch_shape:
         raise SleighError("fit_growth works on one parameter set; loop over the batch")
 
@@ -106,14 +126,17 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
         raise SleighError(f"periods: need at least 2 periods to fit, got {periods}")
     sel = slice(periods + 1 - n_fit, None)
     pw = power_law_fit(tau[sel], Y[sel, component], confidence=confidence,
-                       min_exponent=min_exponent)
+                       min_exponent=min_exponent, windows=windows, time_name=system.time)
     lin = linear_fit(tau[sel], Y[sel, component], confidence=confidence)
     return GrowthResult(exponent=pw["exponent"], interval=pw["interval"], stderr=pw["stderr"],
                         accelerating=pw["accelerating"], reason=pw["reason"],
                         rate=lin["slope"], rate_interval=lin["interval"],
                         rate_stderr=lin["stderr"], prefactor=pw["prefactor"], tau=tau, y=Y,
                         fit_from=float(tau[sel][0]), confidence=confidence,
-                        component=system.state[component], state=system.state)
+                        component=system.state[component], state=system.state,
+                        regression_interval=pw["regression_interval"],
+                        window_exponents=pw["window_exponents"], converged=pw["converged"],
+                        convergence=pw["convergence"], time_name=system.time)
 
 
 def average_growth_rate(system, y0, *, t0: float = 0.0, periods: int = 1, component: int = 0,

@@ -1,7 +1,8 @@
 """The fits and error bars of the analyses, in one place: Student-t intervals, the
-least-squares line and the power-law fit of :mod:`sleigh.analysis.growth`, and the standard
-error of a mean from block estimates (Lyapunov exponents, the classification's local
-exponents). See docs/architecture.md.
+least-squares line and the power-law fit of :mod:`sleigh.analysis.growth` (widened to cover
+the drift of the local exponent over sub-windows), the standard error of a mean from block
+estimates (Lyapunov exponents, the classification's local exponents) and the test of those
+block estimates for a drift (:func:`drift_test`). See docs/architecture.md.
 """
 
 from __future__ import annotations
@@ -54,34 +55,127 @@ def linear_fit(x, y, *, confidence: float = 0.95) -> dict:
             "interval": [float(b - h), float(b + h)], "n": int(n)}
 
 
-def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float = 0.1) -> dict:
-    """Fit ``|values| ~ C tau^k`` on samples with ``tau > 0``; decide ``accelerating`` by the
-    rule of :mod:`sleigh.analysis.growth`'s docstring. Returns ``exponent``, ``interval``, ``stderr``,
-    ``prefactor``, ``accelerating``, ``reason``, ``n``."""
+WINDOWS = 4  # sub-windows of a power-law fit whose exponents must agree with the whole
+DRIFT_Z = 3.0  # first and last sub-window exponents differ by more than this many errors
+K_RESOLUTION = 1e-6  # a smaller drift of k is below the printed precision (and the integrator's)
+
+
+def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float = 0.1,
+                  windows: int = WINDOWS, time_name: str = "tau") -> dict:
+    """Fit ``|values| ~ C tau^k`` on samples with ``tau > 0`` and decide ``accelerating``.
+
+    The exponent is the slope of ``log|values|`` on ``log tau`` (least squares) with its
+    Student-t interval at ``confidence``. That interval only measures the residuals about
+    one line; a local exponent that drifts with the window is a different, usually larger,
+    error. So ``k`` is also fitted on ``windows`` consecutive sub-windows of the samples
+    (``window_exponents``), and the reported ``interval`` is the regression interval widened
+    to cover them (``regression_interval`` keeps the narrow one). The local exponent has
+    ``converged`` unless the first and last sub-window exponents differ by more than
+    ``DRIFT_Z`` (3) of their combined standard errors (about 0.3 % for a fixed exponent and
+    independent residuals) and by more than ``K_RESOLUTION`` (1e-6, the printed precision of
+    k; the integration error of an exact power law is below it); ``convergence`` says which.
+
+    ``accelerating`` (the rule of :mod:`sleigh.analysis.growth`): one sign throughout, the
+    late values exceed the early ones (the median of the last tenth is above the maximum of
+    the first half), and the *widened* interval lies above ``min_exponent``, i.e. every
+    sub-window agrees: the verdict does not depend on the window. ``time_name`` is the
+    law's time (``tau`` or ``t``) used in the texts. Returns ``exponent``, ``interval``,
+    ``regression_interval``, ``stderr``, ``prefactor``, ``window_exponents``, ``converged``,
+    ``convergence``, ``accelerating``, ``reason``, ``n``.
+    """
     tau, values = np.asarray(tau, dtype=float), np.asarray(values, dtype=float)
     ok = np.isfinite(values) & (tau > 0)
     tau, values = tau[ok], values[ok]
-    out = {"exponent": math.nan, "interval": [math.nan, math.nan], "stderr": math.nan,
-           "prefactor": math.nan, "accelerating": False, "n": int(tau.size)}
+    out = {"exponent": math.nan, "interval": [math.nan, math.nan],
+           "regression_interval": [math.nan, math.nan], "stderr": math.nan,
+           "prefactor": math.nan, "window_exponents": [], "converged": False,
+           "convergence": "not fitted", "accelerating": False, "n": int(tau.size)}
     mag = np.abs(values)
     pos = mag > 0
     if pos.sum() < 3:
-        out["reason"] = "fewer than 3 non-zero samples"
+        out["reason"] = out["convergence"] = "fewer than 3 non-zero samples"
         return out
-    fit = linear_fit(np.log(tau[pos]), np.log(mag[pos]), confidence=confidence)
-    out.update(exponent=fit["slope"], interval=fit["interval"], stderr=fit["stderr"],
-               prefactor=math.exp(fit["intercept"]), n=fit["n"])
+    lt, lm = np.log(tau[pos]), np.log(mag[pos])
+    fit = linear_fit(lt, lm, confidence=confidence)
+    lo, hi = fit["interval"]
+    local, errs = [], []
+    if windows >= 2 and lt.size >= 3 * windows:
+        for idx in np.array_split(np.arange(lt.size), windows):
+            w = linear_fit(lt[idx], lm[idx], confidence=confidence)
+            local.append(w["slope"])
+            errs.append(w["stderr"])
+    if local:
+        lo, hi = min(lo, *local), max(hi, *local)
+        diff = local[-1] - local[0]
+        scale = math.hypot(errs[0], errs[-1])
+        if abs(diff) > DRIFT_Z * scale and abs(diff) > K_RESOLUTION:
+            out["convergence"] = (f"not converged: the local exponent drifts from "
+                                  f"{local[0]:.4g} to {local[-1]:.4g} over {windows} windows "
+                                  f"({abs(diff) / scale if scale else math.inf:.3g} standard "
+                                  "errors); the interval covers the drift, run longer")
+        else:
+            out["converged"] = True
+            out["convergence"] = (f"converged: the exponents of {windows} windows agree "
+                                  f"({min(local):.4g}..{max(local):.4g})")
+    else:
+        out["convergence"] = f"drift not tested (fewer than {3 * windows} samples)"
+    out.update(exponent=fit["slope"], interval=[float(lo), float(hi)],
+               regression_interval=fit["interval"], stderr=fit["stderr"],
+               prefactor=math.exp(fit["intercept"]), n=fit["n"],
+               window_exponents=[float(k) for k in local])
     signs = np.sign(values)
     n = values.size
     if not (np.all(signs > 0) or np.all(signs < 0)):
         out["reason"] = "changes sign in the fit window"
-    elif not fit["interval"][0] > min_exponent:
-        out["reason"] = (f"exponent interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g}"
-                         f" does not lie above {min_exponent:g}")
+    elif not lo > min_exponent:
+        out["reason"] = (f"exponent interval {lo:.3g}..{hi:.3g} (over the windows) does not "
+                         f"lie above {min_exponent:g}")
     elif not np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]):
         out["reason"] = "late values do not exceed the early ones"
     else:
         out["accelerating"] = True
-        out["reason"] = (f"|value| ~ tau^{fit['slope']:.3g}, interval "
-                         f"{fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} > {min_exponent:g}")
+        out["reason"] = (f"|value| ~ {time_name}^{fit['slope']:.3g}, interval "
+                         f"{lo:.3g}..{hi:.3g} > {min_exponent:g} in every window")
+    return out
+
+
+# ---------------------------------------------------------------------- drift
+DRIFT_CONFIDENCE = 0.99
+
+
+def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENCE) -> dict:
+    """Test block estimates for a drift: the least-squares line of the block estimates on
+    the block index, and the t-statistic of its slope against the scatter about the line
+    (``blocks - 2`` degrees of freedom). Blocks much longer than the correlation time are
+    nearly independent, so for a converged estimate the slope is noise and
+    ``|t| > t_{(1+confidence)/2, blocks-2}`` happens with probability ``1 - confidence``.
+
+    Vectorised over the other axes. Returns arrays ``slope`` (per block), ``t``,
+    ``first``/``last`` (the line at the first and the last block), ``drifting`` (bool) and
+    the scalars ``threshold``, ``blocks``, ``tested`` (False for fewer than 4 blocks, when
+    nothing is flagged). A constant (zero-scatter) series has ``t = 0`` and is not drifting
+    unless its slope is nonzero; NaN rows are not drifting.
+    """
+    est = np.moveaxis(np.asarray(estimates, dtype=float), axis, -1)
+    K = est.shape[-1]
+    x = np.arange(K, dtype=float) - (K - 1) / 2
+    sxx = float(np.sum(x ** 2)) if K > 1 else 1.0
+    mean = est.mean(axis=-1)
+    slope = np.sum(x * (est - mean[..., None]), axis=-1) / sxx
+    out = {"slope": slope, "first": mean + slope * x[0] if K else mean,
+           "last": mean + slope * x[-1] if K else mean, "blocks": int(K),
+           "tested": K >= 4, "confidence": confidence}
+    if K < 4:
+        out.update(t=np.full(slope.shape, np.nan), drifting=np.zeros(slope.shape, dtype=bool),
+                   threshold=math.inf)
+        return out
+    resid = est - (mean[..., None] + slope[..., None] * x)
+    se = np.sqrt(np.sum(resid ** 2, axis=-1) / (K - 2) / sxx)
+    # a slope below the rounding level of the estimates is no slope
+    tiny = np.abs(slope) <= 1e-12 * np.maximum(np.max(np.abs(est), axis=-1), 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(tiny, 0.0, slope / se)
+    thr = t_quantile(0.5 + confidence / 2, K - 2)
+    drifting = np.isfinite(slope) & (np.abs(t) > thr)
+    out.update(t=t, drifting=drifting, threshold=thr)
     return out

@@ -186,6 +186,7 @@ def cmd_growth(args) -> int:
     res = _run("growth", growth.fit_growth, system, y0, periods=args.periods, t0=args.t0,
                fit_fraction=args.fit_fraction, confidence=args.confidence,
                min_exponent=args.min_exponent, component=args.component or 0,
+               windows=args.windows,
                period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
                method=args.method)
     out = dict(_params_json(system), y0=y0, periods=args.periods, **res.summary())
@@ -202,7 +203,11 @@ def cmd_growth(args) -> int:
     t = system.time
     print(f"{system!r}: |{res.component}| ~ {t}^k on {t} in [{res.fit_from:.6g}, "
           f"{res.tau[-1]:.6g}] ({len(res.tau)} period samples)")
-    print(f"  k = {res.exponent:.6g}, {100 * res.confidence:g}% interval [{lo:.6g}, {hi:.6g}]")
+    print(f"  k = {res.exponent:.6g}, {100 * res.confidence:g}% interval [{lo:.6g}, {hi:.6g}]"
+          + (f" (regression alone [{res.regression_interval[0]:.6g}, "
+             f"{res.regression_interval[1]:.6g}]; widened to the {len(res.window_exponents)} "
+             "windows)" if res.window_exponents else ""))
+    print(f"  {res.convergence}")
     print(f"  slope d{res.component}/d{t} = {res.rate:.8g} "
           f"[{res.rate_interval[0]:.8g}, {res.rate_interval[1]:.8g}]")
     print(f"  accelerating: {'yes' if res.accelerating else 'no'} ({res.reason})")
@@ -349,8 +354,9 @@ def register(sub) -> None:
 
     p = sub.add_parser("growth", help="unbounded growth: fit |Z1| ~ tau^k with an interval",
                        description="Integrate from --y0, sample once per period and fit "
-                       "|Z1| ~ tau^k (log-log least squares, Student-t interval) and Z1 ~ r tau "
-                       "on the late part of the run.")
+                       "|Z1| ~ tau^k (log-log least squares, Student-t interval widened to "
+                       "cover the exponents of --windows sub-windows) and Z1 ~ r tau on the "
+                       "late part of the run (t instead of tau for a dimensional law).")
     _common(p, periods=200)
     p.add_argument("--fit-fraction", type=_float_option("--fit-fraction", positive=True),
                    default=0.5, help="fraction of the run (at its end) used in the fit")
@@ -359,6 +365,9 @@ def register(sub) -> None:
     p.add_argument("--min-exponent", type=_float_option("--min-exponent"), default=0.1,
                    help="growth counts as acceleration when the interval of k lies above "
                         "this (default 0.1)")
+    p.add_argument("--windows", type=_int_option("--windows"), default=4,
+                   help="sub-windows of the fit window whose exponents the interval covers "
+                        "and that must all agree for 'accelerating' (default 4)")
     p.add_argument("--component", help="state variable to fit (default the first, Z1)")
     p.add_argument("--method", default="DOP853",
                    help="integrator: DOP853 (default), RK45, Radau, BDF, LSODA")

@@ -34,7 +34,7 @@ def plot_growth(path, system, res) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     j = system.state.index(res.component)
     axes[0].plot(res.tau, res.y[:, j], ".", ms=2)
-    axes[0].set_xlabel("time")
+    axes[0].set_xlabel(system.time)
     axes[0].set_ylabel(res.component)
     ok = res.tau > 0
     axes[1].loglog(res.tau[ok], np.abs(res.y[ok, j]), ".", ms=2, label="period samples")
@@ -42,7 +42,7 @@ def plot_growth(path, system, res) -> None:
         t = res.tau[res.tau >= res.fit_from]
         axes[1].loglog(t, res.prefactor * t ** res.exponent, "r-",
                        label=f"fit k = {res.exponent:.4g}")
-    axes[1].set_xlabel("time")
+    axes[1].set_xlabel(system.time)
     axes[1].set_ylabel(f"|{res.component}|")
     axes[1].legend(fontsize=7)
     fig.suptitle(f"growth: {system!r}"[:100], fontsize=8)
