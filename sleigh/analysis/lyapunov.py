@@ -20,7 +20,15 @@ Every period the tangent frame is re-orthonormalised (QR, Gram–Schmidt) and th
 the diagonal of R are accumulated; ``exponents = sum(log |R_ii|) / T``. The run after the
 transient is split into ``blocks`` consecutive blocks; ``stderr`` is the standard deviation
 of the block estimates over ``sqrt(blocks)`` (blocks much longer than the correlation time
-are nearly independent). Liouville's formula gives ``sum(exponents) = <div f>``: the time
+are nearly independent). The same block estimates are tested for a drift
+(:func:`sleigh.analysis.stats.drift_test`: the slope of the block estimates on the block index
+against their scatter, flagged beyond the 99% Student quantile): an estimate still moving
+(an orbit creeping onto a weakly attracting periodic point, an accelerating orbit whose
+exponents fall with time) is reported ``converged = False`` with a message that says which
+exponent drifts and suggests a longer transient or, where the orbit approaches a periodic
+point of the map, the exact exponents ``log|multiplier| / (k T)`` from
+:func:`sleigh.analysis.poincare.find_periodic_point` (``sleigh lyapunov --find-periodic``).
+Liouville's formula gives ``sum(exponents) = <div f>``: the time
 average of the generated divergence is integrated alongside (same RK weights) and returned
 as ``divergence_mean``, and ``sum_error`` is the difference.
 
@@ -36,7 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr
+from sleigh.analysis.stats import block_stderr, drift_test
 from sleigh.core.errors import SleighError
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
 from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPeriodMap: API)
@@ -55,8 +63,11 @@ class LyapunovResult:
     the time direction included (its stderr is 0 for ``time_direction="exact"``);
     ``divergence_mean``: ``batch``; ``blocks``: ``batch + (K, n + 1)`` block estimates;
     ``status``: ``batch`` (``OK``, ``BLOWUP``, ``NAN``; exponents are NaN where not OK);
-    ``message``: ``batch`` strings; ``y_final``: ``batch + (n,)``. For one trajectory
-    ``status``, ``message`` and ``divergence_mean`` are plain Python scalars.
+    ``message``: ``batch`` strings; ``y_final``: ``batch + (n,)``; ``converged``: ``batch``
+    (False where the block estimates drift beyond their scatter, or where not OK);
+    ``drift_t``: ``batch + (n + 1,)`` the t-statistics of the drift of each exponent's block
+    estimates. For one trajectory ``status``, ``message``, ``converged`` and
+    ``divergence_mean`` are plain Python scalars.
     """
 
     exponents: np.ndarray
@@ -74,12 +85,25 @@ class LyapunovResult:
     backend: str
     time_direction: str
     extra: dict = field(default_factory=dict)
+    converged: np.ndarray | bool = True
+    drift_t: np.ndarray | None = None
 
     def __post_init__(self):
         if isinstance(self.message, np.ndarray) and self.message.ndim == 0:
             self.message = str(self.message.item())
             self.status = int(self.status)
             self.divergence_mean = float(self.divergence_mean)
+            self.converged = bool(self.converged)
+
+    @property
+    def status_name(self):
+        """``"ok"``, ``"not converged"`` (integrated, but the block estimates drift),
+        ``"blowup"`` or ``"nan"``, per trajectory."""
+        names = np.vectorize({OK: "ok", BLOWUP: "blowup", NAN: "nan"}.get,
+                             otypes=[object])(self.status)
+        names = np.where((np.asarray(self.status) == OK) & ~np.asarray(self.converged, bool),
+                         "not converged", names)
+        return str(names) if names.ndim == 0 else names
 
     @property
     def sum_error(self) -> np.ndarray:
@@ -91,8 +115,8 @@ class LyapunovResult:
         return {
             "exponents": self.exponents, "stderr": self.stderr,
             "divergence_mean": self.divergence_mean, "sum_error": self.sum_error,
-            "status": np.vectorize({OK: "ok", BLOWUP: "blowup", NAN: "nan"}.get,
-                                   otypes=[object])(self.status),
+            "status": self.status_name, "converged": self.converged,
+            "message": self.message, "drift_t": self.drift_t,
             "periods": self.periods, "transient": self.transient,
             "steps_per_period": self.steps_per_period, "blocks": int(self.blocks.shape[-2]),
             "time": self.time, "backend": self.backend, "time_direction": self.time_direction,
@@ -201,11 +225,19 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     bad = status != OK
     lam[bad], err[bad], divm[bad] = np.nan, np.nan, np.nan
     est[bad] = np.nan
+    drift = drift_test(est, axis=1)
+    converged = (status == OK) & ~np.any(drift["drifting"], axis=-1)
     msgs = np.empty(N, dtype=object)
     for i in range(N):
-        msgs[i] = ("ok" if status[i] == OK else
-                   f"{'blow-up' if status[i] == BLOWUP else 'NaN or infinity'} in period "
-                   f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
+        if status[i] != OK:
+            msgs[i] = (f"{'blow-up' if status[i] == BLOWUP else 'NaN or infinity'} in period "
+                       f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
+        elif not converged[i]:
+            msgs[i] = _drift_message(drift, i, transient)
+        elif not drift["tested"]:
+            msgs[i] = "ok (drift not tested: fewer than 4 blocks)"
+        else:
+            msgs[i] = "ok"
     k1 = m + (1 if time_direction == "exact" else 0)
     return LyapunovResult(
         exponents=lam.reshape(shape + (k1,)), stderr=err.reshape(shape + (k1,)),
@@ -216,4 +248,16 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         period=float(per[0]) if np.all(per == per[0]) else per.reshape(shape),
         time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
         backend=pm.name, time_direction=time_direction,
-        extra={"fail_period": fail_period.reshape(shape)})
+        extra={"fail_period": fail_period.reshape(shape)},
+        converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)))
+
+
+def _drift_message(drift, i: int, transient: int) -> str:
+    """One line: which exponents' block estimates drift, and what to do about it."""
+    parts = [f"lambda{j + 1} from {drift['first'][i, j]:.4g} to {drift['last'][i, j]:.4g}"
+             f" (t = {drift['t'][i, j]:.3g})" for j in np.flatnonzero(drift["drifting"][i])]
+    return (f"not converged: the block estimates drift beyond their scatter over "
+            f"{drift['blocks']} blocks ({'; '.join(parts)}; |t| > {drift['threshold']:.3g}, "
+            f"{100 * drift['confidence']:g}%); try a longer transient than {transient} "
+            "periods, or, where the orbit approaches a periodic point of the map, "
+            "--find-periodic gives the exact exponents log|multiplier|/(k T)")

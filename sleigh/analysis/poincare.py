@@ -15,8 +15,8 @@ Classification (:func:`classify`) of the forward orbit of each initial point, in
 ``"escape"``
     the state left the ball ``|y| < threshold``, the integration failed (blow-up, NaN), or
     the norms of the iterates grow as a power of time with a significantly positive
-    exponent (:func:`sleigh.analysis.stats.power_law_fit` on the second half of the run, the same
-    test as ``sleigh growth``); the paper's acceleration regime.
+    exponent in every sub-window (:func:`sleigh.analysis.stats.power_law_fit` on the second
+    half of the run, the same test as ``sleigh growth``); the paper's acceleration regime.
 ``"periodic"``
     the iterates return, within ``tol``, to a point after ``p <= max_period`` periods over the
     last quarter of the run; or the largest Lyapunov exponent of the map is significantly
@@ -26,21 +26,26 @@ Classification (:func:`classify`) of the forward orbit of each initial point, in
     the largest Lyapunov exponent is significantly positive.
 ``"quasi-periodic"``
     bounded, not periodic, and the exponent is compatible with zero (an invariant curve).
+``"unresolved"``
+    the exponent is neither significantly positive (or negative) nor compatible with zero,
+    or its block means drift: the run is too short to tell; run longer.
 
 The largest Lyapunov exponent (per unit of the law's time) is estimated from one tangent
 vector advanced with the variational equations and renormalised every period, after the
-transient: ``lambda = sum(log|v_k|) / (K T)``. Its standard error comes from batch means
-(``blocks`` consecutive blocks of the K periods) so that the correlation of successive
-periods is accounted for. "Significantly positive" means ``lambda > t * stderr`` with the
-Student quantile ``t`` of ``confidence`` (one-sided, ``blocks - 1`` degrees of freedom) *and*
-``lambda > min_exponent``; the absolute floor keeps slowly converging tangent vectors on
-invariant curves (whose finite-time exponent decays like ``log(K)/K``) from passing as chaos.
+transient: ``lambda = sum(log|v_k|) / (K T)``. Its standard error ``se`` comes from batch
+means (``blocks`` consecutive blocks of the K periods) so that the correlation of successive
+periods is accounted for, and the block means are tested for a drift
+(:func:`sleigh.analysis.stats.drift_test`, 99%). The thresholds are multiples of ``se``,
+with Student quantiles of ``blocks - 1`` degrees of freedom: "significantly positive" is
+``lambda > z se`` with ``z = t_{confidence}`` (one-sided; 4.30 for the default 0.999 and 10
+blocks), "compatible with zero" is ``|lambda| <= z0 se`` with ``z0 = t_{0.975}`` (2.26: zero
+is inside the 95% interval). Between the two, or when the block means drift, the orbit is
+"unresolved". ``min_exponent`` (default 0) can add an absolute floor to the first test.
 On an invariant curve the block sums telescope, so ``lambda`` is ``O(1/K)`` while the
 spread of the block means is ``O(blocks/K)``: the t-ratio stays of order one there, whereas on a
 chaotic orbit it grows like ``sqrt(K)``. The paper's strange attractor (alpha=0.5, delta=0.3,
 mu=0.64, J=0.25, y0=(0, 0.3)) gives lambda ~ 0.11 (paper: 0.11), the quasi-periodic orbit of
-fig50 ~ 1e-4 and its chaotic orbit ~ 0.03 (a sticky orbit: a few hundred periods are needed
-before its t-ratio clears the threshold).
+fig50 ~ 1e-4 and its chaotic orbit ~ 0.03.
 
 Limits of a finite run: an orbit creeping towards a weakly stable point looks like an
 invariant curve. Orbits left "quasi-periodic" are therefore checked by Newton's method for a
@@ -48,8 +53,9 @@ stable point of period 1 or 2 near their last iterate that they are approaching;
 they are "periodic". The orbit of fig55 (alpha=0.95, delta=0.3, mu=0.1, J=0.25, y0=(0, 1))
 approaches the stable fixed point (0.768, 0.0377), multipliers 0.9936 and 0.0071, along a
 slow curve whose residual ``|P(y) - y|`` decreases *away* from the point; Newton cannot
-reach it from the early iterates, and runs of a few hundred periods leave it
-"quasi-periodic" with an exponent ~ 1e-4 (it settles after ~3000 periods).
+reach it from the early iterates. Over runs of a few hundred periods its exponent
+(~ 1e-4, many standard errors from zero) drifts, so it is "unresolved", not chaotic; it
+settles after ~3000 periods.
 """
 
 from __future__ import annotations
@@ -58,12 +64,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_stderr, drift_test, power_law_fit, t_quantile
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
 
-CLASSES = ("escape", "periodic", "quasi-periodic", "chaotic")
+CLASSES = ("escape", "periodic", "quasi-periodic", "chaotic", "unresolved")
+FATES = ("escaped", "escaping", "failed", "bounded", "unknown")
 
 
 # ---------------------------------------------------------------------- the map
@@ -143,6 +150,49 @@ def stroboscopic_map(system, y0, *, periods: int, t0: float = 0.0, transient: in
                      escape_period=esc_at.reshape(shape), state=system.state)
 
 
+def orbit_fates(orbits: MapOrbits, *, confidence: float = 0.99, min_exponent: float = 0.1,
+                time_name: str = "tau") -> tuple[np.ndarray, np.ndarray]:
+    """What became of each orbit of :func:`stroboscopic_map`: ``(fate, reason)``, arrays of
+    strings of shape ``shape``, the fate one of :data:`FATES`.
+
+    ``"failed"`` the integration failed; ``"escaped"`` the state left the ball of the
+    threshold; ``"escaping"`` it stayed inside, but its norm grows: the trend test of
+    ``sleigh growth`` (:func:`sleigh.analysis.stats.power_law_fit`) on the second half of the
+    iterates finds ``|y| ~ tau^k`` with k above ``min_exponent`` in every sub-window, one
+    sign, and late values beyond the early ones; ``"bounded"`` none of these;
+    ``"unknown"`` too few iterates (fewer than 24) to test for a trend.
+    """
+    pts = orbits.points.reshape(orbits.points.shape[0], -1, orbits.points.shape[-1])
+    K, m, _ = pts.shape
+    fate = np.full(m, "bounded", dtype=object)
+    why = np.full(m, "", dtype=object)
+    times = orbits.times
+    failed, escaped = orbits.failed.reshape(-1), orbits.escaped.reshape(-1)
+    at = orbits.escape_period.reshape(-1)
+    late = slice(K // 2, None)
+    for i in range(m):
+        if failed[i]:
+            fate[i], why[i] = "failed", "the integration failed"
+            continue
+        if escaped[i]:
+            fate[i], why[i] = "escaped", f"left the threshold ball after {at[i]} periods"
+            continue
+        norms = np.linalg.norm(pts[late, i], axis=1)
+        if K - K // 2 < 12:
+            fate[i], why[i] = "unknown", f"{K} iterates: too few to test for growth"
+            continue
+        fit = power_law_fit(times[late], norms, confidence=confidence,
+                            min_exponent=min_exponent, time_name=time_name)
+        if fit["accelerating"]:
+            fate[i] = "escaping"
+            why[i] = (f"|y| grows like {time_name}^{fit['exponent']:.3g} (interval "
+                      f"{fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} over the windows)")
+        else:
+            why[i] = f"no growth of |y|: {fit['reason']}"
+    shape = orbits.escaped.shape
+    return fate.reshape(shape).astype(str), why.reshape(shape).astype(str)
+
+
 # ---------------------------------------------------------------------- variational
 def monodromy(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=RTOL,
               atol=ATOL) -> tuple[np.ndarray, np.ndarray]:
@@ -166,7 +216,11 @@ class PeriodicPoint:
     ``point`` (..., n); ``period`` k; ``multipliers`` (..., n) complex, sorted by decreasing
     modulus; ``monodromy`` (..., n, n); ``residual`` ``|P^k(y) - y|``; ``converged``;
     ``iterations``; ``stability`` one of "stable", "unstable", "saddle", "neutral" (some
-    multiplier within ``neutral_tol`` of the unit circle), or "" where not converged.
+    multiplier within ``neutral_tol`` of the unit circle), or "" where not converged;
+    ``time_unit`` the period T of the map. A point is converged only when its residual is
+    below the tolerance *and* its monodromy matrix is finite. :attr:`exponents` are the
+    exact Lyapunov exponents of the periodic orbit, ``log|multiplier| / (k T)``: what a
+    Lyapunov spectrum of an orbit converging onto the point tends to.
     """
 
     point: np.ndarray
@@ -178,11 +232,19 @@ class PeriodicPoint:
     iterations: np.ndarray
     stability: np.ndarray
     t0: float = 0.0
+    time_unit: float = float("nan")
+
+    @property
+    def exponents(self) -> np.ndarray:
+        """``log|multiplier| / (k T)`` (..., n), descending; NaN where not converged."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.log(np.abs(self.multipliers)) / (self.period * self.time_unit)
 
     def as_dicts(self) -> list[dict]:
         out = []
         flat = self.point.reshape(-1, self.point.shape[-1])
         mul = self.multipliers.reshape(-1, self.multipliers.shape[-1])
+        lam = self.exponents.reshape(-1, self.multipliers.shape[-1])
         for i in range(flat.shape[0]):
             out.append({
                 "point": flat[i], "period": self.period, "t0": self.t0,
@@ -192,6 +254,7 @@ class PeriodicPoint:
                 "multipliers": {"real": mul[i].real, "imag": mul[i].imag,
                                 "abs": np.abs(mul[i])},
                 "stability": str(self.stability.reshape(-1)[i]),
+                "exponents": lam[i],
             })
         return out
 
@@ -257,6 +320,7 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
             pending[cand[good]] = False
             step[cand[~good]] *= 0.5
         live[idx[pending]] = False
+    conv &= np.all(np.isfinite(M.reshape(m, -1)), axis=1)  # no multipliers, no convergence
     mult = np.full((m, n), np.nan, dtype=complex)
     stab = np.full(m, "", dtype=object)
     for i in np.flatnonzero(conv):
@@ -276,7 +340,8 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
                          multipliers=mult.reshape(shape + (n,)),
                          monodromy=M.reshape(shape + (n, n)), residual=res.reshape(shape),
                          converged=conv.reshape(shape), iterations=its.reshape(shape),
-                         stability=stab.reshape(shape), t0=float(t0))
+                         stability=stab.reshape(shape), t0=float(t0),
+                         time_unit=float(np.ravel(period_of(system, period))[0]))
 
 
 # ---------------------------------------------------------------------- classification
@@ -289,7 +354,9 @@ class Classification:
     map per unit time and its standard error (NaN for escapes); ``reason`` a short
     explanation; ``orbits`` the map iterates (:class:`MapOrbits`); ``periodic_points`` the
     Newton-refined points with their multipliers (one dict per periodic orbit, keyed by its
-    flat index) when ``refine`` is on.
+    flat index) when ``refine`` is on; ``start`` the initial points (..., n) the orbits
+    started from (before the transient); ``drift_t`` the t-statistic of the drift of the
+    exponent's block means.
     """
 
     kind: np.ndarray
@@ -299,17 +366,22 @@ class Classification:
     reason: np.ndarray
     orbits: MapOrbits
     periodic_points: dict = field(default_factory=dict)
+    start: np.ndarray | None = None
+    drift_t: np.ndarray | None = None
 
     def as_dicts(self) -> list[dict]:
         out = []
         pts = self.orbits.points
-        start = pts[0].reshape(-1, pts.shape[-1])
+        first = pts[0] if self.start is None else self.start
+        start = np.asarray(first).reshape(-1, pts.shape[-1])
         for i, kind in enumerate(self.kind.reshape(-1)):
             d = {"start": start[i], "class": str(kind),
                  "period": int(self.period.reshape(-1)[i]) or None,
                  "lyapunov": float(self.lyapunov.reshape(-1)[i]),
                  "lyapunov_stderr": float(self.lyapunov_stderr.reshape(-1)[i]),
                  "reason": str(self.reason.reshape(-1)[i])}
+            if self.drift_t is not None:
+                d["drift_t"] = float(self.drift_t.reshape(-1)[i])
             if i in self.periodic_points:
                 d["periodic_point"] = self.periodic_points[i]
             out.append(d)
@@ -318,7 +390,7 @@ class Classification:
 
 def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float = 0.0,
              threshold: float = 1e3, tol: float = 1e-6, max_period: int = 16,
-             blocks: int = 10, confidence: float = 0.999, min_exponent: float = 5e-3,
+             blocks: int = 10, confidence: float = 0.999, min_exponent: float = 0.0,
              refine: bool = True, period=None, rtol: float = 1e-9, atol: float = 1e-11,
              progress=None) -> Classification:
     """Classify the forward orbits of ``y0`` (shape ``(..., n)``, batched parameters
@@ -337,6 +409,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, y0)
     m, n = rows.shape
+    start = np.array(rows, dtype=float)
     v0 = np.zeros((m, n, 1))
     v0[:, :, 0] = 1.0 / np.sqrt(n)
     st = flow.Stack(system, rows, t0=t0, p=p, V=v0, rtol=rtol, atol=atol)
@@ -375,7 +448,10 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     lam = np.full(m, np.nan)
     lse = np.full(m, np.nan)
     tq = t_quantile(confidence, blocks - 1)
+    t0q = t_quantile(0.975, blocks - 1)
     times = t0 + (transient + np.arange(periods + 1)) * T
+    dt = np.full(m, np.nan)
+    tname = system.time
     for i in range(m):
         if st.failed[i]:
             kind[i], reason[i] = "escape", f"integration failed: {st.messages.get(i, '')}"
@@ -390,28 +466,45 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             reason[i] = f"returns within {tol:g} after {q} period(s)"
         L = logs[:, i] / T
         lam[i] = L.mean()
-        lse[i] = block_stderr([b.mean() for b in np.array_split(L, blocks)])
+        means = [b.mean() for b in np.array_split(L, blocks)]
+        lse[i] = block_stderr(means)
+        drift = drift_test(means)
+        dt[i] = drift["t"]
         if q:
             continue
         late = slice(periods // 2, None)
         norms = np.linalg.norm(orbit[late], axis=1)
         if times[late][0] > 0:
-            fit = power_law_fit(times[late], norms, confidence=0.99)
+            fit = power_law_fit(times[late], norms, confidence=0.99, time_name=tname)
             if fit["accelerating"]:
                 kind[i] = "escape"
-                reason[i] = (f"|y| grows like tau^{fit['exponent']:.3g} "
-                             f"(99% interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g})")
+                reason[i] = (f"|y| grows like {tname}^{fit['exponent']:.3g} "
+                             f"(interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} "
+                             "over the windows)")
                 continue
-        if lam[i] > tq * lse[i] and lam[i] > min_exponent:
+        est = f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g}"
+        ratio = lam[i] / lse[i] if lse[i] > 0 else (0.0 if lam[i] == 0 else np.inf * lam[i])
+        if drift["drifting"]:
+            kind[i] = "unresolved"
+            reason[i] = (f"{est}, but its block means drift from {drift['first']:.3g} to "
+                         f"{drift['last']:.3g} (t = {drift['t']:.3g}, |t| > "
+                         f"{drift['threshold']:.3g}): not converged, run longer")
+        elif ratio > tq and lam[i] > min_exponent:
             kind[i] = "chaotic"
-            reason[i] = f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g} > 0"
-        elif lam[i] < -tq * lse[i] and lam[i] < -min_exponent:
+            reason[i] = f"{est} > {tq:.3g} standard errors"
+        elif ratio < -tq:
             kind[i] = "periodic"
-            reason[i] = (f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g} < 0: attracted to a "
-                         f"periodic orbit of period > {max_period} or not yet reached")
-        else:
+            reason[i] = (f"{est} < -{tq:.3g} standard errors: attracted to a periodic orbit "
+                         f"of period > {max_period} or not yet reached")
+        elif abs(ratio) <= t0q:
             kind[i] = "quasi-periodic"
-            reason[i] = f"bounded, not periodic, largest exponent {lam[i]:.3g} +- {lse[i]:.2g} ~ 0"
+            reason[i] = (f"bounded, not periodic, {est}: compatible with 0 "
+                         f"(within {t0q:.3g} standard errors)")
+        else:
+            kind[i] = "unresolved"
+            reason[i] = (f"{est} ({ratio:.3g} standard errors): neither compatible with 0 "
+                         f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, "
+                         "run longer")
 
     found = {}
     # a slow approach to a weakly stable periodic point (multiplier close to 1) looks like an
@@ -419,7 +512,8 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     # orbit is approaching
     sub = _batched(system, p)
     for q in (1, 2):
-        idx = np.flatnonzero((kind == "quasi-periodic") | ((kind == "periodic") & (per == 0)))
+        idx = np.flatnonzero((kind == "quasi-periodic") | (kind == "unresolved")
+                             | ((kind == "periodic") & (per == 0)))
         if not len(idx) or q > max_period:
             break
         pp = find_periodic_point(sub(idx), pts[-1, idx], k=q, t0=t0, period=period,
@@ -451,7 +545,8 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     return Classification(kind=kind.reshape(shape).astype(str), period=per.reshape(shape),
                           lyapunov=lam.reshape(shape), lyapunov_stderr=lse.reshape(shape),
                           reason=reason.reshape(shape).astype(str), orbits=orbits,
-                          periodic_points=found)
+                          periodic_points=found, start=start.reshape(shape + (n,)),
+                          drift_t=dt.reshape(shape))
 
 
 def _return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:

@@ -125,9 +125,11 @@ def cmd_poincare(args) -> int:
         orbits = _run("poincare", poincare.stroboscopic_map, system, y0, periods=args.periods,
                       transient=args.transient, t0=args.t0, threshold=args.threshold,
                       period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2)
+        fate, why = poincare.orbit_fates(orbits, time_name=system.time)
         out["orbits"] = [{"start": y0[i], "final": orbits.points[-1, i],
                           "escaped": bool(orbits.escaped[i]), "failed": bool(orbits.failed[i]),
-                          "escape_period": int(orbits.escape_period[i])}
+                          "escape_period": int(orbits.escape_period[i]),
+                          "fate": str(fate[i]), "reason": str(why[i])}
                          for i in range(y0.shape[0])]
     out["period"] = orbits.period
     if args.find_periodic:
@@ -149,17 +151,27 @@ def cmd_poincare(args) -> int:
             per = f" (period {d['period']})" if d["period"] else ""
             print(f"  ({start}): {d['class']}{per}; {d['reason']}")
         else:
-            fate = "escaped" if d["escaped"] else ("failed" if d["failed"] else "bounded")
             final = ", ".join(f"{v:.6g}" for v in d["final"])
-            print(f"  ({start}) -> ({final}): {fate}")
-    for d in out.get("periodic_points", []):
-        pt = ", ".join(f"{v:.10g}" for v in d["point"])
-        mul = ", ".join(f"{complex(a, b):.6g}" for a, b in
-                        zip(d["multipliers"]["real"], d["multipliers"]["imag"], strict=True))
-        state = "converged" if d["converged"] else "not converged"
-        print(f"  periodic point ({pt}), period {d['period']}, {state} after "
-              f"{d['iterations']} Newton steps; multipliers {mul}; {d['stability']}")
-    return 0
+            print(f"  ({start}) -> ({final}): {d['fate']}; {d['reason']}")
+    for start, d in zip(y0, out.get("periodic_points", []), strict=True):
+        print("  " + periodic_point_line(start, d))
+    return 0 if all(d["converged"] for d in out.get("periodic_points", [])) else 1
+
+
+def periodic_point_line(start, d) -> str:
+    """One line for a periodic point found by Newton from ``start``: point, multipliers and
+    exact exponents, or "not converged" (a failed Newton run has no multipliers)."""
+    s0 = ", ".join(f"{v:.6g}" for v in start)
+    if not d["converged"]:
+        return (f"periodic point of period {d['period']} from ({s0}): not converged after "
+                f"{d['iterations']} Newton steps (residual {d['residual']:.3g})")
+    pt = ", ".join(f"{v:.10g}" for v in d["point"])
+    mul = ", ".join(f"{complex(a, b):.6g}" for a, b in
+                    zip(d["multipliers"]["real"], d["multipliers"]["imag"], strict=True))
+    lam = ", ".join(f"{v:+.6g}" for v in d["exponents"])
+    return (f"periodic point ({pt}), period {d['period']}, converged after "
+            f"{d['iterations']} Newton steps; multipliers {mul}; {d['stability']}; "
+            f"exponents log|multiplier|/(k T) = {lam}")
 
 
 def _write_orbits(path: str, orbits) -> None:
