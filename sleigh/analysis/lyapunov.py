@@ -248,7 +248,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         period=float(per[0]) if np.all(per == per[0]) else per.reshape(shape),
         time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
         backend=pm.name, time_direction=time_direction,
-        extra={"fail_period": fail_period.reshape(shape)},
+        extra={"fail_period": fail_period.reshape(shape), "drift_threshold": drift["threshold"]},
         converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)))
 
 

@@ -132,6 +132,16 @@ def cmd_lyapunov(args) -> int:
     finally:
         bar.close()
     result = dict(_header(system), y0=y0, **r.to_dict())
+    found = None
+    if args.find_periodic and r.status == 0:
+        from sleigh.analysis.poincare import find_periodic_point
+
+        pp = find_periodic_point(system, r.y_final, k=args.k, t0=0.0, period=period)
+        found = pp.as_dicts()[0]
+        found["exponents"] = np.append(found["exponents"], 0.0)  # and the time direction
+        found["exponents"] = np.sort(found["exponents"])[::-1]
+        found["distance"] = float(np.linalg.norm(found["point"] - r.y_final))
+        result["periodic_point"] = found
     if args.out:
         k = r.exponents.shape[-1]
         blocks = r.blocks
@@ -145,9 +155,10 @@ def cmd_lyapunov(args) -> int:
             options.write_data(args.out, cols)
     if args.plot:
         plots.plot_lyapunov(args.plot, system, r)
+    rc = 1 if found is not None and not found["converged"] else 0
     if args.json:
         options.print_json(result)
-        return 0
+        return rc
     start = ", ".join(f"{v:g}" for v in y0)
     print(f"Lyapunov spectrum of {system!r} from ({', '.join(system.state)}) = ({start})")
     print(f"{r.periods} periods after {r.transient} transient, {r.steps_per_period} RK8 steps "
@@ -155,15 +166,25 @@ def cmd_lyapunov(args) -> int:
     if r.status != 0:
         print(f"status: {r.message}")
         return 0
+    print(f"status: {r.status_name}" + ("" if r.message == "ok" else
+                                       f" ({r.message.removeprefix('not converged: ')})"))
     zero_done = False
+    drift_threshold = r.extra["drift_threshold"]
     for i, (lam, err) in enumerate(zip(r.exponents, r.stderr, strict=True)):
         note = ""
         if r.time_direction == "exact" and lam == 0.0 and err == 0.0 and not zero_done:
             note, zero_done = "  (time direction, exact)", True
+        elif abs(r.drift_t[i]) > drift_threshold:
+            note = f"  (not converged: block estimates drift, t = {r.drift_t[i]:.3g})"
         print(f"  lambda{i + 1} = {lam:+.5f} +- {err:.5f}{note}")
     print(f"  sum = {r.exponents.sum():+.6f}, <div> = {r.divergence_mean:+.6f} "
           f"(difference {r.sum_error:.2g})")
-    return 0
+    if found is not None:
+        from sleigh.cli.analysis import periodic_point_line
+
+        print(f"from the final state (distance {found['distance']:.3g}): "
+              + periodic_point_line(r.y_final, found))
+    return rc
 
 
 # ---------------------------------------------------------------------- registration
@@ -199,5 +220,11 @@ def register(sub) -> None:
     p.add_argument("--time-direction", choices=("exact", "tangent"), default="exact",
                    help="exact zero for the time direction (default) or integrate it")
     p.add_argument("--blowup", type=_number("--blowup", positive=True), default=1e8)
+    p.add_argument("--find-periodic", action="store_true",
+                   help="Newton's method for a periodic point from the final state: where the "
+                        "orbit converges onto it, its multipliers give the exact exponents "
+                        "log|multiplier|/(k T) (exit 1 when Newton does not converge)")
+    p.add_argument("--k", type=_number("--k", positive=True, whole=True), default=1,
+                   help="period of the periodic point looked for (default 1)")
     options.add_period_option(p)
     p.set_defaults(func=cmd_lyapunov)

@@ -210,3 +210,81 @@ def test_compiled_thread_count_is_honoured():
             np.zeros(N), np.broadcast_to(s.p, (N, 4)).copy(), np.full(N, 2 * np.pi / 32), 2, 1e8)
     for u, v in zip(two.advance(*args), one.advance(*args), strict=True):
         np.testing.assert_array_equal(u, v)
+
+
+# ---------------------------------------------------------------------- convergence
+FIG55 = dict(alpha=0.95, delta=0.3, mu=0.1, J=0.25)
+
+
+def test_drift_test_on_synthetic_block_means():
+    """Independent normal block means: a drift is flagged at the nominal rate of 1% (2000
+    series; more than 2% would be 4.5 standard deviations of the binomial count above it);
+    a steady trend of one standard deviation per block always; a constant series (the exact
+    zero of the time direction) and NaN rows never; fewer than 4 blocks are not tested."""
+    from sleigh.analysis.stats import drift_test
+
+    rng = np.random.default_rng(11)
+    noise = rng.normal(size=(2000, 10))
+    d = drift_test(noise, axis=1)
+    assert d["tested"] and d["threshold"] == pytest.approx(3.355, abs=1e-3)
+    assert d["drifting"].mean() <= 0.02, d["drifting"].mean()
+    assert d["drifting"].mean() > 0.0  # it can fire
+    trend = noise + np.arange(10)
+    assert drift_test(trend, axis=1)["drifting"].all()
+    flat = drift_test(np.zeros((3, 10)))
+    assert not flat["drifting"].any() and np.all(flat["t"] == 0)
+    assert not drift_test(np.full(10, np.nan))["drifting"]
+    short = drift_test(np.arange(3.0))
+    assert not short["tested"] and not short["drifting"]
+
+
+def test_stiff_fixed_point_of_fig55_is_not_converged():
+    """fig55 from (0, 1): the orbit creeps onto the stable fixed point (0.768, 0.0377),
+    multipliers 0.9936 and 0.0071, so lambda3 moves from -1.7 to -0.8 over the run. The
+    result says "not converged" and what to do; the multipliers of the point found by Newton
+    from the final state give the exponents the spectrum tends to, log|m| / (2 pi)."""
+    from sleigh.analysis.poincare import find_periodic_point
+
+    s = sleigh.load("transverse", **FIG55)
+    periods = 1000 if HAVE_COMPILED else 200
+    r = lyapunov_spectrum(s, [0.0, 1.0], periods=periods, transient=100)
+    assert r.status == OK and not r.converged
+    assert r.status_name == "not converged" and r.to_dict()["status"] == "not converged"
+    assert "transient" in r.message and "--find-periodic" in r.message
+    assert "lambda3" in r.message and abs(r.drift_t[2]) > 3.36
+    pp = find_periodic_point(s, r.y_final)
+    assert pp.converged and pp.stability == "stable"
+    np.testing.assert_allclose(np.abs(pp.multipliers), [0.99360, 0.00707], atol=5e-5)
+    np.testing.assert_allclose(pp.exponents, np.log(np.abs(pp.multipliers)) / (2 * np.pi))
+    assert abs(r.exponents[2] - pp.exponents[1]) > 0.05  # the windowed estimate is off
+    if HAVE_COMPILED:
+        # once on the point the spectrum is the exact one, and converged
+        late = lyapunov_spectrum(s, [0.0, 1.0], periods=1000, transient=5000)
+        assert late.converged and late.message == "ok"
+        np.testing.assert_allclose(late.exponents[1:], pp.exponents, atol=1e-6)
+
+
+def test_accelerating_law_is_not_converged():
+    """alpha < 0 (eq33): |Z1| grows without bound and lambda3 falls steadily with time;
+    the standard error of the block means alone would call it a result."""
+    s = sleigh.load("transverse", alpha=-0.1, delta=0.3, mu=0.3, J=0.25)
+    periods = 1000 if HAVE_COMPILED else 200
+    r = lyapunov_spectrum(s, [0.0, 0.0], periods=periods, transient=100)
+    assert r.status == OK and not r.converged
+    assert r.blocks[-1, 2] < r.blocks[0, 2] - 5 * r.stderr[2]
+    assert "not converged" in r.message and r.to_dict()["converged"] is False
+
+
+@needs_compiled
+def test_converged_on_the_strange_attractor_statistically():
+    """400 trajectories on the strange attractor of section 4: the block means of a
+    chaotic orbit are nearly independent, so drift is flagged at about the nominal rate,
+    1% for each of the two estimated exponents (measured: 2%). More than 5% (20 of 400)
+    would be 4 standard deviations of the binomial count above 2%."""
+    s = sleigh.load("transverse", **CHART_B)
+    rng = np.random.default_rng(1)
+    y0 = np.c_[rng.uniform(-0.05, 0.05, 400), 0.3 + rng.uniform(-0.05, 0.05, 400)]
+    r = lyapunov_spectrum(s, y0, periods=200, transient=100)
+    assert np.all(r.status == OK)
+    assert (~r.converged).sum() <= 20, (~r.converged).sum()
+    assert set(r.to_dict()["status"]) <= {"ok", "not converged"}
