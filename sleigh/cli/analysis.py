@@ -142,7 +142,7 @@ def cmd_poincare(args) -> int:
         plots.plot_orbits(args.plot, system, orbits, out)
     if args.json:
         options.print_json(out)
-        return 0
+        return _periodic_status(out)
     print(f"{system!r}: stroboscopic map at t0 = {args.t0:g}, period {orbits.period:.6g}, "
           f"{args.periods} iterates after {args.transient}")
     for d in out["orbits"]:
@@ -153,8 +153,14 @@ def cmd_poincare(args) -> int:
         else:
             final = ", ".join(f"{v:.6g}" for v in d["final"])
             print(f"  ({start}) -> ({final}): {d['fate']}; {d['reason']}")
-    for start, d in zip(y0, out.get("periodic_points", []), strict=True):
+    for start, d in zip(y0, out.get("periodic_points", []), strict=False):
         print("  " + periodic_point_line(start, d))
+    return _periodic_status(out)
+
+
+def _periodic_status(out) -> int:
+    """1 when a periodic point asked for did not converge (Newton failed, or its monodromy
+    matrix is not finite), else 0."""
     return 0 if all(d["converged"] for d in out.get("periodic_points", [])) else 1
 
 

@@ -10,18 +10,34 @@ from sleigh.plotting.base import pyplot, save_figure
 
 
 def plot_orbits(path, system, orbits, out) -> None:
-    """The stroboscopic map's orbits (and converged periodic points) into ``path``."""
+    """The stroboscopic map's orbits (and converged periodic points) into ``path``, coloured
+    by class (``--classify``) or fate, with a legend; the starting points are circles."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 5))
     pts = orbits.points.reshape(orbits.points.shape[0], -1, orbits.points.shape[-1])
     size = 1.0 if pts.shape[1] > 4 else 3.0
+    info = out.get("orbits", [])
+    labels = [d.get("class", d.get("fate", "")) for d in info] or [""] * pts.shape[1]
+    colours = {}
     for i in range(pts.shape[1]):
-        ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size)
-    for d in out.get("periodic_points", []):
+        label = labels[i] if i < len(labels) else ""
+        first = label not in colours
+        line, = ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size,
+                        color=colours.get(label), label=label if first and label else None)
+        colours.setdefault(label, line.get_color())
+        if i < len(info):
+            ax.plot(info[i]["start"][0], info[i]["start"][1], "o", ms=4, mfc="none",
+                    color=colours[label])
+    if info:
+        ax.plot([], [], "ko", ms=4, mfc="none", label="start")
+    for j, d in enumerate(out.get("periodic_points", [])):
         if d["converged"]:
-            ax.plot(d["point"][0], d["point"][1], "r*", ms=8)
+            ax.plot(d["point"][0], d["point"][1], "r*", ms=8,
+                    label="periodic point" if j == 0 else None)
     ax.set_xlabel(system.state[0])
     ax.set_ylabel(system.state[1])
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, markerscale=3)
     ax.set_title(f"stroboscopic map, {system!r}"[:90], fontsize=8)
     fig.tight_layout()
     save_figure(fig, path)

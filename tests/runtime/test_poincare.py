@@ -159,3 +159,77 @@ def test_bad_arguments():
         poincare.period_map(s, [0, 0.3, 1.0])
     with pytest.raises(SleighError, match="no excitation period"):
         poincare.period_map(sleigh.load("classic", m_s=1, I_s=0.5, d1=0.2, d2=0), [1, 0])
+
+
+# ---------------------------------------------------------------------- honest verdicts
+def test_classification_reports_start_points_and_uses_standard_errors():
+    """The orbits are reported by the points they started from (not their first recorded
+    iterate after the transient), and each bounded, non-returning orbit's class follows from
+    its exponent in units of its standard error: chaotic above t_{0.999, 9} = 4.30, quasi-
+    periodic within t_{0.975, 9} = 2.26, unresolved between or when the block means drift.
+    fig55's orbit, creeping onto a fixed point, has an exponent 35 standard errors above 0
+    over this run, but its block means drift: unresolved, not chaotic."""
+    rows = [(0.5, 0.3, 0.64, 0.25, (0.0, 0.3)), (0.5, 0.3, 0.25, 0.25, (0.0, 0.2)),
+            (0.5, 0.3, 0.25, 0.25, (0.0, 0.4)), (0.95, 0.3, 0.1, 0.25, (0.0, 1.0))]
+    a, d, mu, J, y0 = (np.array(c) for c in zip(*rows, strict=True))
+    s = sleigh.load("transverse", alpha=a, delta=d, mu=mu, J=J)
+    c = poincare.classify(s, y0, periods=120, transient=30, rtol=1e-7, atol=1e-9)
+    out = c.as_dicts()
+    np.testing.assert_array_equal([o["start"] for o in out], y0)
+    assert not np.allclose(c.orbits.points[0], y0)  # the first recorded iterate differs
+    hi, zero = 4.297, 2.262
+    for o in out:
+        ratio = o["lyapunov"] / o["lyapunov_stderr"]
+        if o["class"] == "chaotic":
+            assert ratio > hi and abs(o["drift_t"]) <= 3.355
+        elif o["class"] == "quasi-periodic":
+            assert abs(ratio) <= zero
+        else:
+            assert o["class"] == "unresolved", o
+            assert zero < abs(ratio) <= hi or abs(o["drift_t"]) > 3.355
+            assert "not converged" in o["reason"]
+    assert c.kind[0] == "chaotic" and c.kind[1] == "quasi-periodic"
+    assert c.kind[3] == "unresolved" and c.lyapunov[3] > 20 * c.lyapunov_stderr[3]
+    assert "drift" in c.reason[3]
+
+
+def test_orbit_that_grows_below_the_threshold_is_escaping():
+    """delta = 0, alpha = 1/3: Z1 = <g> tau grows linearly but stays far below the blow-up
+    threshold over 40 periods; alpha < 0 (eq33): |Z1| grows like tau^0.4. Both are
+    "escaping", never "bounded"; the strange attractor of fig22 and fig55's orbit converging
+    to its fixed point are bounded."""
+    s = sleigh.load("transverse", alpha=[1 / 3, -0.1, 0.5, 0.95], delta=[0.0, 0.3, 0.3, 0.3],
+                    mu=[0.25, 0.3, 0.64, 0.1], J=[1 / 16, 0.25, 0.25, 0.25])
+    y0 = np.array([[0.0, 0.1], [0.0, 0.3], [0.0, 0.3], [0.0, 1.0]])
+    orb = poincare.stroboscopic_map(s, y0, periods=60, rtol=1e-8, atol=1e-10)
+    assert not orb.escaped.any() and np.nanmax(np.abs(orb.points)) < 100
+    fate, why = poincare.orbit_fates(orb)
+    assert fate.tolist() == ["escaping", "escaping", "bounded", "bounded"], why
+    assert "grows like tau^" in why[0]
+    short = poincare.stroboscopic_map(s, y0, periods=5, rtol=1e-8, atol=1e-10)
+    assert set(poincare.orbit_fates(short)[0]) == {"unknown"}
+
+
+def test_newton_failure_is_not_converged():
+    """delta = 0, alpha != 0 has no fixed point (P(y) - y = (2 pi <g>, 0)); a singular
+    denominator (mu = 2, J = 1) gives a non-finite monodromy matrix. Neither is converged,
+    and no multipliers or exponents are given."""
+    s = sleigh.load("transverse", alpha=[1 / 3, 0.5], delta=[0.0, 0.3], mu=[0.25, 2.0],
+                    J=[1 / 16, 1.0], allow_unphysical=True)
+    pp = poincare.find_periodic_point(s, [[0.0, 0.1], [0.0, 0.3]], maxiter=8)
+    assert not pp.converged.any()
+    assert np.isnan(pp.multipliers).all() and np.isnan(pp.exponents).all()
+    assert [d["stability"] for d in pp.as_dicts()] == ["", ""]
+
+
+def test_exponents_of_periodic_points_are_log_multipliers_per_time():
+    """On the line of fixed points Z2 = 0 (alpha = 0) the exponents are 0 and
+    -delta Z1 / sqrt(J (J + mu (1 - mu))), exactly (log of the multiplier over 2 pi)."""
+    s = sleigh.load("transverse", **SCATT)
+    pp = poincare.find_periodic_point(s, [[0.5, 0.0], [1.0, 0.0]])
+    assert pp.time_unit == pytest.approx(TWO_PI)
+    expected = -SCATT["delta"] * np.array([0.5, 1.0]) / np.sqrt(
+        SCATT["J"] * (SCATT["J"] + SCATT["mu"] * (1 - SCATT["mu"])))
+    np.testing.assert_allclose(pp.exponents[:, 1], expected, rtol=1e-7)
+    np.testing.assert_allclose(pp.exponents[:, 0], 0.0, atol=1e-8)
+    np.testing.assert_allclose(pp.as_dicts()[1]["exponents"], pp.exponents[1])
