@@ -135,7 +135,8 @@ def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float 
     else:
         out["accelerating"] = True
         out["reason"] = (f"|value| ~ {time_name}^{fit['slope']:.3g}, interval "
-                         f"{lo:.3g}..{hi:.3g} > {min_exponent:g} in every window")
+                         f"{lo:.3g}..{hi:.3g} > {min_exponent:g}"
+                         + (" in every window" if local else " (windows not tested)"))
     return out
 
 

@@ -156,3 +156,76 @@ def test_autonomous_law_needs_the_one_period_option(command, capsys):
                         "--json"], capsys)
     assert rc == 0, err
     assert json.loads(out)
+
+
+def test_poincare_find_periodic_failure_exits_1(capsys):
+    """No fixed point (delta = 0, alpha != 0): "not converged", one line, exit status 1,
+    and no multipliers printed."""
+    rc, out, _ = run(["poincare", *BAL, "--y0", "0,0.1", "--periods", "2", *FAST,
+                      "--find-periodic"], capsys)
+    assert rc == 1
+    lines = [ln for ln in out.splitlines() if "periodic point" in ln]
+    assert len(lines) == 1 and "not converged" in lines[0]
+    assert "nan" not in out.lower() and "multipliers" not in out
+    rc, out, _ = run(["poincare", *BAL, "--y0", "0,0.1", "--periods", "2", *FAST,
+                      "--find-periodic", "--json"], capsys)
+    assert rc == 1 and json.loads(out)["periodic_points"][0]["converged"] is False
+
+
+def test_poincare_find_periodic_prints_exact_exponents(capsys):
+    rc, out, _ = run(["poincare", *SCATT, "--y0", "0.5,0", "--periods", "2",
+                      "--find-periodic"], capsys)
+    assert rc == 0 and "exponents log|multiplier|/(k T)" in out and "converged after" in out
+
+
+def test_poincare_map_says_escaping(capsys):
+    """Linear growth far below the threshold is "escaping", not "bounded"."""
+    rc, out, _ = run(["poincare", *BAL, "--y0", "0,0.1", "--periods", "40", *FAST], capsys)
+    assert rc == 0 and "escaping" in out and "bounded" not in out
+    rc, out, _ = run(["poincare", *BAL, "--y0", "0,0.1", "--periods", "40", *FAST, "--json"],
+                     capsys)
+    assert json.loads(out)["orbits"][0]["fate"] == "escaping"
+
+
+def test_poincare_classify_reports_grid_points_and_plot_legend(capsys, tmp_path, monkeypatch):
+    """With a transient the orbits are reported by their grid points; the plot has a legend
+    naming the classes."""
+    from sleigh.plotting import analyses
+
+    seen = []
+    real = analyses.save_figure
+
+    def keep(fig, path):
+        seen.append(sorted(t.get_text() for ax in fig.axes if ax.get_legend()
+                           for t in ax.get_legend().get_texts()))
+        real(fig, path)
+
+    monkeypatch.setattr(analyses, "save_figure", keep)
+    rc, out, _ = run(["poincare", *FIG22, "--grid=0:0.5:2,0.3:0.3:1", "--periods", "40",
+                      "--transient", "10", "--classify", *FAST, "--json", "--plot",
+                      str(tmp_path / "c.png")], capsys)
+    assert rc == 0
+    starts = [o["start"] for o in json.loads(out)["orbits"]]
+    assert starts == [[0.0, 0.3], [0.5, 0.3]]
+    assert len(seen) == 1 and "start" in seen[0]
+    classes = {o["class"] for o in json.loads(out)["orbits"]}
+    assert classes <= set(seen[0])
+    assert (tmp_path / "c.png").exists()
+
+
+def test_growth_names_the_time_of_a_dimensional_law(capsys):
+    rc, out, _ = run(["growth", "--form", "dimensional", "-p", "m_s=1", "-p", "I_s=1",
+                      "-p", "d1=-0.05", "-p", "m_p=0.5", "-p", "a=0.1", "-p", "b=0.3",
+                      "-p", "Omega=4", "--y0", "0,0.1", "--periods", "30"], capsys)
+    assert rc == 0
+    assert "|P| ~ t^k" in out and "t^1" in out and "tau" not in out
+    assert "windows" in out
+
+
+def test_growth_says_when_the_exponent_drifts(capsys):
+    rc, out, _ = run(["growth", "-p", "alpha=-0.1", "-p", "delta=0.3", "-p", "mu=0.3",
+                      "-p", "J=0.25", "--periods", "40", "--rtol", "1e-8", "--json"], capsys)
+    assert rc == 0
+    d = json.loads(out)
+    assert d["converged"] is False and "not converged" in d["convergence"]
+    assert d["interval"][0] < d["regression_interval"][0]

@@ -112,3 +112,29 @@ def test_user_errors_exit_2_with_one_line(argv, capsys, tmp_path, monkeypatch):
     assert len(err.strip().splitlines()) == 1, err
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+FIG55 = ["-p", "alpha=0.95", "-p", "delta=0.3", "-p", "mu=0.1", "-p", "J=0.25"]
+
+
+def test_lyapunov_not_converged_text_and_json(capsys):
+    """fig55 from (0, 1) creeps onto a fixed point: the spectrum is "not converged" in the
+    text and in --json, and --find-periodic gives the exact exponents from the multipliers."""
+    argv = ["lyapunov", *FIG55, "--y0", "0,1", "--periods", "300", "--transient", "50"]
+    rc, out, err = run([*argv, "--find-periodic"], capsys)
+    assert rc == 0, err
+    assert "status: not converged" in out and "transient" in out
+    assert "(not converged: block estimates drift" in out
+    assert "exponents log|multiplier|/(k T)" in out and "-0.00102" in out
+    rc, out, err = run([*argv, "--json"], capsys)
+    d = json.loads(out)
+    assert d["status"] == "not converged" and d["converged"] is False
+    assert "--find-periodic" in d["message"]
+
+
+def test_lyapunov_find_periodic_failure_exits_1(capsys):
+    rc, out, err = run(["lyapunov", "-p", "alpha=0.3333", "-p", "delta=0", "-p", "mu=0.25",
+                        "-p", "J=0.0625", "--y0", "0,0.1", "--periods", "20", "--transient",
+                        "0", "--find-periodic"], capsys)
+    assert rc == 1, err
+    assert "not converged after" in out
