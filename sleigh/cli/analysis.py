@@ -350,8 +350,9 @@ def register(sub) -> None:
     p = sub.add_parser("poincare", help="stroboscopic map: orbits, periodic points, classes",
                        description="Iterate the stroboscopic map over the excitation period "
                        "from --y0 or a --grid of points; --classify labels each orbit escape / "
-                       "periodic / quasi-periodic / chaotic; --find-periodic runs Newton's "
-                       "method for a periodic point and prints its multipliers.")
+                       "periodic / quasi-periodic / chaotic / unresolved; --find-periodic "
+                       "runs Newton's method for a periodic point and prints its multipliers "
+                       "and exact exponents (exit 1 when it does not converge).")
     _common(p, periods=200, tolerance=1e-9)
     p.add_argument("--grid", help="a grid of initial points, A:B:N per state variable "
                    "(e.g. --grid=-1:1:5,0:0.5:3; use = when it starts with a minus)")
