@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import linear_fit, power_law_fit  # noqa: F401  (API of this module)
+from sleigh.analysis.stats import linear_fit, power_law_fit, windowed_linear_fit  # noqa: F401  (API)
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
@@ -51,7 +51,8 @@ class GrowthResult:
     ``fit_from`` the first time in the fit window; ``component`` its name;
     ``regression_interval`` the interval of the one regression, ``window_exponents`` the
     exponents of the sub-windows, ``converged`` and ``convergence`` the drift verdict;
-    ``time_name`` the law's time (tau or t).
+    ``time_name`` the law's time (tau or t); ``rate_interval`` is widened the same way to
+    the slopes of the sub-windows, with ``rate_converged`` / ``rate_convergence``.
     """
 
     exponent: float
@@ -74,12 +75,16 @@ class GrowthResult:
     converged: bool = False
     convergence: str = ""
     time_name: str = "tau"
+    rate_converged: bool = False
+    rate_convergence: str = ""
 
     def summary(self) -> dict:
         return {"exponent": self.exponent, "interval": self.interval, "stderr": self.stderr,
                 "regression_interval": self.regression_interval,
                 "window_exponents": self.window_exponents, "converged": bool(self.converged),
                 "convergence": self.convergence, "time": self.time_name,
+                "rate_converged": bool(self.rate_converged),
+                "rate_convergence": self.rate_convergence,
                 "accelerating": bool(self.accelerating), "reason": self.reason,
                 "rate": self.rate, "rate_interval": self.rate_interval,
                 "rate_stderr": self.rate_stderr, "prefactor": self.prefactor,
@@ -127,7 +132,8 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
     sel = slice(periods + 1 - n_fit, None)
     pw = power_law_fit(tau[sel], Y[sel, component], confidence=confidence,
                        min_exponent=min_exponent, windows=windows, time_name=system.time)
-    lin = linear_fit(tau[sel], Y[sel, component], confidence=confidence)
+    lin = windowed_linear_fit(tau[sel], Y[sel, component], confidence=confidence,
+                              windows=windows, what="slope")
     return GrowthResult(exponent=pw["exponent"], interval=pw["interval"], stderr=pw["stderr"],
                         accelerating=pw["accelerating"], reason=pw["reason"],
                         rate=lin["slope"], rate_interval=lin["interval"],
@@ -136,7 +142,8 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
                         component=system.state[component], state=system.state,
                         regression_interval=pw["regression_interval"],
                         window_exponents=pw["window_exponents"], converged=pw["converged"],
-                        convergence=pw["convergence"], time_name=system.time)
+                        convergence=pw["convergence"], time_name=system.time,
+                        rate_converged=lin["converged"], rate_convergence=lin["convergence"])
 
 
 def average_growth_rate(system, y0, *, t0: float = 0.0, periods: int = 1, component: int = 0,

@@ -60,6 +60,46 @@ DRIFT_Z = 3.0  # first and last sub-window exponents differ by more than this ma
 K_RESOLUTION = 1e-6  # a smaller drift of k is below the printed precision (and the integrator's)
 
 
+def windowed_linear_fit(x, y, *, confidence: float = 0.95, windows: int = WINDOWS,
+                        what: str = "slope") -> dict:
+    """:func:`linear_fit` on the whole sample and on ``windows`` consecutive sub-windows
+    (when there are at least 3 samples per window): ``interval`` is the regression interval
+    widened to cover the sub-window slopes (``regression_interval`` the narrow one,
+    ``window_slopes`` the slopes); ``converged`` unless the first and last sub-window slopes
+    differ by more than ``DRIFT_Z`` combined standard errors and by more than
+    ``K_RESOLUTION * max(1, |slope|)``; ``convergence`` is one line saying which, calling the
+    slope ``what``."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    fit = linear_fit(x, y, confidence=confidence)
+    lo, hi = fit["interval"]
+    local, errs = [], []
+    if windows >= 2 and x.size >= 3 * windows:
+        for idx in np.array_split(np.arange(x.size), windows):
+            w = linear_fit(x[idx], y[idx], confidence=confidence)
+            local.append(w["slope"])
+            errs.append(w["stderr"])
+    converged = False
+    if local:
+        lo, hi = min(lo, *local), max(hi, *local)
+        diff = local[-1] - local[0]
+        scale = math.hypot(errs[0], errs[-1])
+        if (abs(diff) > DRIFT_Z * scale
+                and abs(diff) > K_RESOLUTION * max(1.0, abs(fit["slope"]))):
+            convergence = (f"not converged: the {what} drifts from {local[0]:.4g} to "
+                           f"{local[-1]:.4g} over {windows} windows "
+                           f"({abs(diff) / scale if scale else math.inf:.3g} standard errors);"
+                           " the interval covers the drift, run longer")
+        else:
+            converged = True
+            convergence = (f"converged: the {what}s of {windows} windows agree "
+                           f"({min(local):.4g}..{max(local):.4g})")
+    else:
+        convergence = f"drift of the {what} not tested (fewer than {3 * windows} samples)"
+    return dict(fit, interval=[float(lo), float(hi)], regression_interval=fit["interval"],
+                window_slopes=[float(v) for v in local], converged=converged,
+                convergence=convergence)
+
+
 def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float = 0.1,
                   windows: int = WINDOWS, time_name: str = "tau") -> dict:
     """Fit ``|values| ~ C tau^k`` on samples with ``tau > 0`` and decide ``accelerating``.
@@ -96,33 +136,14 @@ def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float 
         out["reason"] = out["convergence"] = "fewer than 3 non-zero samples"
         return out
     lt, lm = np.log(tau[pos]), np.log(mag[pos])
-    fit = linear_fit(lt, lm, confidence=confidence)
+    fit = windowed_linear_fit(lt, lm, confidence=confidence, windows=windows,
+                              what="local exponent")
     lo, hi = fit["interval"]
-    local, errs = [], []
-    if windows >= 2 and lt.size >= 3 * windows:
-        for idx in np.array_split(np.arange(lt.size), windows):
-            w = linear_fit(lt[idx], lm[idx], confidence=confidence)
-            local.append(w["slope"])
-            errs.append(w["stderr"])
-    if local:
-        lo, hi = min(lo, *local), max(hi, *local)
-        diff = local[-1] - local[0]
-        scale = math.hypot(errs[0], errs[-1])
-        if abs(diff) > DRIFT_Z * scale and abs(diff) > K_RESOLUTION:
-            out["convergence"] = (f"not converged: the local exponent drifts from "
-                                  f"{local[0]:.4g} to {local[-1]:.4g} over {windows} windows "
-                                  f"({abs(diff) / scale if scale else math.inf:.3g} standard "
-                                  "errors); the interval covers the drift, run longer")
-        else:
-            out["converged"] = True
-            out["convergence"] = (f"converged: the exponents of {windows} windows agree "
-                                  f"({min(local):.4g}..{max(local):.4g})")
-    else:
-        out["convergence"] = f"drift not tested (fewer than {3 * windows} samples)"
-    out.update(exponent=fit["slope"], interval=[float(lo), float(hi)],
-               regression_interval=fit["interval"], stderr=fit["stderr"],
-               prefactor=math.exp(fit["intercept"]), n=fit["n"],
-               window_exponents=[float(k) for k in local])
+    local = fit["window_slopes"]
+    out.update(exponent=fit["slope"], interval=fit["interval"],
+               regression_interval=fit["regression_interval"], stderr=fit["stderr"],
+               prefactor=math.exp(fit["intercept"]), n=fit["n"], window_exponents=local,
+               converged=fit["converged"], convergence=fit["convergence"])
     signs = np.sign(values)
     n = values.size
     if not (np.all(signs > 0) or np.all(signs < 0)):

@@ -227,7 +227,7 @@ def cmd_growth(args) -> int:
              "windows)" if res.window_exponents else ""))
     print(f"  {res.convergence}")
     print(f"  slope d{res.component}/d{t} = {res.rate:.8g} "
-          f"[{res.rate_interval[0]:.8g}, {res.rate_interval[1]:.8g}]")
+          f"[{res.rate_interval[0]:.8g}, {res.rate_interval[1]:.8g}]; {res.rate_convergence}")
     print(f"  accelerating: {'yes' if res.accelerating else 'no'} ({res.reason})")
     return 0
 

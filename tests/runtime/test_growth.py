@@ -105,6 +105,8 @@ def test_interval_covers_the_drift_of_the_local_exponent():
     assert res.window_exponents[0] > res.window_exponents[-1]
     assert not res.converged and "not converged" in res.convergence
     assert res.accelerating  # every window grows with k > 0.1
+    # Z1 ~ tau^0.4 is no line: its slope falls from window to window, and says so
+    assert not res.rate_converged and "slope drifts" in res.rate_convergence
     d = res.summary()
     assert d["converged"] is False and d["regression_interval"] == res.regression_interval
 
@@ -116,6 +118,7 @@ def test_converged_fit_of_an_exact_power_law():
     res = growth.fit_growth(s, [0.0, 0.1], periods=40)
     assert res.converged and res.accelerating
     np.testing.assert_allclose(res.window_exponents, 1.0, atol=1e-6)
+    assert res.rate_converged  # the slope <g> is the same in every window
 
 
 def test_window_statistics_on_noisy_power_laws():
