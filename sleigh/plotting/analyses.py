@@ -56,8 +56,10 @@ def plot_growth(path, system, res) -> None:
     axes[1].loglog(res.tau[ok], np.abs(res.y[ok, j]), ".", ms=2, label="period samples")
     if np.isfinite(res.exponent):
         t = res.tau[res.tau >= res.fit_from]
+        lo, hi = res.interval
         axes[1].loglog(t, res.prefactor * t ** res.exponent, "r-",
-                       label=f"fit k = {res.exponent:.4g}")
+                       label=f"fit k = {res.exponent:.4g} [{lo:.4g}, {hi:.4g}]"
+                       + ("" if res.converged else ", not converged"))
     axes[1].set_xlabel(system.time)
     axes[1].set_ylabel(f"|{res.component}|")
     axes[1].legend(fontsize=7)
@@ -157,6 +159,9 @@ def plot_lyapunov(path, system, r) -> None:
         ax.axhline(r.exponents[i], color=line.get_color(), lw=0.8)
         ax.axhspan(r.exponents[i] - r.stderr[i], r.exponents[i] + r.stderr[i],
                    color=line.get_color(), alpha=0.15)
+    if not np.all(r.converged):
+        ax.text(0.02, 0.02, "not converged: the block estimates drift", fontsize=8,
+                color="red", transform=ax.transAxes)
     ax.set_xlabel(f"block ({r.periods // K} periods each)")
     ax.set_ylabel("exponent")
     ax.legend(fontsize=8)
