@@ -106,6 +106,7 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
         raise SleighError("fit_growth works on one parameter set; loop over the batch")
 
     periods = whole_number(periods, "periods")
+    windows = whole_number(windows, "windows")
     if not 0 < fit_fraction <= 1:
         raise SleighError(f"fit_fraction: expected a number in (0, 1], got {fit_fraction}")
     if isinstance(component, str):

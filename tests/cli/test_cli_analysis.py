@@ -33,6 +33,8 @@ FAST = ["--rtol", "1e-7"]
     ["poincare", *FIG22, "-p", "mu=1.5"],
     ["growth", *BAL, "--component", "W", "--periods", "3"],
     ["growth", *BAL, "--confidence", "abc"],
+    ["growth", *BAL, "--windows", "0"],
+    ["poincare", *FIG22, "--k", "0", "--find-periodic"],
     ["growth", "classic", "-p", "m_s=1", "-p", "I_s=0.5", "-p", "d1=0.2", "-p", "d2=0"],
     ["diffusion", *FIG22, "--segments", "3", "--periods", "1", "--transient", "0"],
     ["scattering", "-p", "alpha=0.1", "-p", "delta=0.3", "-p", "mu=0.6", "-p", "J=0.7"],

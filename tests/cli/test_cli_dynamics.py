@@ -103,6 +103,7 @@ def test_lyapunov_summary_out_plot(tmp_path, capsys):
     ["lyapunov", "-p", "mu"],
     ["lyapunov", *FIG22, "--blocks", "50", "--periods", "10"],
     ["lyapunov", *FIG22, "--transient", "-3"],
+    ["lyapunov", *FIG22, "--find-periodic", "--k", "0"],
     ["lyapunov", "nosuchlaw", *FIG22],
 ])
 def test_user_errors_exit_2_with_one_line(argv, capsys, tmp_path, monkeypatch):

@@ -84,6 +84,8 @@ def test_bad_arguments():
     s = sleigh.load("transverse", alpha=0.3, delta=0.0, mu=0.25, J=1 / 16)
     with pytest.raises(SleighError, match="fit_fraction"):
         growth.fit_growth(s, [0, 0.1], periods=5, fit_fraction=0)
+    with pytest.raises(SleighError, match="windows"):
+        growth.fit_growth(s, [0, 0.1], periods=5, windows=0)
     with pytest.raises(SleighError, match="component"):
         growth.fit_growth(s, [0, 0.1], periods=5, component="W")
 
