@@ -260,4 +260,5 @@ def _drift_message(drift, i: int, transient: int) -> str:
             f"{drift['blocks']} blocks ({'; '.join(parts)}; |t| > {drift['threshold']:.3g}, "
             f"{100 * drift['confidence']:g}%); try a longer transient than {transient} "
             "periods, or, where the orbit approaches a periodic point of the map, "
-            "--find-periodic gives the exact exponents log|multiplier|/(k T)")
+            "--find-periodic (poincare.find_periodic_point) gives the exact exponents "
+            "log|multiplier|/(k T)")
