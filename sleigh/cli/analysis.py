@@ -126,9 +126,11 @@ def cmd_poincare(args) -> int:
         orbits = _run("poincare", poincare.stroboscopic_map, system, y0, periods=args.periods,
                       transient=args.transient, t0=args.t0, threshold=args.threshold,
                       period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2)
+        fate, why = poincare.orbit_fates(orbits, time_name=system.time)
         out["orbits"] = [{"start": y0[i], "final": orbits.points[-1, i],
                           "escaped": bool(orbits.escaped[i]), "failed": bool(orbits.failed[i]),
-                          "escape_period": int(orbits.escape_period[i])}
+                          "escape_period": int(orbits.escape_period[i]),
+                          "fate": str(fate[i]), "reason": str(why[i])}
                          for i in range(y0.shape[0])]
     out["period"] = orbits.period
     if args.find_periodic:
@@ -141,7 +143,7 @@ def cmd_poincare(args) -> int:
         plots.plot_orbits(args.plot, system, orbits, out)
     if args.json:
         options.print_json(out)
-        return 0
+        return _periodic_status(out)
     print(f"{system!r}: stroboscopic map at t0 = {args.t0:g}, period {orbits.period:.6g}, "
           f"{args.periods} iterates after {args.transient}")
     for d in out["orbits"]:
@@ -150,17 +152,33 @@ def cmd_poincare(args) -> int:
             per = f" (period {d['period']})" if d["period"] else ""
             print(f"  ({start}): {d['class']}{per}; {d['reason']}")
         else:
-            fate = "escaped" if d["escaped"] else ("failed" if d["failed"] else "bounded")
             final = ", ".join(f"{v:.6g}" for v in d["final"])
-            print(f"  ({start}) -> ({final}): {fate}")
-    for d in out.get("periodic_points", []):
-        pt = ", ".join(f"{v:.10g}" for v in d["point"])
-        mul = ", ".join(f"{complex(a, b):.6g}" for a, b in
-                        zip(d["multipliers"]["real"], d["multipliers"]["imag"], strict=True))
-        state = "converged" if d["converged"] else "not converged"
-        print(f"  periodic point ({pt}), period {d['period']}, {state} after "
-              f"{d['iterations']} Newton steps; multipliers {mul}; {d['stability']}")
-    return 0
+            print(f"  ({start}) -> ({final}): {d['fate']}; {d['reason']}")
+    for start, d in zip(y0, out.get("periodic_points", []), strict=False):
+        print("  " + periodic_point_line(start, d))
+    return _periodic_status(out)
+
+
+def _periodic_status(out) -> int:
+    """1 when a periodic point asked for did not converge (Newton failed, or its monodromy
+    matrix is not finite), else 0."""
+    return 0 if all(d["converged"] for d in out.get("periodic_points", [])) else 1
+
+
+def periodic_point_line(start, d) -> str:
+    """One line for a periodic point found by Newton from ``start``: point, multipliers and
+    exact exponents, or "not converged" (a failed Newton run has no multipliers)."""
+    s0 = ", ".join(f"{v:.6g}" for v in start)
+    if not d["converged"]:
+        return (f"periodic point of period {d['period']} from ({s0}): not converged after "
+                f"{d['iterations']} Newton steps (residual {d['residual']:.3g})")
+    pt = ", ".join(f"{v:.10g}" for v in d["point"])
+    mul = ", ".join(f"{complex(a, b):.6g}" for a, b in
+                    zip(d["multipliers"]["real"], d["multipliers"]["imag"], strict=True))
+    lam = ", ".join(f"{v:+.6g}" for v in d["exponents"])
+    return (f"periodic point ({pt}), period {d['period']}, converged after "
+            f"{d['iterations']} Newton steps; multipliers {mul}; {d['stability']}; "
+            f"exponents log|multiplier|/(k T) = {lam}")
 
 
 def _write_orbits(path: str, orbits) -> None:
@@ -187,6 +205,7 @@ def cmd_growth(args) -> int:
     res = _run("growth", growth.fit_growth, system, y0, periods=args.periods, t0=args.t0,
                fit_fraction=args.fit_fraction, confidence=args.confidence,
                min_exponent=args.min_exponent, component=args.component or 0,
+               windows=args.windows,
                period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
                method=args.method)
     out = dict(_params_json(system), y0=y0, periods=args.periods, **res.summary())
@@ -203,9 +222,13 @@ def cmd_growth(args) -> int:
     t = system.time
     print(f"{system!r}: |{res.component}| ~ {t}^k on {t} in [{res.fit_from:.6g}, "
           f"{res.tau[-1]:.6g}] ({len(res.tau)} period samples)")
-    print(f"  k = {res.exponent:.6g}, {100 * res.confidence:g}% interval [{lo:.6g}, {hi:.6g}]")
+    print(f"  k = {res.exponent:.6g}, {100 * res.confidence:g}% interval [{lo:.6g}, {hi:.6g}]"
+          + (f" (regression alone [{res.regression_interval[0]:.6g}, "
+             f"{res.regression_interval[1]:.6g}]; widened to the {len(res.window_exponents)} "
+             "windows)" if res.window_exponents else ""))
+    print(f"  {res.convergence}")
     print(f"  slope d{res.component}/d{t} = {res.rate:.8g} "
-          f"[{res.rate_interval[0]:.8g}, {res.rate_interval[1]:.8g}]")
+          f"[{res.rate_interval[0]:.8g}, {res.rate_interval[1]:.8g}]; {res.rate_convergence}")
     print(f"  accelerating: {'yes' if res.accelerating else 'no'} ({res.reason})")
     return 0
 
@@ -328,8 +351,9 @@ def register(sub) -> None:
     p = sub.add_parser("poincare", help="stroboscopic map: orbits, periodic points, classes",
                        description="Iterate the stroboscopic map over the excitation period "
                        "from --y0 or a --grid of points; --classify labels each orbit escape / "
-                       "periodic / quasi-periodic / chaotic; --find-periodic runs Newton's "
-                       "method for a periodic point and prints its multipliers.")
+                       "periodic / quasi-periodic / chaotic / unresolved; --find-periodic "
+                       "runs Newton's method for a periodic point and prints its multipliers "
+                       "and exact exponents (exit 1 when it does not converge).")
     _common(p, periods=200, tolerance=1e-9)
     p.add_argument("--grid", help="a grid of initial points, A:B:N per state variable "
                    "(e.g. --grid=-1:1:5,0:0.5:3; use = when it starts with a minus)")
@@ -350,8 +374,9 @@ def register(sub) -> None:
 
     p = sub.add_parser("growth", help="unbounded growth: fit |Z1| ~ tau^k with an interval",
                        description="Integrate from --y0, sample once per period and fit "
-                       "|Z1| ~ tau^k (log-log least squares, Student-t interval) and Z1 ~ r tau "
-                       "on the late part of the run.")
+                       "|Z1| ~ tau^k (log-log least squares, Student-t interval widened to "
+                       "cover the exponents of --windows sub-windows) and Z1 ~ r tau on the "
+                       "late part of the run (t instead of tau for a dimensional law).")
     _common(p, periods=200)
     p.add_argument("--fit-fraction", type=_float_option("--fit-fraction", positive=True,
                                                         below=1, closed=True), default=0.5,
@@ -362,6 +387,9 @@ def register(sub) -> None:
     p.add_argument("--min-exponent", type=_float_option("--min-exponent"), default=0.1,
                    help="growth counts as acceleration when the interval of k lies above "
                         "this (default 0.1)")
+    p.add_argument("--windows", type=_int_option("--windows"), default=4,
+                   help="sub-windows of the fit window whose exponents the interval covers "
+                        "and that must all agree for 'accelerating' (default 4)")
     p.add_argument("--component", help="state variable to fit (default the first, Z1)")
     p.add_argument("--method", default="DOP853",
                    help="integrator: DOP853 (default), RK45, Radau, BDF, LSODA")

@@ -11,18 +11,34 @@ from sleigh.plotting.base import pyplot, save_figure, set_title
 
 
 def plot_orbits(path, system, orbits, out) -> None:
-    """The stroboscopic map's orbits (and converged periodic points) into ``path``."""
+    """The stroboscopic map's orbits (and converged periodic points) into ``path``, coloured
+    by class (``--classify``) or fate, with a legend; the starting points are circles."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 5))
     pts = orbits.points.reshape(orbits.points.shape[0], -1, orbits.points.shape[-1])
     size = 1.0 if pts.shape[1] > 4 else 3.0
+    info = out.get("orbits", [])
+    labels = [d.get("class", d.get("fate", "")) for d in info] or [""] * pts.shape[1]
+    colours = {}
     for i in range(pts.shape[1]):
-        ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size)
-    for d in out.get("periodic_points", []):
+        label = labels[i] if i < len(labels) else ""
+        first = label not in colours
+        line, = ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size,
+                        color=colours.get(label), label=label if first and label else None)
+        colours.setdefault(label, line.get_color())
+        if i < len(info):
+            ax.plot(info[i]["start"][0], info[i]["start"][1], "o", ms=4, mfc="none",
+                    color=colours[label])
+    if info:
+        ax.plot([], [], "ko", ms=4, mfc="none", label="start")
+    for j, d in enumerate(out.get("periodic_points", [])):
         if d["converged"]:
-            ax.plot(d["point"][0], d["point"][1], "r*", ms=8)
+            ax.plot(d["point"][0], d["point"][1], "r*", ms=8,
+                    label="periodic point" if j == 0 else None)
     ax.set_xlabel(system.state[0])
     ax.set_ylabel(system.state[1])
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, markerscale=3)
     set_title(fig, f"stroboscopic map, {system}", ax=ax, fontsize=8)
     fig.tight_layout()
     save_figure(fig, path)
@@ -35,15 +51,17 @@ def plot_growth(path, system, res) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     j = system.state.index(res.component)
     axes[0].plot(res.tau, res.y[:, j], ".", ms=2)
-    axes[0].set_xlabel("time")
+    axes[0].set_xlabel(system.time)
     axes[0].set_ylabel(res.component)
     ok = res.tau > 0
     axes[1].loglog(res.tau[ok], np.abs(res.y[ok, j]), ".", ms=2, label="period samples")
     if np.isfinite(res.exponent):
         t = res.tau[res.tau >= res.fit_from]
+        lo, hi = res.interval
         axes[1].loglog(t, res.prefactor * t ** res.exponent, "r-",
-                       label=f"fit k = {res.exponent:.4g}")
-    axes[1].set_xlabel("time")
+                       label=f"fit k = {res.exponent:.4g} [{lo:.4g}, {hi:.4g}]"
+                       + ("" if res.converged else ", not converged"))
+    axes[1].set_xlabel(system.time)
     axes[1].set_ylabel(f"|{res.component}|")
     axes[1].legend(fontsize=7)
     set_title(fig, f"growth: {system}", fontsize=9)
@@ -141,6 +159,9 @@ def plot_lyapunov(path, system, r) -> None:
         ax.axhline(r.exponents[i], color=line.get_color(), lw=0.8)
         ax.axhspan(r.exponents[i] - r.stderr[i], r.exponents[i] + r.stderr[i],
                    color=line.get_color(), alpha=0.15)
+    if not np.all(r.converged):
+        ax.text(0.02, 0.02, "not converged: the block estimates drift", fontsize=8,
+                color="red", transform=ax.transAxes)
     ax.set_xlabel(f"block ({r.periods // K} periods each)")
     ax.set_ylabel("exponent")
     ax.legend(fontsize=8)
