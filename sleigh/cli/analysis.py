@@ -144,7 +144,7 @@ def cmd_poincare(args) -> int:
     if args.json:
         options.print_json(out)
         return _periodic_status(out)
-    print(f"{system!r}: stroboscopic map at t0 = {args.t0:g}, period {orbits.period:.6g}, "
+    print(f"{system}: stroboscopic map at t0 = {args.t0:g}, period {orbits.period:.6g}, "
           f"{args.periods} iterates after {args.transient}")
     for d in out["orbits"]:
         start = ", ".join(f"{v:.6g}" for v in d["start"])
@@ -220,7 +220,7 @@ def cmd_growth(args) -> int:
         return 0
     lo, hi = res.interval
     t = system.time
-    print(f"{system!r}: |{res.component}| ~ {t}^k on {t} in [{res.fit_from:.6g}, "
+    print(f"{system}: |{res.component}| ~ {t}^k on {t} in [{res.fit_from:.6g}, "
           f"{res.tau[-1]:.6g}] ({len(res.tau)} period samples)")
     print(f"  k = {res.exponent:.6g}, {100 * res.confidence:g}% interval [{lo:.6g}, {hi:.6g}]"
           + (f" (regression alone [{res.regression_interval[0]:.6g}, "
@@ -256,7 +256,7 @@ def cmd_diffusion(args) -> int:
     if args.json:
         options.print_json(out)
         return 0
-    print(f"{system!r}: {res.segments} segments of {args.periods} periods "
+    print(f"{system}: {res.segments} segments of {args.periods} periods "
           f"(t = {res.segment_time:.6g}) from {res.trajectories} trajectory(ies)")
     print(f"  D = {res.D:.6g} +- {res.D_stderr:.2g}  (<r^2> = 4 D t; var(dX)+var(dY) = 4 D t)")
     print(f"  distances vs Rayleigh (scale {res.rayleigh_scale:.4g}): KS p = {res.rayleigh_p:.3g}"
@@ -292,7 +292,7 @@ def cmd_scattering(args) -> int:
     if args.json:
         options.print_json(out)
         return 0
-    print(f"{system!r}: scattering map from (Z1^-, {eps:g}) at tau0 = {args.tau0:g}")
+    print(f"{system}: scattering map from (Z1^-, {eps:g}) at tau0 = {args.tau0:g}")
     print(f"  {'Z1^-':>12} {'Z1^+':>14} {'Delta Z':>14}  periods")
     for d in out["points"]:
         flag = "" if d["converged"] else "  (not converged)"

@@ -103,7 +103,7 @@ def cmd_simulate(args) -> int:
     if args.json:
         options.print_json(result)
         return 0
-    print(f"{system!r}")
+    print(f"{system}")
     print(f"integrated {args.periods} periods ({system.time} from 0 to {t1:.6g}) with "
           f"{sol.method}" + ("" if args.method == "rk8" else f", rtol {args.rtol:g}"))
     print(f"status: {status}" + ("" if status == "ok" else f" ({sol.message})"))
@@ -160,7 +160,7 @@ def cmd_lyapunov(args) -> int:
         options.print_json(result)
         return rc
     start = ", ".join(f"{v:g}" for v in y0)
-    print(f"Lyapunov spectrum of {system!r} from ({', '.join(system.state)}) = ({start})")
+    print(f"Lyapunov spectrum of {system} from ({', '.join(system.state)}) = ({start})")
     print(f"{r.periods} periods after {r.transient} transient, {r.steps_per_period} RK8 steps "
           f"per period, {r.blocks.shape[-2]} blocks, backend {r.backend}")
     if r.status != 0:
