@@ -5,11 +5,16 @@ PY     := $(VENV)/bin/python
 SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install generate check-generated test lint bench-derive bench-invariants bench clean
+.PHONY: all install generate search check-generated check-search test lint bench-derive \
+	bench-invariants bench clean
 
+# generate = derive, verify the claims, emit code and reports (never the search);
+# search = the explicit step that stores generated/<law>/search.json for REPORT.md
 all: $(STAMP)
 	$(SLEIGH) generate
+	$(SLEIGH) invariants --report
 	$(SLEIGH) generate --check
+	$(SLEIGH) invariants --report --check
 	@echo
 	$(SLEIGH) derive transverse
 	@echo
@@ -32,6 +37,13 @@ generate: $(STAMP)
 
 check-generated: $(STAMP)
 	$(SLEIGH) generate --check
+
+# the search for every shipped law whose stored result is missing or stale
+search: $(STAMP)
+	$(SLEIGH) invariants --report
+
+check-search: $(STAMP)
+	$(SLEIGH) invariants --report --check
 
 test: $(STAMP)
 	$(PY) -m pytest

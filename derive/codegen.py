@@ -10,7 +10,6 @@ pure function of the inputs: no timestamps, so unchanged inputs give identical b
 from __future__ import annotations
 
 import ast
-import functools
 import hashlib
 import json
 import os
@@ -18,9 +17,8 @@ import tempfile
 from pathlib import Path
 
 import sympy as sp
-from sympy.printing.numpy import NumPyPrinter
 
-from . import codegen_claims, invariants, report, search
+from . import codegen_claims, invariants, printers, report, search, search_store
 from .law import LAWS_DIR, Law, load_law, shipped_laws
 from .model import Model, System, derive
 
@@ -46,39 +44,6 @@ def law_label(law: Law) -> str:
         return law.path.resolve().relative_to(REPO_DIR).as_posix()
     except ValueError:
         return law.path.name
-
-
-class _Printer(NumPyPrinter):
-    """numpy printer; with module='casadi' the same code for CasADi SX."""
-
-    _casadi_names = {"numpy.arctan2": "casadi.atan2", "numpy.abs": "casadi.fabs",
-                     "numpy.arcsin": "casadi.asin", "numpy.arccos": "casadi.acos",
-                     "numpy.arctan": "casadi.atan"}
-
-    def __init__(self, module: str):
-        super().__init__({"fully_qualified_modules": True, "inline": True})
-        self.target = module
-
-    def doprint_expr(self, expr) -> str:
-        s = self.doprint(expr)
-        if self.target == "casadi":
-            for a, b in self._casadi_names.items():
-                s = s.replace(a + "(", b + "(")
-            s = s.replace("numpy.", "casadi.")
-        return s
-
-
-@functools.lru_cache(maxsize=256)
-def _cse(exprs: tuple):
-    """Common subexpressions of one generated function (shared by both backends)."""
-    return sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"), order="canonical")
-
-
-def _body(exprs, printer: _Printer, indent="    "):
-    """Lines that compute the common subexpressions, and the printed outputs."""
-    subs, reduced = _cse(tuple(exprs))
-    lines = [f"{indent}{s} = {printer.doprint_expr(e)}" for s, e in subs]
-    return lines, [printer.doprint_expr(e) for e in reduced]
 
 
 def _names(syms) -> list[str]:
@@ -135,22 +100,32 @@ def _functions(system: System):
     return out
 
 
-def numpy_module(law: Law, model: Model, system: System, digest: str, claims=()) -> str:
-    pr = _Printer("numpy")
+#: the broadcasting helpers of every numpy module (dynamics and claims)
+NUMPY_HELPERS = [
+    "",
+    "def _shape(t, y, p):",
+    "    return numpy.broadcast_shapes(numpy.shape(t), numpy.shape(y)[:-1], numpy.shape(p)[:-1])",
+    "",
+    "",
+    "def _out(parts, shape, tail):",
+    "    arr = numpy.stack([numpy.broadcast_to(numpy.asarray(v, dtype=float), shape)",
+    "                       for v in parts], axis=-1)",
+    "    return arr.reshape(shape + tail)",
+    "",
+]
+
+
+def _body(exprs, pr):
+    return printers.body(exprs, pr)
+
+
+def numpy_module(law: Law, model: Model, system: System, digest: str) -> str:
+    """The dynamics of one form for numpy: rhs, jacobian, velocities, divergence,
+    configuration, period, region."""
+    pr = printers.printer("numpy")
     lines = [_header(law, system.form, system, digest, "numpy"), "import numpy", ""]
     lines += _constants(law, system)
-    lines += [
-        "",
-        "def _shape(t, y, p):",
-        "    return numpy.broadcast_shapes(numpy.shape(t), numpy.shape(y)[:-1], numpy.shape(p)[:-1])",
-        "",
-        "",
-        "def _out(parts, shape, tail):",
-        "    arr = numpy.stack([numpy.broadcast_to(numpy.asarray(v, dtype=float), shape)",
-        "                       for v in parts], axis=-1)",
-        "    return arr.reshape(shape + tail)",
-        "",
-    ]
+    lines += NUMPY_HELPERS
     for name, doc, exprs, takes_q, tail in _functions(system):
         args = "_t, _y, _q, _p" if takes_q else "_t, _y, _p"
         lines += ["", f"def {name}({args}):", f'    """{doc}; broadcasts over leading axes."""']
@@ -173,7 +148,7 @@ def numpy_module(law: Law, model: Model, system: System, digest: str, claims=())
     else:
         lines += ["    _p = numpy.asarray(_p, dtype=float)"]
         lines += [f"    {s} = _p[..., {i}]" for i, s in enumerate(system.parameters)]
-        lines.append(f"    return numpy.broadcast_to(numpy.asarray({pr.doprint_expr(system.period)},"
+        lines.append(f"    return numpy.broadcast_to(numpy.asarray({pr.doprint(system.period)},"
                      " dtype=float), _p.shape[:-1])")
     lines += ["", "", "def region(_p):",
               '    """Values that must be > 0 (>= 0 where REGION says not strict), one per'
@@ -181,11 +156,10 @@ def numpy_module(law: Law, model: Model, system: System, digest: str, claims=())
               "    _p = numpy.asarray(_p, dtype=float)"]
     lines += [f"    {s} = _p[..., {i}]" for i, s in enumerate(system.parameters)]
     if system.region:
-        outs = [pr.doprint_expr(c.expr) for c in system.region]
+        outs = [pr.doprint(c.expr) for c in system.region]
         lines.append(f"    return _out([{', '.join(outs)}], _p.shape[:-1], ({len(outs)},))")
     else:
         lines.append("    return numpy.zeros(_p.shape[:-1] + (0,))")
-    lines += codegen_claims.numpy_lines(system, claims, pr, _body)
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -203,8 +177,9 @@ def _constants(law: Law, system: System) -> list[str]:
     ]
 
 
-def casadi_module(law: Law, model: Model, system: System, digest: str, claims=()) -> str:
-    pr = _Printer("casadi")
+def casadi_module(law: Law, model: Model, system: System, digest: str) -> str:
+    """The dynamics of one form for CasADi: cached casadi.Function builders."""
+    pr = printers.printer("casadi")
     n, npar = len(system.state), len(system.parameters)
     lines = [_header(law, system.form, system, digest, "casadi"), "import casadi", ""]
     lines += _constants(law, system)
@@ -229,16 +204,18 @@ def casadi_module(law: Law, model: Model, system: System, digest: str, claims=()
         lines += ["", "", f"def {name}():", f'    """casadi.Function {name}: {doc}."""',
                   f'    if "{name}" not in _CACHE:', f'        _CACHE["{name}"] = _build_{name}()',
                   f'    return _CACHE["{name}"]', ""]
-    lines += codegen_claims.casadi_lines(system, claims, pr, _body)
     return "\n".join(lines).rstrip() + "\n"
 
 
 def _registry_entry(law: Law, model: Model, digest: str) -> dict:
     forms = {}
     for system in model.forms:
+        base = f"{law.name}/{system.form}"
         forms[system.form] = {
-            "numpy": f"{law.name}/{system.form}_numpy.py",
-            "casadi": f"{law.name}/{system.form}_casadi.py",
+            "numpy": f"{base}_numpy.py",
+            "casadi": f"{base}_casadi.py",
+            "claims_numpy": f"{base}_claims_numpy.py",
+            "claims_casadi": f"{base}_claims_casadi.py",
             "time": str(system.time),
             "state": _names(system.state),
             "parameters": _names(system.parameters),
@@ -252,37 +229,74 @@ def law_summary(law: Law) -> str:
     return " ".join(law.summary.split())
 
 
-def render_law(law: Law, model: Model | None = None) -> tuple[dict[str, bytes], dict]:
-    """All files of one law, as {relative path: bytes}, and its registry entry."""
-    model = model or derive(law)
-    digest = inputs_digest(law)
-    results = invariants.verify(model)
+# ---------------------------------------------------------------- the steps of generate
+def emit_code(law: Law, model: Model, results, digest: str) -> dict[str, bytes]:
+    """Step *code*: per form, the dynamics modules (numpy, CasADi) and the claims modules
+    (the functions of the proved claims, CLAIMS and CLAIM_STATUS)."""
     files = {}
     for system in model.forms:
-        files[f"{law.name}/{system.form}_numpy.py"] = numpy_module(law, model, system,
-                                                                  digest, results).encode()
-        files[f"{law.name}/{system.form}_casadi.py"] = casadi_module(law, model, system,
-                                                                    digest, results).encode()
-    files[f"{law.name}/REPORT.md"] = law_report(law, model, results, digest).encode()
+        base = f"{law.name}/{system.form}"
+        files[f"{base}_numpy.py"] = numpy_module(law, model, system, digest).encode()
+        files[f"{base}_casadi.py"] = casadi_module(law, model, system, digest).encode()
+        for backend in ("numpy", "casadi"):
+            header = _header(law, system.form, system, digest, f"claims, {backend}")
+            text = codegen_claims.module(backend, system, results, header=header,
+                                         constants=_constants(law, system),
+                                         helpers=NUMPY_HELPERS)
+            files[f"{base}_claims_{backend}.py"] = text.encode()
+    return files
+
+
+def render_law(law: Law, model: Model | None = None, *, results=None,
+               stored_search: tuple[bytes, dict] | None = None) -> tuple[dict[str, bytes], dict]:
+    """All files of one law, as {relative path: bytes}, and its registry entry. The steps,
+    each explicit: *derive* (the model), *verify* (the law file's claims: the claims table
+    and which claims get generated functions), *code* (emit_code) and *report* (REPORT.md,
+    with the search section taken from ``stored_search``, the law's stored search.json, see
+    derive.search_store; the search itself is never run here)."""
+    model = model or derive(law)                                   # derive
+    results = invariants.verify(model) if results is None else results   # verify
+    digest = inputs_digest(law)
+    files = emit_code(law, model, results, digest)                 # code
+    data = stored_search[1] if stored_search else None             # report
+    files[f"{law.name}/REPORT.md"] = law_report(law, model, results, digest, data).encode()
+    if stored_search:
+        files[f"{law.name}/{search_store.SEARCH_FILE}"] = stored_search[0]
     entry = _registry_entry(law, model, digest)
     entry["report"] = f"{law.name}/REPORT.md"
     entry["claims"] = {r.id: r.status for r in results}
     return files, entry
 
 
-def law_report(law: Law, model: Model, results, digest: str) -> str:
-    """REPORT.md of a law: claims, derivation and the search (run at the default settings
-    for the forms small enough to search at generate time, see search.report_settings)."""
-    settings = search.report_settings(model)
-    rep = search.search(model, **settings) if settings["forms"] else None
+def law_report(law: Law, model: Model, results, digest: str, search_data: dict | None) -> str:
+    """REPORT.md of a law: the derived system, the claims, the derivation and the stored
+    search result when it is current (see derive.search_store)."""
     header = (f"Generated by `{COMMAND}` from {law_label(law)} (inputs sha256 {digest[:16]}, "
               f"sympy {sp.__version__}). Do not edit by hand: change the law or derive/ and "
               "run `make generate`.")
-    if not settings["forms"]:
-        header += ("\n\nThe search for invariants is not run at generate time for this law "
-                   "(its system is large); run `sleigh invariants "
-                   f"{law.name} --degree 1`.")
-    return report.render(model, results, rep, header)
+    shipped = law_label(law).startswith("derive/laws/")
+    target = law.name if shipped else f"{law_label(law)} --out <this folder>"
+    if search_data is None:
+        search_note = ("The search for invariants has not been run for this law: run "
+                       f"`sleigh invariants {target} --report`"
+                       + (" (`make search` runs it for every shipped law)." if shipped else "."))
+    elif not search_store.is_current(model, search_data):
+        search_note = ("The stored search result is older than the derivation or the search "
+                       f"(stale): run `sleigh invariants {target} --report`"
+                       + (" (`make search` runs it for every shipped law)." if shipped else "."))
+        search_data = None
+    elif not search_data["settings"].get("forms"):
+        search_note = ("The search is not run by `make search` for this law (its system is "
+                       f"large); run `sleigh invariants {target} --degree 1 --report`.")
+        search_data = None
+    else:
+        search_note = None
+    return report.render(model, results, search_data, header, search_note=search_note)
+
+
+def search_settings(model: Model) -> dict:
+    """The settings `make search` uses (derive.search.report_settings)."""
+    return search.report_settings(model)
 
 
 def registry_source(entries: dict[str, dict]) -> str:
@@ -305,24 +319,56 @@ def read_registry(folder: Path) -> dict[str, dict]:
     return {}
 
 
-def render_all(laws: list[Law], *, existing: dict[str, dict] | None = None) -> dict[str, bytes]:
-    """Every file of a generated folder for ``laws`` (merged into ``existing`` entries)."""
+def _render_one(law: Law, folder: Path | None, model: Model | None = None):
+    stored = search_store.read(folder, law.name) if folder is not None else None
+    return render_law(law, model, stored_search=stored)
+
+
+def _render_laws(laws: list[Law], folder: Path | None, models: dict) -> list:
+    """render_law of every law; laws are independent, so several at once on the cores
+    there are (the output does not depend on the order or the process: it is a pure
+    function of each law, see test_codegen)."""
+    jobs = min(len(laws), os.cpu_count() or 1, int(os.environ.get("SLEIGH_JOBS", "0")) or 64)
+    if jobs <= 1 or models:
+        return [_render_one(law, folder, models.get(law.name)) for law in laws]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        return list(pool.map(_render_one, laws, [folder] * len(laws)))
+
+
+def render_all(laws: list[Law], *, folder: Path | None = None,
+               existing: dict[str, dict] | None = None, models: dict | None = None
+               ) -> dict[str, bytes]:
+    """Every file of a generated folder for ``laws`` (merged into ``existing`` entries; the
+    stored search results are read from ``folder``). When merging, the manifest keeps the
+    files of the other laws that are still listed in it."""
     files: dict[str, bytes] = {}
     entries = dict(existing or {})
-    for law in laws:
-        f, entry = render_law(law)
+    for law, (f, entry) in zip(laws, _render_laws(laws, folder, models or {}), strict=True):
         files.update(f)
         entries[law.name] = entry
     files["registry.py"] = registry_source(entries).encode()
     files["__init__.py"] = (
         f'"""Generated numeric code of the sleigh laws (by `{COMMAND}`; never edited by hand).\n\n'
-        'registry.py lists the laws; each law folder holds one numpy and one CasADi module per\n'
-        'form. This package imports numpy, casadi and math only."""\n'
+        'registry.py lists the laws; each law folder holds, per form, a numpy and a CasADi\n'
+        'module of the dynamics and a numpy and a CasADi module of the claim functions, the\n'
+        'REPORT.md and the stored search result. This package imports numpy, casadi and math\n'
+        'only."""\n'
     ).encode()
     manifest = {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
+    if existing and folder is not None and (Path(folder) / "MANIFEST.json").is_file():
+        old = json.loads((Path(folder) / "MANIFEST.json").read_text()).get("files", {})
+        mine = {law.name for law in laws}
+        for rel, sha in old.items():
+            head = rel.split("/")[0]
+            if "/" in rel and head not in mine and head in entries:
+                manifest.setdefault(rel, sha)
     files["MANIFEST.json"] = (json.dumps({"generated_by": COMMAND, "sympy": sp.__version__,
-                                          "files": manifest}, indent=2, sort_keys=True)
-                              + "\n").encode()
+                                          "files": dict(sorted(manifest.items()))},
+                                         indent=2, sort_keys=True) + "\n").encode()
     return files
 
 
@@ -354,28 +400,63 @@ def write_files(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[P
 
 
 def generate(targets: list[str] | None = None, out: Path | None = None) -> tuple[Path, list[str]]:
-    """Derive and generate. No targets: every shipped law into generated/ (the whole folder
-    is rewritten). Otherwise the named laws or .toml paths, merged into ``out``'s registry.
-    Everything is derived before anything is written."""
+    """Derive, verify and emit code and reports (never the search: see search_store). No
+    targets: every shipped law into generated/ (the whole folder is rewritten). Otherwise
+    the named laws or .toml paths, merged into ``out``'s registry. Everything is derived
+    before anything is written."""
+    folder = Path(out) if out else GENERATED_DIR
     if not targets:
         laws = [load_law(n) for n in shipped_laws()]
-        folder = Path(out) if out else GENERATED_DIR
-        files = render_all(laws)
+        files = render_all(laws, folder=folder)
         write_files(folder, files, prune=True)
         return folder, [law.name for law in laws]
     laws = [load_law(n) for n in targets]
-    folder = Path(out) if out else GENERATED_DIR
-    files = render_all(laws, existing=read_registry(folder))
+    files = render_all(laws, folder=folder, existing=read_registry(folder))
     write_files(folder, files, prune=False)
     return folder, [law.name for law in laws]
 
 
+def store_search(law: Law, folder: Path, settings: dict | None = None, *,
+                 model: Model | None = None) -> dict:
+    """Step *search*: run the search (``settings``, default the `make search` ones), store
+    the result in ``folder/<law>/search.json`` and rewrite the law's report (and the
+    registry and manifest) there. The law must already be generated into ``folder``."""
+    from .errors import LawError
+
+    folder = Path(folder)
+    registry = read_registry(folder)
+    if law.name not in registry:
+        raise LawError(f"{folder}: law {law.name!r} is not generated here; run `sleigh "
+                       f"generate {law.name if folder == GENERATED_DIR else law.path}"
+                       f"{'' if folder == GENERATED_DIR else ' --out ' + str(folder)}` first")
+    model = model or derive(law)
+    data = search_store.run(model, settings or search_settings(model))
+    raw = search_store.encode(data)
+    write_files(folder, {f"{law.name}/{search_store.SEARCH_FILE}": raw}, prune=False)
+    files = render_all([law], folder=folder, existing=registry, models={law.name: model})
+    write_files(folder, files, prune=False)
+    return data
+
+
+def stale_searches(folder: Path = GENERATED_DIR) -> list[tuple[str, str]]:
+    """(law, why) for each shipped law whose stored search result is missing or stale."""
+    out = []
+    for name in shipped_laws():
+        law = load_law(name)
+        stored = search_store.read(folder, name)
+        if stored is None:
+            out.append((name, "no stored search result"))
+        elif not search_store.is_current(derive(law), stored[1]):
+            out.append((name, "stored search result is stale"))
+    return out
+
+
 def check(folder: Path = GENERATED_DIR) -> list[str]:
-    """Regenerate into a temporary folder and compare with ``folder``; the differences, as
-    unified diffs (empty when up to date)."""
+    """Regenerate into memory (reading the stored search results of ``folder``) and
+    compare with ``folder``; the differences, as unified diffs (empty when up to date)."""
     import difflib
 
-    fresh = render_all([load_law(n) for n in shipped_laws()])
+    fresh = render_all([load_law(n) for n in shipped_laws()], folder=folder)
     problems = []
     present = {p.relative_to(folder).as_posix() for p in folder.rglob("*")
                if p.is_file() and "__pycache__" not in p.parts and not p.name.startswith(".")}
@@ -396,4 +477,5 @@ def check(folder: Path = GENERATED_DIR) -> list[str]:
     return problems
 
 
-__all__ = ["check", "generate", "render_all", "render_law", "read_registry", "LAWS_DIR"]
+__all__ = ["check", "emit_code", "generate", "render_all", "render_law", "read_registry",
+           "stale_searches", "store_search", "LAWS_DIR"]

@@ -1,6 +1,8 @@
 """Generated functions for the verified claims of a law (used by derive.codegen).
 
-Every proved claim of a form becomes numpy and CasADi functions in that form's modules,
+Every proved claim of a form becomes numpy and CasADi functions in that form's claims
+modules, ``<form>_claims_numpy.py`` and ``<form>_claims_casadi.py`` (next to the dynamics
+modules ``<form>_numpy.py`` and ``<form>_casadi.py``, which stay small),
 ``claim_<id>(t, y, p)`` (``(t, y, q, p)`` when it needs the configuration), with the
 claim's extra symbols as keyword arguments (numpy) or extra inputs (CasADi):
 
@@ -20,6 +22,8 @@ from __future__ import annotations
 import re
 
 import sympy as sp
+
+from . import printers
 
 _KEYS = {"": "value", "_derivative": "derivative", "_map": "map", "_assume": "assume"}
 
@@ -69,6 +73,22 @@ def _unpack(system, spec, casadi: bool) -> list[str]:
     for i, s in enumerate(system.parameters):
         lines.append(f"    {s} = _p[{i}]" if casadi else f"    {s} = _p[..., {i}]")
     return lines
+
+
+def module(backend: str, system, results, *, header: str, constants: list[str],
+           helpers: list[str]) -> str:
+    """The text of one claims module: ``header``, the import, ``constants`` (LAW, FORM,
+    STATE, ...), for numpy the broadcasting ``helpers``, the claim functions and the
+    CLAIMS and CLAIM_STATUS tables."""
+    pr = printers.printer(backend)
+    lines = [header, f"import {backend}", ""] + list(constants)
+    if backend == "numpy":
+        lines += helpers
+        lines += numpy_lines(system, results, pr, printers.body)
+    else:
+        lines += ["", "_CACHE = {}"]
+        lines += casadi_lines(system, results, pr, printers.body)
+    return "\n".join(lines).rstrip() + "\n"
 
 
 def numpy_lines(system, results, printer, body) -> list[str]:
@@ -164,4 +184,4 @@ def tables(system, results, sp_list) -> list[str]:
     return [f"CLAIMS = {claims!r}", "", f"CLAIM_STATUS = {status!r}"]
 
 
-__all__ = ["casadi_lines", "function_name", "numpy_lines", "specs", "tables"]
+__all__ = ["casadi_lines", "function_name", "module", "numpy_lines", "specs", "tables"]

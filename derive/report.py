@@ -1,6 +1,13 @@
-"""``generated/<law>/REPORT.md``: the derivation, the paper's claims and what the search
-found, rendered from the derived model (LaTeX in ``$$ ... $$`` blocks, which GitHub
-renders). The text is a pure function of the law and derive's sources.
+"""``generated/<law>/REPORT.md``: the derived system, the paper's claims, the derivation
+and what the search found, rendered from the derived model.
+
+Formulas are LaTeX from ``sympy.latex`` in fenced ``math`` blocks (and ``$...$`` inline),
+both of which GitHub renders. An expression whose LaTeX is longer than ``LONG`` characters
+is shown abbreviated (leading terms of each sum, ``\\dots`` and the number of terms left
+out), with the full form in a collapsible ``<details>`` block under it. The search section
+comes from the law's stored search result (derive.search_store), already printed, so
+rendering runs no search. The text is a pure function of the law, the stored search result
+and derive's sources.
 """
 
 from __future__ import annotations
@@ -10,7 +17,6 @@ import sympy as sp
 from .invariants import NOT_CHECKABLE, PROVED, REFUTED, Result
 from .law import I, c1, c2, k, m, v2
 from .model import Model, System
-from .search import SearchReport
 
 _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 
@@ -26,8 +32,74 @@ def _tex(e, *, small=60) -> str:
     return sp.latex(e)
 
 
-def _block(lhs: str, e) -> str:
-    return f"$$\n{lhs} = {_tex(e)}\n$$"
+#: LaTeX longer than this (characters) is abbreviated, with the full form collapsible
+LONG = 600
+
+
+def _math(tex: str) -> str:
+    return f"```math\n{tex}\n```"
+
+
+def _block(lhs: str, e, *, tex: str | None = None) -> str:
+    """A display formula ``lhs = e``; abbreviated with a collapsible full form when long."""
+    full = _tex(e) if tex is None else tex
+    if len(full) <= LONG:
+        return _math(f"{lhs} = {full}")
+    short = abbreviate(sp.sympify(e), LONG)
+    return "\n".join([_math(f"{lhs} = {short}"), "",
+                      f"<details><summary>full expression ({len(full)} characters of "
+                      "LaTeX)</summary>", "", _math(f"{lhs} = {full}"), "", "</details>"])
+
+
+def _terms_text(n: int) -> str:
+    return rf"\dots\ \text{{({n} more term{'s' if n != 1 else ''})}}"
+
+
+def abbreviate(e, budget: int) -> str:
+    """LaTeX of ``e`` of about ``budget`` characters at most: a fraction as the
+    abbreviations of its numerator and denominator, a sum as its leading terms and
+    ``\\dots (n more terms)``, a product and a power through their largest factor."""
+    e = sp.sympify(e)
+    tex = sp.latex(e)
+    if len(tex) <= budget:
+        return tex
+    budget = max(budget, 40)
+    num, den = sp.fraction(e)
+    if den != 1:
+        return rf"\frac{{{abbreviate(num, budget // 2)}}}{{{abbreviate(den, budget // 2)}}}"
+    if e.is_Add:
+        terms = e.as_ordered_terms()
+        shown, used = [], 0
+        for term in terms:
+            t = sp.latex(term)
+            if shown and used + len(t) > budget:
+                break
+            if not shown and len(t) > budget:
+                t = abbreviate(term, budget)
+            shown.append(t)
+            used += len(t) + 3
+        out = shown[0]
+        for t in shown[1:]:
+            out += (" " + t) if t.startswith("-") else (" + " + t)
+        rest = len(terms) - len(shown)
+        return out + (" + " + _terms_text(rest) if rest else "")
+    if e.is_Mul:
+        coeff, factors = e.as_coeff_mul()
+        factors = sorted(factors, key=lambda f: len(sp.latex(f)))
+        small = [sp.latex(f) if not f.is_Add else rf"\left({sp.latex(f)}\right)"
+                 for f in factors[:-1]]
+        big = factors[-1]
+        room = max(budget - sum(map(len, small)), 40)
+        big_tex = abbreviate(big, room)
+        if big.is_Add:
+            big_tex = rf"\left({big_tex}\right)"
+        head = "" if coeff == 1 else ("-" if coeff == -1 else sp.latex(coeff) + " ")
+        return head + " ".join(small + [big_tex])
+    if e.is_Pow:
+        return rf"\left({abbreviate(e.base, budget - 10)}\right)^{{{sp.latex(e.exp)}}}"
+    if e.args and isinstance(e, sp.Function):
+        return rf"\operatorname{{{e.func.__name__}}}\left(\dots\right)"
+    return rf"\dots\ \text{{(an expression of {sp.count_ops(e)} operations)}}"
 
 
 def _cell(text: str, limit: int = 700) -> str:
@@ -63,13 +135,21 @@ def _system(system: System, law_form: str) -> list[str]:
     return out
 
 
-def render(model: Model, results: list[Result], search: SearchReport | None,
-           header: str) -> str:
-    """The Markdown text of REPORT.md."""
+def render(model: Model, results: list[Result], search: dict | None, header: str, *,
+           search_note: str | None = None) -> str:
+    """The Markdown text of REPORT.md. ``search`` is a stored search result
+    (derive.search_store) or None, with ``search_note`` saying why there is none."""
     law = model.law
+    main = model.dimensionless if model.dimensionless is not None else model.dimensional
     lines = [f"# {law.name}: derivation, tensor invariants and the paper's claims", "",
              header, "", " ".join(law.summary.split()), ""]
-    # ---- claims first: what a reader looks for
+    # ---- the derived system first, then the claims: what a reader looks for
+    lines += [f"## The derived system ({main.form} form)", "",
+              f"State $({', '.join(sp.latex(s) for s in main.state)})$, time "
+              f"${sp.latex(main.time)}$, parameters "
+              f"$({', '.join(sp.latex(p) for p in main.parameters)})$.", ""]
+    lines += _system(main, main.form)
+    lines.append("")
     lines += _claims_table(results)
     lines += _discrepancies(results)
     # ---- the derivation
@@ -85,23 +165,24 @@ def render(model: Model, results: list[Result], search: SearchReport | None,
     lines += ["", "### Kinetic energy and momenta (on the constraint $v_{2} = 0$)", "",
               _block("T", model.T.subs(v2, 0)),
               _block("P", model.momenta["P"]), _block("M", model.momenta["M"]), ""]
-    lines += ["### Reduced system, dimensional form", "",
-              f"State $({', '.join(sp.latex(s) for s in model.dimensional.state)})$, "
-              f"time ${sp.latex(model.dimensional.time)}$.", ""]
-    lines += _system(model.dimensional, "dimensional")
-    lines.append("")
+    lines += ["### Reduced system, dimensional form", ""]
+    if main is model.dimensional:
+        lines += ["It is the derived system at the top of this report.", ""]
+    else:
+        lines += [f"State $({', '.join(sp.latex(s) for s in model.dimensional.state)})$, "
+                  f"time ${sp.latex(model.dimensional.time)}$.", ""]
+        lines += _system(model.dimensional, "dimensional")
+        lines.append("")
     if model.dimensionless is not None:
         dl = law.dimensionless
         lines += ["### Dimensionless form", "", "Variables:", ""]
         res = {m: model.m, c1: model.c1, c2: model.c2, I: model.I, k: model.k}
         for s, e in (dl.time, *dl.state, *dl.parameters, *dl.position):
             lines.append(f"- ${sp.latex(s)} = {_tex(e.xreplace(res))}$")
-        lines += ["", "Equations:", ""]
-        lines += _system(model.dimensionless, "dimensionless")
-        lines.append("")
+        lines += ["", "The equations in these variables are the derived system at the top "
+                  "of this report.", ""]
     lines += _claim_details(results)
-    if search is not None:
-        lines += _search(search)
+    lines += _search(search, search_note)
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -116,7 +197,7 @@ def _claims_table(results: list[Result]) -> list[str]:
            "| id | paper | kind | status | expected | reason |",
            "|---|---|---|---|---|---|"]
     for r in results:
-        reason = r.claim.note + (" -- " if r.claim.note else "") + r.detail
+        reason = r.detail or r.claim.note     # the verdict's reason; the note is in the details
         out.append(f"| `{r.id}` | {_cell(r.claim.paper, 80)} | {r.kind} | "
                    f"**{_STATUS[r.status]}** | {_STATUS[r.claim.expected]}"
                    f"{'' if r.ok else ' (MISMATCH)'} | {_cell(reason)} |")
@@ -157,15 +238,15 @@ def _latex_item(item, r: Result) -> list[str]:
         if printed is None:
             return [_block(lhs, derived)]
         return ["Derived:", "", _block(lhs, derived), "", "Printed:", "",
-                f"$$\n{lhs} = {sp.latex(sp.sympify(printed))}\n$$", ""]
+                _block(lhs, printed, tex=sp.latex(sp.sympify(printed))), ""]
     name, e = item
     if not isinstance(name, str):            # a map: name is the symbol "x \mapsto"
-        return [f"$$\n{sp.latex(name)} {sp.latex(sp.sympify(e))}\n$$"]
+        return [_math(f"{sp.latex(name)} {sp.latex(sp.sympify(e))}")]
     if name in ("F", "printed", "rho", "closed") or len(name) <= 3:
         e = sp.sympify(e)
         labels0 = {"F": "F", "printed": r"\frac{dF}{dt}\Big|_{\mathrm{printed}}", "rho": r"\rho",
                    "closed": r"\mathrm{closed\ form}"}
-        return [f"$$\n{labels0.get(name, _name_tex(name))} = {sp.latex(e)}\n$$"]
+        return [_block(labels0.get(name, _name_tex(name)), e, tex=sp.latex(e))]
     labels = {"F": "F", "dF": r"\frac{dF}{dt}", "printed": r"\frac{dF}{dt}\Big|_{\mathrm{printed}}",
               "rho": r"\rho", "mean": r"\langle\cdot\rangle", "closed": r"\mathrm{closed\ form}"}
     return [_block(labels.get(name, _name_tex(name)), e)]
@@ -200,28 +281,39 @@ def _claim_details(results: list[Result]) -> list[str]:
     return out
 
 
-def _search(rep: SearchReport) -> list[str]:
-    s = rep.settings
-    out = ["## What the search finds", "",
-           f"Without being told: first integrals polynomial in the state of degree <= "
-           f"{s['degree']} with trigonometric coefficients of order <= {s['trig_order']}; "
-           "Darboux polynomials (invariant relations) among the state variables and the "
-           "factors of the equations; invariant densities exp(eta(t)) * prod g**b; sign "
-           f"changes and half-period shifts. Conditions on the parameters searched to depth "
-           f"{s['depth']}, each a factor of at most {s.get('max_terms', '?')} terms set to zero "
-           f"(forms: {', '.join(s['forms'])}).", ""]
-    if not rep.findings:
-        out += ["Nothing found.", ""]
-        return out
+def _search(data: dict | None, note: str | None) -> list[str]:
+    out = ["## What the search finds", ""]
+    if data is None:
+        return out + [note or "The search has not been run for this law.", ""]
+    s = data["settings"]
+    out += [f"Without being told: first integrals polynomial in the state of degree <= "
+            f"{s['degree']} with trigonometric coefficients of order <= {s['trig_order']}; "
+            "Darboux polynomials (invariant relations) among the state variables and the "
+            "factors of the equations; invariant densities exp(eta(t)) * prod g**b; sign "
+            f"changes and half-period shifts. Conditions on the parameters searched to depth "
+            f"{s['depth']}, each a factor of at most {s.get('max_terms', '?')} terms set to "
+            f"zero (forms: {', '.join(s['forms'])}). Run by `sleigh invariants --report`; "
+            f"stored in {data['law']}/search.json (search digest {data['digest'][:16]}).", ""]
+    if not data["findings"]:
+        return out + ["Nothing found.", ""]
     out += ["| kind | expression | conditions | note |", "|---|---|---|---|"]
-    for f in rep.findings:
-        expr = f"${sp.latex(f.expr)}$" if f.expr is not None else _cell(f.detail)
-        cond = ", ".join(f"${sp.latex(p)} = {sp.latex(v)}$" for p, v in f.conditions) or \
-            "any parameters"
-        note = "" if f.expr is None else _cell(f.detail, 300)
-        out.append(f"| {f.kind.replace('_', ' ')} | {expr} | {cond} | {note} |")
+    long = []
+    for i, f in enumerate(data["findings"]):
+        tex = f.get("expression_latex")
+        if tex is None:
+            expr = _cell(f["detail"])
+        elif len(tex) > 300:
+            long.append((i + 1, tex))
+            expr = f"(long: formula {i + 1} below)"
+        else:
+            expr = f"${tex}$"
+        cond = ", ".join(f"${c}$" for c in f["conditions_latex"]) or "any parameters"
+        note = "" if tex is None else _cell(f["detail"], 300)
+        out.append(f"| {f['kind'].replace('_', ' ')} | {expr} | {cond} | {note} |")
     out.append("")
-    out += rep.notes
+    for i, tex in long:
+        out += [f"<details><summary>formula {i}</summary>", "", _math(tex), "", "</details>", ""]
+    out += data["notes"]
     return out
 
 

@@ -14,6 +14,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "balanced/dimensional_casadi.py",
+                "claims_casadi": "balanced/dimensional_claims_casadi.py",
+                "claims_numpy": "balanced/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -36,6 +38,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "balanced/dimensionless_casadi.py",
+                "claims_casadi": "balanced/dimensionless_claims_casadi.py",
+                "claims_numpy": "balanced/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -56,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2b22c4d55b92e43ed9eab725ec888d5cb504f1432eabfbe637d1b2a3f7d0d2d4",
+        "sha256": "04ac9ea663120507be41cd9c3f2bc70cbc7b429bc2b49d7be7f9c4b86f493ede",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -69,6 +73,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "classic/dimensional_casadi.py",
+                "claims_casadi": "classic/dimensional_claims_casadi.py",
+                "claims_numpy": "classic/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -90,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "115ea5139d84bbdd60999f3031d12cdaf5f5c17e9d10a4e3cd149a5e6aa7bf76",
+        "sha256": "e921d58cef6d98887e7f34fdbdd4d1b5e1b95689dc9c5e0bdc01c9978db99264",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -112,6 +118,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "longitudinal/dimensional_casadi.py",
+                "claims_casadi": "longitudinal/dimensional_claims_casadi.py",
+                "claims_numpy": "longitudinal/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -136,6 +144,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "longitudinal/dimensionless_casadi.py",
+                "claims_casadi": "longitudinal/dimensionless_claims_casadi.py",
+                "claims_numpy": "longitudinal/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -158,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "bf276dd725b977ea5c0e63e9bb90b7ca28a1f1432b671867e394abbfe2325999",
+        "sha256": "0af53598db8ea0dfaed99f7d19d70eb7f4c40271463a53e88877876a0b8c89c7",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -171,6 +181,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "rotor/dimensional_casadi.py",
+                "claims_casadi": "rotor/dimensional_claims_casadi.py",
+                "claims_numpy": "rotor/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -195,6 +207,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "rotor/dimensionless_casadi.py",
+                "claims_casadi": "rotor/dimensionless_claims_casadi.py",
+                "claims_numpy": "rotor/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -217,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "6ada47dca2f8884c1458906983942340a255c430dbc2cbf7013c5b2b65378018",
+        "sha256": "60189bc8842215f752497a10d52048947e6120bdaa91dd59e3da138b94feba89",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -275,6 +289,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "transverse/dimensional_casadi.py",
+                "claims_casadi": "transverse/dimensional_claims_casadi.py",
+                "claims_numpy": "transverse/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -298,6 +314,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "transverse/dimensionless_casadi.py",
+                "claims_casadi": "transverse/dimensionless_claims_casadi.py",
+                "claims_numpy": "transverse/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -319,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "312915f914c24fb57e6e57786ea518850b9a1cd6a56b885c53b2d297f859a73b",
+        "sha256": "cbd22fd87bea777b2e47d43cabab1f90895b62bdbc1fcaf46a8fef5537a19c80",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -332,6 +350,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "two_masses/dimensional_casadi.py",
+                "claims_casadi": "two_masses/dimensional_claims_casadi.py",
+                "claims_numpy": "two_masses/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -361,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8c05784fe96a4eadad2a42bede6e57af64d4b7f6ab3d2191a712e9c91e4be3c9",
+        "sha256": "e45dd1cedfec3b500c5aded723d7fdaa4b29ed4c321be2bae440c693d5c6845a",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

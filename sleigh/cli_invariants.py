@@ -6,6 +6,7 @@ that sleigh never imports sympy or derive)."""
 from __future__ import annotations
 
 import json
+import sys
 import tempfile
 from pathlib import Path
 
@@ -83,7 +84,7 @@ def cmd_verify(args) -> int:
         print(f"{'claim':<{width}}  {'status':<13}  {'expected':<13}  {'paper':<22}  reason")
         for r in results:
             flag = "" if r.ok else "  <-- expected " + _STATUS[r.claim.expected]
-            reason = r.claim.note or r.detail
+            reason = r.detail or r.claim.note     # the verdict's reason, not the note
             print(f"{r.id:<{width}}  {_STATUS[r.status]:<13}  {_STATUS[r.claim.expected]:<13}  "
                   f"{_short(r.claim.paper, 22):<22}  {_short(reason, 110)}{flag}")
             for c in by_id.get(r.id, []):
@@ -99,6 +100,11 @@ def cmd_invariants(args) -> int:
     import derive
     from derive import search
 
+    if args.report:
+        return _invariants_report(args)
+    if args.law is None:
+        raise SleighError("invariants: name a law (a shipped name or a .toml path); without one "
+                          "only --report works (every shipped law)")
     if args.degree < 1 or args.degree > 6:
         raise SleighError(f"--degree: expected a whole number from 1 to 6, got {args.degree}")
     if args.trig_order < 0 or args.trig_order > 6:
@@ -131,6 +137,52 @@ def cmd_invariants(args) -> int:
     return 0
 
 
+def _invariants_report(args) -> int:
+    """``--report``: the search as an explicit step, stored in ``<folder>/<law>/search.json``
+    and shown in that law's REPORT.md. Without a law: every shipped law whose stored result
+    is missing or stale, at the settings of `make search`; with ``--check`` nothing is run,
+    only listed (exit 1 when any is stale)."""
+    import derive
+    from derive import codegen
+
+    folder = Path(args.out) if args.out else codegen.GENERATED_DIR
+    if args.law is None:
+        if args.out:
+            raise SleighError("invariants --report --out: name the law generated into that folder")
+        stale = codegen.stale_searches(folder)
+        if args.check:
+            for name, why in stale:
+                print(f"{name}: {why}")
+            if stale:
+                print("search results are stale: run make search", file=sys.stderr)
+                return 1
+            print("search results are up to date")
+            return 0
+        if not stale:
+            print("search results are up to date")
+        for name, why in stale:
+            print(f"{name}: {why}; searching ...", flush=True)
+            codegen.store_search(derive.load_law(name), folder)
+        return 0
+    if args.check:
+        raise SleighError("invariants --check: only without a law (checks every shipped law)")
+    law = derive.load_law(args.law)
+    model = derive.derive(law)
+    settings = codegen.search_settings(model)
+    settings.update(degree=args.degree, trig_order=args.trig_order, depth=args.depth,
+                    max_terms=args.max_terms)
+    if args.form:
+        model.form(args.form)
+        settings["forms"] = [args.form]
+    elif not settings["forms"]:          # too large for `make search`: the default form
+        settings["forms"] = ["dimensionless"] if model.dimensionless is not None \
+            else ["dimensional"]
+    data = codegen.store_search(law, folder, settings, model=model)
+    print(f"{law.name}: {len(data['findings'])} finding(s) stored in "
+          f"{folder / law.name / 'search.json'}; REPORT.md rewritten")
+    return 0
+
+
 def search_max_terms() -> int:
     # the default of derive.search, without importing sympy when the CLI starts
     return 4
@@ -150,7 +202,8 @@ def register(sub) -> None:
 
     p = sub.add_parser("invariants", help="search first integrals, invariant relations, "
                        "densities and symmetries of a law, with the conditions on parameters")
-    p.add_argument("law", help="a law name or a .toml path")
+    p.add_argument("law", nargs="?", help="a law name or a .toml path (with --report it may be "
+                   "left out: every shipped law whose stored result is stale)")
     p.add_argument("--degree", type=int, default=2, help="highest degree in the state (default 2)")
     p.add_argument("--trig-order", type=int, default=2,
                    help="highest harmonic of the time coefficients (default 2)")
@@ -162,4 +215,12 @@ def register(sub) -> None:
     p.add_argument("--form", choices=("dimensional", "dimensionless"))
     p.add_argument("--json", action="store_true",
                    help="each finding with its expression and conditions as sympy strings")
+    p.add_argument("--report", action="store_true",
+                   help="store the result in the generated folder (search.json) and show it in "
+                   "the law's REPORT.md")
+    p.add_argument("--out", help="with --report: the folder the law was generated into "
+                   "(default: the repository's generated/)")
+    p.add_argument("--check", action="store_true",
+                   help="with --report and no law: only list the shipped laws whose stored "
+                   "search result is stale (exit 1 if any)")
     p.set_defaults(func=cmd_invariants)

@@ -1,7 +1,7 @@
 """Numeric cross-checks of the verified claims, on the generated claim functions.
 
-For every claim the derivation proved, the generated module of its form has functions
-(``CLAIMS``); these checks integrate the generated right-hand side with scipy's DOP853
+For every claim the derivation proved, the generated claims module of its form
+(``<form>_claims_numpy.py``) has functions (``CLAIMS``); these checks integrate the generated right-hand side with scipy's DOP853
 (rtol 1e-11) and test, at parameters drawn inside the physical region, the claim's
 assumptions and its specialisation ``when``:
 
@@ -22,6 +22,7 @@ numpy and scipy only; the runtime never imports sympy.
 from __future__ import annotations
 
 import math
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -390,13 +391,23 @@ _CHECKS = {"first_integral": _first_integral, "invariant_relation": _invariant_r
            "involution": _involution, "invariant_measure": _density}
 
 
+def claims_namespace(entry, form: str):
+    """The generated dynamics module of a form and its claims module as one namespace
+    (rhs, region, STATE, ... and the claim functions, CLAIMS, CLAIM_STATUS)."""
+    mod = entry.module(form)
+    if "claims_numpy" not in entry.data["forms"][form]:
+        return mod
+    claims = entry.module(form, "claims_numpy")
+    return types.SimpleNamespace(**{**vars(mod), **vars(claims)})
+
+
 def crosscheck(law: str, *, path=None, ids=None, seed: int = 1) -> list[Check]:
     """Numeric checks of every proved claim of ``law`` that has one (integrals, invariant
     relations, Lyapunov functions, involutions, densities), in every generated form."""
     entry = registry.find(law, path)
     out = []
     for form in entry.forms:
-        mod = entry.module(form)
+        mod = claims_namespace(entry, form)
         claims = getattr(mod, "CLAIMS", None)
         if claims is None:
             raise SleighError(f"{law} ({form}): the generated module has no CLAIMS; "
@@ -418,4 +429,4 @@ def crosscheck(law: str, *, path=None, ids=None, seed: int = 1) -> list[Check]:
     return out
 
 
-__all__ = ["Check", "crosscheck"]
+__all__ = ["Check", "claims_namespace", "crosscheck"]

@@ -10,7 +10,18 @@ from sleigh import crosscheck, registry
 
 @pytest.fixture(scope="module")
 def mod():
-    return registry.find("transverse").module("dimensionless")
+    """The dynamics and the claims module of transverse (dimensionless) as one namespace."""
+    return crosscheck.claims_namespace(registry.find("transverse"), "dimensionless")
+
+
+def test_claims_live_in_their_own_modules():
+    entry = registry.find("transverse")
+    dyn = entry.module("dimensionless")
+    claims = entry.module("dimensionless", "claims_numpy")
+    assert not hasattr(dyn, "CLAIMS") and not any(n.startswith("claim_") for n in vars(dyn))
+    assert "Inv01" in claims.CLAIMS and claims.CLAIM_STATUS["Inv01"] == "proved"
+    cas = entry.module("dimensionless", "claims_casadi")
+    assert cas.CLAIMS == claims.CLAIMS and cas.CLAIM_STATUS == claims.CLAIM_STATUS
 
 
 @pytest.mark.parametrize("cid", ["sec3.1-integral-Z2", "Inv01", "sec3.3-half-period",

@@ -1,0 +1,120 @@
+"""The stored result of the search for invariants: ``generated/<law>/search.json``.
+
+The search (derive.search) is an explicit step, never part of code generation: ``sleigh
+invariants LAW --report`` runs it and stores the result next to the law's generated code,
+and ``make search`` does so for every shipped law whose stored result is missing or stale.
+``sleigh generate`` only *reads* the stored result to write the search section of
+REPORT.md, so generation never fails or waits on the search, and regenerating is
+byte-identical (the stored file is copied through unchanged).
+
+A stored result carries a ``digest``: sha256 over the search settings, the searched forms
+of the derived system (state, time, parameters, right-hand side, divergence, period,
+physical region, printed by ``sympy.sstr``) and the derive sources the search can depend
+on (every module except the code emitter, the report and the claim checkers, see
+``_NOT_SEARCH``). The result is *current* when the digest recomputed from today's
+derivation and sources is the same; REPORT.md shows a current result and says so when it
+is stale or missing. Everything REPORT.md needs is stored already printed (LaTeX and
+sympy strings), so reading a result parses nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import sympy as sp
+
+from .model import Model
+
+SEARCH_FILE = "search.json"
+DERIVE_DIR = Path(__file__).resolve().parent
+
+#: derive modules that cannot change what the search finds (code emission, the report,
+#: checking the law file's claims); every other module is part of the digest
+_NOT_SEARCH = {"codegen.py", "codegen_claims.py", "printers.py", "report.py", "claims.py",
+               "claims_format.py", "invariants.py", "averages.py", "verify_frame.py",
+               "checks_flow.py", "checks_lyapunov.py", "checks_maps.py", "checks_equation.py"}
+
+
+def _sources_digest() -> str:
+    h = hashlib.sha256()
+    for p in sorted(DERIVE_DIR.glob("*.py")):
+        if p.name not in _NOT_SEARCH:
+            h.update(p.name.encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def digest(model: Model, settings: dict) -> str:
+    """sha256 of what a search with ``settings`` depends on (see the module docstring)."""
+    s = sp.sstr
+    parts = {"law": model.law.name, "settings": settings, "sources": _sources_digest(),
+             "forms": {}}
+    for form in settings.get("forms", []):
+        sys = model.form(form)
+        parts["forms"][form] = {
+            "time": str(sys.time), "state": [str(x) for x in sys.state],
+            "parameters": [str(x) for x in sys.parameters],
+            "rhs": [s(e) for e in sys.rhs], "divergence": s(sys.divergence),
+            "period": s(sys.period) if sys.period is not None else None,
+            "region": [s(c.expr) for c in sys.region],
+        }
+    text = json.dumps(parts, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def result_data(model: Model, rep, settings: dict) -> dict:
+    """The stored form of a SearchReport (``rep`` None: the search was not run because
+    ``settings`` searches no form)."""
+    findings = []
+    for f in (rep.findings if rep is not None else []):
+        d = f.as_dict()
+        d["expression_latex"] = sp.latex(f.expr) if f.expr is not None else None
+        d["conditions_latex"] = [f"{sp.latex(p)} = {sp.latex(v)}" for p, v in f.conditions]
+        findings.append(d)
+    return {"law": model.law.name, "digest": digest(model, settings), "settings": settings,
+            "findings": findings, "notes": list(rep.notes) if rep is not None else []}
+
+
+def encode(data: dict) -> bytes:
+    return (json.dumps(data, indent=1, sort_keys=True, ensure_ascii=False) + "\n").encode()
+
+
+def run(model: Model, settings: dict) -> dict:
+    """Run the search with ``settings`` (degree, trig_order, depth, forms, max_terms) and
+    return its stored form."""
+    from . import search
+
+    rep = None
+    if settings["forms"]:
+        rep = search.search(model, degree=settings["degree"], trig_order=settings["trig_order"],
+                            depth=settings["depth"], forms=settings["forms"],
+                            max_terms=settings["max_terms"])
+    return result_data(model, rep, settings)
+
+
+def path(folder: Path, law_name: str) -> Path:
+    return Path(folder) / law_name / SEARCH_FILE
+
+
+def read(folder: Path, law_name: str) -> tuple[bytes, dict] | None:
+    """(raw bytes, data) of the stored result of ``law_name`` in ``folder``, or None."""
+    p = path(folder, law_name)
+    if not p.is_file():
+        return None
+    raw = p.read_bytes()
+    try:
+        data = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    if not isinstance(data, dict) or "digest" not in data or "settings" not in data:
+        return None
+    return raw, data
+
+
+def is_current(model: Model, data: dict | None) -> bool:
+    """The stored result was computed from today's derivation and search sources."""
+    return data is not None and data.get("digest") == digest(model, data["settings"])
+
+
+__all__ = ["SEARCH_FILE", "digest", "encode", "is_current", "path", "read", "result_data", "run"]
