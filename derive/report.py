@@ -85,16 +85,13 @@ def abbreviate(e, budget: int) -> str:
         return out + (" + " + _terms_text(rest) if rest else "")
     if e.is_Mul:
         coeff, factors = e.as_coeff_mul()
-        factors = sorted(factors, key=lambda f: len(sp.latex(f)))
-        small = [sp.latex(f) if not f.is_Add else rf"\left({sp.latex(f)}\right)"
-                 for f in factors[:-1]]
-        big = factors[-1]
-        room = max(budget - sum(map(len, small)), 40)
-        big_tex = abbreviate(big, room)
-        if big.is_Add:
-            big_tex = rf"\left({big_tex}\right)"
+        share = max(budget // len(factors), 40)
+        parts = []
+        for f in factors:
+            t = abbreviate(f, share)
+            parts.append(rf"\left({t}\right)" if f.is_Add else t)
         head = "" if coeff == 1 else ("-" if coeff == -1 else sp.latex(coeff) + " ")
-        return head + " ".join(small + [big_tex])
+        return head + " ".join(parts)
     if e.is_Pow:
         return rf"\left({abbreviate(e.base, budget - 10)}\right)^{{{sp.latex(e.exp)}}}"
     if e.args and isinstance(e, sp.Function):

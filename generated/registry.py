@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "04ac9ea663120507be41cd9c3f2bc70cbc7b429bc2b49d7be7f9c4b86f493ede",
+        "sha256": "5bb56f852bbdfb65c84eb42914fc77476d807604d16af23969fb8069ff8dd780",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "e921d58cef6d98887e7f34fdbdd4d1b5e1b95689dc9c5e0bdc01c9978db99264",
+        "sha256": "f52729b0cb9aade843dd3601501b80ad48c9a5f4a92eb1023ad52ee5de0d168e",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0af53598db8ea0dfaed99f7d19d70eb7f4c40271463a53e88877876a0b8c89c7",
+        "sha256": "439b15a68e7321d85bde798e44f55cfbbab9573661c24b150432a525a6354276",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "60189bc8842215f752497a10d52048947e6120bdaa91dd59e3da138b94feba89",
+        "sha256": "2b5d28c5a0759e9ec8d351a1e7829c0a56bce706ee2f6d80c7d4bc8305bc38b9",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -337,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "cbd22fd87bea777b2e47d43cabab1f90895b62bdbc1fcaf46a8fef5537a19c80",
+        "sha256": "6d070af859471592e6af8cb38407680d6777e8e59e4f0e403ed8ba1aadd8ddee",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -381,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "e45dd1cedfec3b500c5aded723d7fdaa4b29ed4c321be2bae440c693d5c6845a",
+        "sha256": "5e5c5e177dadfbb82556f4c8d502d3c25040def490ec13a9b83e967628acb9a0",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -90,3 +90,24 @@ def test_wrong_invariant_relation_is_left(mod):
     entry["when"] = {"alpha": 0.0}
     c = crosscheck._invariant_relation("omega=0", fake, entry, np.random.default_rng(4))
     assert c.ok is True, c.detail
+
+
+def test_claims_numpy_and_casadi_modules_agree():
+    """Every generated claim function: the CasADi module gives the numpy module's values."""
+    entry = registry.find("transverse")
+    npm = entry.module("dimensionless", "claims_numpy")
+    cam = entry.module("dimensionless", "claims_casadi")
+    rng = np.random.default_rng(3)
+    compared = 0
+    for cid, c in npm.CLAIMS.items():
+        for name in c["functions"].values():
+            t, y, p = rng.uniform(0, 6), rng.uniform(-1, 1, 2), rng.uniform(0.2, 0.6, 4)
+            q = rng.uniform(-1, 1, 3)
+            args = (t, y, q, p) if c["takes_q"] and "q" in getattr(cam, name)().name_in() \
+                else (t, y, p)
+            sym = list(c["symbols"].values())
+            want = np.ravel(getattr(npm, name)(*args))
+            got = np.ravel(np.array(getattr(cam, name)()(*args, *sym)))
+            np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-11, err_msg=f"{cid} {name}")
+            compared += 1
+    assert compared > 20

@@ -1,0 +1,145 @@
+"""The steps of `sleigh generate` and the explicit search step: generation never runs the
+search, `sleigh invariants --report` stores it, REPORT.md shows it while it is current;
+the report's presentation (math blocks, abbreviations, the reasons of the claims)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+import derive
+from derive import codegen, report, search, search_store
+
+from .cli import run
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def no_search(monkeypatch):
+    """Any call of the search fails the test."""
+    def refuse(*a, **k):
+        raise AssertionError("the search ran")
+    monkeypatch.setattr(search, "search", refuse)
+
+
+def _law(tmp_path) -> Path:
+    p = tmp_path / "mine.toml"
+    p.write_text(derive.law_path("classic").read_text().replace('name = "classic"',
+                                                                  'name = "mine"'))
+    return p
+
+
+def test_generate_never_runs_the_search(tmp_path, no_search):
+    out = tmp_path / "gen"
+    codegen.generate([str(_law(tmp_path))], out)
+    text = (out / "mine/REPORT.md").read_text()
+    assert "has not been run for this law" in text
+    assert "sleigh invariants mine.toml --out <this folder> --report" in text
+    assert not (out / "mine" / search_store.SEARCH_FILE).exists()
+    manifest = json.loads((out / "MANIFEST.json").read_text())["files"]
+    assert "mine/dimensional_claims_numpy.py" in manifest and "mine/REPORT.md" in manifest
+
+
+def test_search_step_stores_the_result_and_the_report_shows_it(tmp_path, capsys):
+    law = _law(tmp_path)
+    out = tmp_path / "gen"
+    rc, _, err = run(["invariants", str(law), "--report", "--out", str(out)], capsys)
+    assert rc == 2 and "not generated here" in err and "sleigh generate" in err
+    codegen.generate([str(law)], out)
+    rc, msg, _ = run(["invariants", str(law), "--report", "--out", str(out), "--degree", "1"],
+                     capsys)
+    assert rc == 0, msg
+    stored = json.loads((out / "mine" / search_store.SEARCH_FILE).read_text())
+    assert stored["settings"]["degree"] == 1 and stored["findings"]
+    text = (out / "mine/REPORT.md").read_text()
+    section = text.split("## What the search finds")[1]
+    assert "| first integral |" in section and "degree <= 1" in section
+    manifest = json.loads((out / "MANIFEST.json").read_text())["files"]
+    assert f"mine/{search_store.SEARCH_FILE}" in manifest
+    # regeneration keeps the stored result and is byte-identical, without searching
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    codegen.generate([str(law)], out)
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_a_stale_search_result_is_not_shown(tmp_path):
+    law = derive.load_law(str(_law(tmp_path)))
+    model = derive.derive(law)
+    settings = dict(codegen.search_settings(model), degree=1)
+    data = search_store.run(model, settings)
+    assert search_store.is_current(model, data)
+    results = codegen.invariants.verify(model)
+    digest = codegen.inputs_digest(law)
+    fresh = codegen.law_report(law, model, results, digest, data)
+    assert "| first integral |" in fresh
+    stale = dict(data, digest="0" * 64)
+    assert not search_store.is_current(model, stale)
+    text = codegen.law_report(law, model, results, digest, stale)
+    assert "(stale)" in text and "| first integral |" not in text
+    # the digest follows the derived system: another law's system is another digest
+    other = derive.derive(derive.load_law("transverse"))
+    assert search_store.digest(other, dict(settings, forms=["dimensionless"])) != data["digest"]
+
+
+def test_shipped_search_results_are_current(capsys):
+    rc, out, err = run(["invariants", "--report", "--check"], capsys)
+    assert rc == 0, out + err
+    assert "up to date" in out
+
+
+def test_report_uses_math_blocks_and_puts_the_system_first():
+    text = (REPO / "generated/transverse/REPORT.md").read_text()
+    assert "$$" not in text and "```math" in text
+    first = text.index("## The derived system (dimensionless form)")
+    assert first < text.index("## Claims") < text.index("## Derivation")
+    assert "\\frac{dZ_{1}}{d\\tau}" in text[first:text.index("## Claims")]
+
+
+def test_long_expressions_are_abbreviated_with_the_full_form_collapsible():
+    text = (REPO / "generated/rotor/REPORT.md").read_text()
+    blocks = re.findall(r"```math\n(.*?)\n```", text, flags=re.S)
+    assert blocks
+    details = text.count("<details>")
+    assert details and details == text.count("</details>")
+    # outside <details>, no formula is much longer than the limit
+    outside = re.sub(r"<details>.*?</details>", "", text, flags=re.S)
+    for b in re.findall(r"```math\n(.*?)\n```", outside, flags=re.S):
+        assert len(b) < 2 * report.LONG, b[:200]
+    assert "more terms)" in outside
+
+
+def test_abbreviate_keeps_short_expressions_and_counts_what_it_leaves_out():
+    x = sp.Symbol("x")
+    assert report.abbreviate(x + 1, 100) == sp.latex(x + 1)
+    long = sum(sp.Symbol(f"a{i}") * x**i for i in range(60))
+    short = report.abbreviate(long, 200)
+    assert len(short) < 300
+    shown = short.count("a_{")
+    assert f"({60 - shown} more terms)" in short
+
+
+def test_claims_table_gives_the_reason_of_the_verdict():
+    text = (REPO / "generated/classic/REPORT.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| `intro-no-measure`"))
+    law = derive.load_law("classic")
+    result = next(r for r in codegen.invariants.verify(derive.derive(law))
+                  if r.id == "intro-no-measure")
+    assert result.claim.note and result.detail
+    reason = row.rstrip(" |").rsplit(" | ", 1)[1]
+    assert reason == report._cell(result.detail)
+    assert result.claim.note not in row
+
+
+def test_verify_table_gives_the_reason_not_the_note(capsys):
+    rc, out, _ = run(["verify", "classic"], capsys)
+    assert rc == 0
+    law = derive.load_law("classic")
+    result = next(r for r in codegen.invariants.verify(derive.derive(law))
+                  if r.id == "intro-no-measure")
+    line = next(x for x in out.splitlines() if x.startswith("intro-no-measure"))
+    assert result.detail[:40] in line and result.claim.note[:40] not in line
