@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "5bb56f852bbdfb65c84eb42914fc77476d807604d16af23969fb8069ff8dd780",
+        "sha256": "cc83f7cdc5fd07199dfeca862fc4ec4e6b57bba5531210324fd99b49448db60c",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "f52729b0cb9aade843dd3601501b80ad48c9a5f4a92eb1023ad52ee5de0d168e",
+        "sha256": "e31aed9b2496de410521901ba80ff9289c10f3b5416020488d2bb53442d25315",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "439b15a68e7321d85bde798e44f55cfbbab9573661c24b150432a525a6354276",
+        "sha256": "5821d0c29911b420d102651f07fcde8448d8c14142d57c62ca762b836ae393ac",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "2b5d28c5a0759e9ec8d351a1e7829c0a56bce706ee2f6d80c7d4bc8305bc38b9",
+        "sha256": "9f617166f4b2aac429611c75c582bd8c8040facaca1db5dfe2b06c1da056de22",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -337,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "6d070af859471592e6af8cb38407680d6777e8e59e4f0e403ed8ba1aadd8ddee",
+        "sha256": "1052eaa19593cc1deb02760ac0a3565c94668a6febe457f17a052eac3c9dcaaa",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -381,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "5e5c5e177dadfbb82556f4c8d502d3c25040def490ec13a9b83e967628acb9a0",
+        "sha256": "d64f9949ad4e752e4f66e0b82cb32a7675d314dca213a28324c6b7b9cb5d7362",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -1,9 +1,9 @@
 """Numeric cross-checks of the verified claims, on the generated claim functions.
 
 For every claim the derivation proved, the generated claims module of its form
-(``<form>_claims_numpy.py``) has functions (``CLAIMS``); these checks integrate the generated right-hand side with scipy's DOP853
-(rtol 1e-11) and test, at parameters drawn inside the physical region, the claim's
-assumptions and its specialisation ``when``:
+(``<form>_claims_numpy.py``) has functions (``CLAIMS``); these checks integrate the
+generated right-hand side with scipy's DOP853 (rtol 1e-11) and test, at parameters drawn
+inside the physical region, the claim's assumptions and its specialisation ``when``:
 
 * first integral: the drift of F along trajectories stays below the tolerance;
 * invariant relation: a trajectory started on F = 0 stays on it (its distance
