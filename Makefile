@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test lint bench-derive \
-	bench-invariants bench clean
+	bench-invariants bench-generate bench clean
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -56,6 +56,9 @@ bench-derive: $(STAMP)
 
 bench-invariants: $(STAMP)
 	$(PY) benchmarks/bench_invariants.py
+
+bench-generate: $(STAMP)
+	$(PY) benchmarks/bench_generate.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_lyapunov.py

@@ -328,7 +328,8 @@ def _render_laws(laws: list[Law], folder: Path | None, models: dict) -> list:
     """render_law of every law; laws are independent, so several at once on the cores
     there are (the output does not depend on the order or the process: it is a pure
     function of each law, see test_codegen)."""
-    jobs = min(len(laws), os.cpu_count() or 1, int(os.environ.get("SLEIGH_JOBS", "0")) or 64)
+    want = os.environ.get("SLEIGH_JOBS", "")
+    jobs = min(len(laws), os.cpu_count() or 1, int(want) if want.isdigit() and int(want) else 64)
     if jobs <= 1 or models:
         return [_render_one(law, folder, models.get(law.name)) for law in laws]
     import multiprocessing

@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "cc83f7cdc5fd07199dfeca862fc4ec4e6b57bba5531210324fd99b49448db60c",
+        "sha256": "eb7a4407b25b4b8856b8aa0eb833975e94ddaf80e658e956ea28c09cb091faf7",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "e31aed9b2496de410521901ba80ff9289c10f3b5416020488d2bb53442d25315",
+        "sha256": "16f158e65faec25594e8165ef9f3c8f2474ebe60d63d2fed171ae8233df997d8",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "5821d0c29911b420d102651f07fcde8448d8c14142d57c62ca762b836ae393ac",
+        "sha256": "7179e3db33118811670926db3325b6fc295f0aed23140aed0d542be212620fd5",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "9f617166f4b2aac429611c75c582bd8c8040facaca1db5dfe2b06c1da056de22",
+        "sha256": "d26d88c9c0d6122c5c9f25fc59668cb86f8a93490e2df7b4e19236555f9de960",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -337,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "1052eaa19593cc1deb02760ac0a3565c94668a6febe457f17a052eac3c9dcaaa",
+        "sha256": "f2be546bd3c6ac942c5b0301ca0b074797269a9ff2fce0b089f2fc8da0861b40",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -381,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "d64f9949ad4e752e4f66e0b82cb32a7675d314dca213a28324c6b7b9cb5d7362",
+        "sha256": "06f386ef02aca102c279a32f8c68b3ba5dc4f5d1110d3b650cba858e6a2bae85",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
