@@ -143,3 +143,47 @@ def test_verify_table_gives_the_reason_not_the_note(capsys):
                   if r.id == "intro-no-measure")
     line = next(x for x in out.splitlines() if x.startswith("intro-no-measure"))
     assert result.detail[:40] in line and result.claim.note[:40] not in line
+
+
+SWING = '''[law]
+name = "swing"
+summary = "Two equal masses on a diameter, swinging at the angle A*sin(Omega*t)"
+period = "2*pi/Omega"
+
+[parameters]
+m_s   = { positive = true }
+I_s   = { positive = true }
+d1    = { real = true }
+d2    = { value = 0 }
+m_p   = { positive = true }
+r     = { positive = true }
+A     = { positive = true }
+Omega = { positive = true }
+
+[[points]]
+mass = "m_p"
+rho  = ["d1 + r*cos(A*sin(Omega*t))", "r*sin(A*sin(Omega*t))"]
+
+[[points]]
+mass = "m_p"
+rho  = ["d1 - r*cos(A*sin(Omega*t))", "-r*sin(A*sin(Omega*t))"]
+'''
+
+
+def test_a_law_with_a_compound_angle_generates_and_runs(tmp_path, no_search):
+    """The search cannot be asked of a law whose angle is A*sin(Omega*t) next to Omega*t;
+    generating it does not ask, and the generated code runs."""
+    import numpy as np
+
+    import sleigh
+
+    law = tmp_path / "swing.toml"
+    law.write_text(SWING)
+    out = tmp_path / "gen"
+    codegen.generate([str(law)], out)
+    s = sleigh.load("swing", path=out, m_s=1.0, I_s=2.0, d1=0.1, m_p=0.3, r=0.5, A=0.7,
+                    Omega=2.0)
+    f = s.rhs(0.1, [0.2, 0.3])
+    assert f.shape == (2,) and np.all(np.isfinite(f))
+    ca = np.array(s.casadi.rhs()(0.1, [0.2, 0.3], s.p)).ravel()
+    np.testing.assert_allclose(ca, f, rtol=1e-12)
