@@ -14,6 +14,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "balanced/dimensional_casadi.py",
+                "claims_casadi": "balanced/dimensional_claims_casadi.py",
+                "claims_numpy": "balanced/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -36,6 +38,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "balanced/dimensionless_casadi.py",
+                "claims_casadi": "balanced/dimensionless_claims_casadi.py",
+                "claims_numpy": "balanced/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -56,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "6df1a23e7e67e99e9c74d05943a1e245797c96a08560860c854e4368acc68c81",
+        "sha256": "91c27c96cc91c07a5a78b89e4496092fbd450654f1027faf2b6b3edb537ac3ce",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -69,6 +73,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "classic/dimensional_casadi.py",
+                "claims_casadi": "classic/dimensional_claims_casadi.py",
+                "claims_numpy": "classic/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -90,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "b0dc51612ce0cbc6a548ffa2f29156a12c5129ed541345c3c6cf3b46b46c02ab",
+        "sha256": "69136e9f2a1b0b73224333ca6b89dd64fb53d5abf24cd248dc2cc3e9cf4f4323",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -112,6 +118,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "longitudinal/dimensional_casadi.py",
+                "claims_casadi": "longitudinal/dimensional_claims_casadi.py",
+                "claims_numpy": "longitudinal/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -136,6 +144,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "longitudinal/dimensionless_casadi.py",
+                "claims_casadi": "longitudinal/dimensionless_claims_casadi.py",
+                "claims_numpy": "longitudinal/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -158,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "fadf36f6dd6d3396299ea9e59498f94c0806a40950186d75635cb896fcd2f472",
+        "sha256": "1a8449ef8305f395081146302c8ccabb8b29960984c095d5cad389c698d5f96c",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -171,6 +181,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "rotor/dimensional_casadi.py",
+                "claims_casadi": "rotor/dimensional_claims_casadi.py",
+                "claims_numpy": "rotor/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -195,6 +207,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "rotor/dimensionless_casadi.py",
+                "claims_casadi": "rotor/dimensionless_claims_casadi.py",
+                "claims_numpy": "rotor/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -217,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "95fc3e47b145e7faf72cca6c74c38cf721210c149b321fc1f2787bbc547f9a15",
+        "sha256": "81a9882c87c2a667f3ea7d625a581284c164b69b011ab2ab5d8fc5dff8654e02",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -275,6 +289,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "transverse/dimensional_casadi.py",
+                "claims_casadi": "transverse/dimensional_claims_casadi.py",
+                "claims_numpy": "transverse/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -298,6 +314,8 @@ LAWS = {
             },
             "dimensionless": {
                 "casadi": "transverse/dimensionless_casadi.py",
+                "claims_casadi": "transverse/dimensionless_claims_casadi.py",
+                "claims_numpy": "transverse/dimensionless_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "X",
@@ -319,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "22113360bce6eb9099eed3b843770f60d63d749904c18fcdaf90cd41a7b300f8",
+        "sha256": "db4223e179801b4a54e58b4aef3c4d3165d8d7f9c6a552f9910dfde6fc3e15a3",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -332,6 +350,8 @@ LAWS = {
         "forms": {
             "dimensional": {
                 "casadi": "two_masses/dimensional_casadi.py",
+                "claims_casadi": "two_masses/dimensional_claims_casadi.py",
+                "claims_numpy": "two_masses/dimensional_claims_numpy.py",
                 "configuration": [
                     "phi",
                     "x",
@@ -361,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "a28f621ce1cc436ea398d7c44dcab372ed1e7eed7cd0bd9028f40b62ed7c6995",
+        "sha256": "0709b07fdd46a4052357765a4a2b76b878431e4dc00f324bb4f7982e1a90cf80",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
