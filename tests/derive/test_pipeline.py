@@ -14,7 +14,7 @@ import sympy as sp
 import derive
 from derive import codegen, report, search, search_store
 
-from .cli import run
+from ..runner import run
 
 REPO = Path(__file__).resolve().parent.parent
 
