@@ -30,7 +30,8 @@ import numpy as np
 from sleigh.analysis.stats import linear_fit, power_law_fit  # noqa: F401  (API of this module)
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
-from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
+from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
+from sleigh.tangent.sampled import sample_flow
 
 
 @dataclass
@@ -72,11 +73,15 @@ class GrowthResult:
 
 def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction: float = 0.5,
                confidence: float = 0.95, min_exponent: float = 0.1, component: int | str = 0,
-               period=None, rtol=RTOL, atol=ATOL, method=METHOD,
-               progress=None) -> GrowthResult:
+               period=None, rtol=RTOL, atol=ATOL, method="rk8",
+               steps_per_period: int | None = None, progress=None) -> GrowthResult:
     """Integrate from ``y0`` at ``t0`` for ``periods`` periods and fit the growth law of
     ``component`` (index or name, default the first state variable, Z1) on the last
-    ``fit_fraction`` of the period samples. One parameter set (no batch)."""
+    ``fit_fraction`` of the period samples. One parameter set (no batch).
+
+    ``method``: ``"rk8"`` (fixed steps, compiled where possible, ``steps_per_period``
+    default :data:`sleigh.tangent.sampled.STEPS_PER_PERIOD`) or an adaptive one
+    (``"DOP853"``, ``"Radau"``, ``"cvodes"``, ... with ``rtol``/``atol``)."""
     if system.batch_shape:
         raise SleighError("fit_growth works on one parameter set; loop over the batch")
 
@@ -93,14 +98,15 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
     rows, _, _ = flow.broadcast_states(system, y0)
     if rows.shape[0] != 1:
         raise SleighError("fit_growth takes one initial state")
-    times = t0 + T * np.arange(1, periods + 1)
-    Y, _, st = flow.trajectory(system, rows, t0, times, rtol=rtol, atol=atol, method=method,
-                                progress=progress)
-    if st.failed[0]:
-        raise SleighError(f"integration failed near tau = {st.t:g}: {st.messages.get(0, '')}; "
-                          "try --method LSODA or fewer periods")
-    tau = np.concatenate([[t0], times])
-    Y = Y[:, 0]
+    smp = sample_flow(system, rows, periods=periods, T=T, t0=t0, method=method,
+                      steps_per_period=steps_per_period, rtol=rtol, atol=atol,
+                      progress=progress)
+    if smp.failed[0]:
+        k = max(int(smp.fail_sample[0]) - 1, 0)
+        raise SleighError(f"integration failed near tau = {smp.tau[k]:g}: "
+                          f"{smp.messages.get(0, '')}; try --method LSODA or fewer periods")
+    tau = smp.tau
+    Y = smp.y[:, 0]
     n_fit = max(int(round(fit_fraction * (periods + 1))), 3)
     if n_fit > periods + 1:
         raise SleighError(f"periods: need at least 2 periods to fit, got {periods}")

@@ -61,7 +61,9 @@ import numpy as np
 from sleigh.analysis.stats import block_stderr, power_law_fit, t_quantile
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
-from sleigh.integrate.base import ATOL, METHOD, RTOL, period_of, whole_number
+from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
+from sleigh.tangent import variational
+from sleigh.tangent.sampled import sample_flow
 
 CLASSES = ("escape", "periodic", "quasi-periodic", "chaotic")
 
@@ -92,71 +94,78 @@ class MapOrbits:
 
 
 def period_map(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=RTOL,
-               atol=ATOL, method=METHOD) -> np.ndarray:
-    """``P^k(y)`` for states ``y`` of shape ``(..., n)``; ``k < 0`` iterates backwards."""
+               atol=ATOL, method="rk8", steps_per_period=None) -> np.ndarray:
+    """``P^k(y)`` for states ``y`` of shape ``(..., n)``; ``k < 0`` iterates backwards.
+    ``method``: ``"rk8"`` (fixed steps, compiled where possible) or an adaptive one."""
     T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, y)
-    st = flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
     step = 1 if k >= 0 else -1
-    for j in range(1, abs(int(k)) + 1):
-        st.advance(t0 + step * j * T)
-    return st.y.reshape(shape + (system.dimension,))
+    smp = sample_flow(system, rows, periods=abs(int(k)), T=step * T, p=p, t0=t0,
+                      method=method, steps_per_period=steps_per_period, rtol=rtol, atol=atol)
+    return smp.y[-1].reshape(shape + (system.dimension,))
 
 
 def stroboscopic_map(system, y0, *, periods: int, t0: float = 0.0, transient: int = 0,
                      threshold: float = 1e3, period=None, rtol=RTOL, atol=ATOL,
-                     method=METHOD, progress=None) -> MapOrbits:
+                     method="rk8", steps_per_period=None, progress=None) -> MapOrbits:
     """Orbits of the stroboscopic map from ``y0`` (shape ``(..., n)``, broadcast against the
     parameter batch): ``periods`` iterates after ``transient`` ones.
 
-    An orbit escapes when its norm exceeds ``threshold``; it is then no longer advanced.
-    ``progress(done, total)`` is called after each period.
+    An orbit escapes when its norm exceeds ``threshold``; its later iterates are NaN.
+    ``method``: ``"rk8"`` (fixed steps, compiled where possible; ``steps_per_period``) or an
+    adaptive one (``"DOP853"``, ``"Radau"``, ``"cvodes"``, ...).
+    ``progress(done, total)`` is called as periods are done.
     """
     periods, transient = whole_number(periods, "periods"), whole_number(transient, "transient", zero=True)
     T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, y0)
-    st = flow.Stack(system, rows, t0=t0, p=p, rtol=rtol, atol=atol, method=method)
     m, n = rows.shape
-    pts = np.full((periods + 1, m, n), np.nan)
-    esc_at = np.full(m, -1)
-    escaped = np.zeros(m, dtype=bool)
     total = transient + periods
-    if transient == 0:
-        pts[0] = rows
-    for j in range(1, total + 1):
-        st.advance(t0 + j * T)
-        big = st.active & (np.linalg.norm(st.y, axis=1) > threshold)
-        escaped |= big
-        esc_at[big] = j
-        if j >= transient:
-            live = st.active | big
-            pts[j - transient, live] = st.y[live]
-        st.active &= ~big
-        if progress is not None:
-            progress(j, total)
-        if not st.active.any():
-            break
-    esc_at[st.failed & (esc_at < 0)] = 0
+    smp = sample_flow(system, rows, periods=total, T=T, p=p, t0=t0, method=method,
+                      steps_per_period=steps_per_period, rtol=rtol, atol=atol,
+                      progress=progress)
+    pts, esc_at, escaped, failed = _escapes(smp, threshold)
+    pts = pts[transient:]
     return MapOrbits(t0=float(t0), period=T, transient=transient,
                      points=pts.reshape((periods + 1,) + shape + (n,)),
-                     escaped=escaped.reshape(shape), failed=st.failed.reshape(shape),
+                     escaped=escaped.reshape(shape), failed=failed.reshape(shape),
                      escape_period=esc_at.reshape(shape), state=system.state)
+
+
+def _escapes(smp, threshold):
+    """Period samples with the escapes applied: ``(points, escape_period, escaped, failed)``;
+    an orbit escapes at the first iterate whose norm exceeds ``threshold`` (kept; NaN after
+    it); one that failed before that is ``failed`` with escape period 0."""
+    pts = np.array(smp.y)
+    with np.errstate(invalid="ignore"):
+        big = np.linalg.norm(pts, axis=-1) > threshold
+    m = pts.shape[1]
+    esc_at = np.full(m, -1)
+    escaped = np.zeros(m, dtype=bool)
+    failed = np.zeros(m, dtype=bool)
+    for i in range(m):
+        hit = np.flatnonzero(big[1:, i]) + 1  # the start itself is not tested
+        if hit.size and (smp.fail_sample[i] < 0 or hit[0] < smp.fail_sample[i]):
+            esc_at[i], escaped[i] = hit[0], True
+            pts[hit[0] + 1:, i] = np.nan
+        elif smp.failed[i]:
+            esc_at[i], failed[i] = 0, True
+    return pts, esc_at, escaped, failed
 
 
 # ---------------------------------------------------------------------- variational
 def monodromy(system, y, *, t0: float = 0.0, k: int = 1, period=None, rtol=RTOL,
-              atol=ATOL) -> tuple[np.ndarray, np.ndarray]:
+              atol=ATOL, method="rk8", steps_per_period=None) -> tuple[np.ndarray, np.ndarray]:
     """``(P^k(y), M)`` with ``M = dP^k/dy`` from the variational equations; shapes
-    ``(..., n)`` and ``(..., n, n)``. Rows that fail to integrate are NaN."""
+    ``(..., n)`` and ``(..., n, n)``. Rows that fail to integrate are NaN. ``method``:
+    ``"rk8"`` (the fixed-step period map of :mod:`sleigh.tangent`) or an explicit adaptive
+    one (``"DOP853"``)."""
     T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, y)
-    m, n = rows.shape
-    V = np.broadcast_to(np.eye(n), (m, n, n))
-    st = flow.Stack(system, rows, t0=t0, p=p, V=V, rtol=rtol, atol=atol)
-    step = 1 if k >= 0 else -1
-    for j in range(1, abs(int(k)) + 1):
-        st.advance(t0 + step * j * T)
-    return st.y.reshape(shape + (n,)), st.V.reshape(shape + (n, n))
+    n = rows.shape[1]
+    yk, M = variational.monodromy(system, rows, p, t0=t0, T=T, k=int(k), method=method,
+                                  steps_per_period=steps_per_period, rtol=rtol, atol=atol)
+    return yk.reshape(shape + (n,)), M.reshape(shape + (n, n))
 
 
 @dataclass
@@ -199,7 +208,8 @@ class PeriodicPoint:
 def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: float = 1e-10,
                         maxiter: int = 30, max_step: float = 1.0, neutral_tol: float = 1e-6,
                         threshold: float = 1e3, max_distance: float = np.inf, period=None,
-                        rtol=RTOL, atol=ATOL) -> PeriodicPoint:
+                        rtol=RTOL, atol=ATOL, method="rk8",
+                        steps_per_period=None) -> PeriodicPoint:
     """Periodic points of period ``k`` by Newton's method from ``guess`` (shape ``(..., n)``,
     batched like every map function).
 
@@ -209,7 +219,8 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
     residual decreases (up to 10 times; a row that cannot decrease it stops, unconverged).
     Converged when ``|P^k(y) - y| <= tol * (1 + |y|)``; the multipliers are the eigenvalues of
     the monodromy matrix at the converged point. Points beyond ``threshold``, or farther than
-    ``max_distance`` from their guess, are refused.
+    ``max_distance`` from their guess, are refused. ``method``: ``"rk8"`` (fixed steps,
+    ``steps_per_period``) or ``"DOP853"`` for the map and its monodromy matrix.
     """
     k = whole_number(k, "k")
     rows, p, shape = flow.broadcast_states(system, guess)
@@ -217,7 +228,8 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
     sub = _batched(system, p)
 
     def evaluate(idx, pts):
-        img, Mi = monodromy(sub(idx), pts, t0=t0, k=k, period=period, rtol=rtol, atol=atol)
+        img, Mi = monodromy(sub(idx), pts, t0=t0, k=k, period=period, rtol=rtol, atol=atol,
+                            method=method, steps_per_period=steps_per_period)
         r = img - pts
         ri = np.linalg.norm(r, axis=1)
         far = np.linalg.norm(pts - rows[idx], axis=1) > max_distance
@@ -320,13 +332,14 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
              threshold: float = 1e3, tol: float = 1e-6, max_period: int = 16,
              blocks: int = 10, confidence: float = 0.999, min_exponent: float = 5e-3,
              refine: bool = True, period=None, rtol: float = 1e-9, atol: float = 1e-11,
-             progress=None) -> Classification:
+             method: str = "rk8", steps_per_period=None, progress=None) -> Classification:
     """Classify the forward orbits of ``y0`` (shape ``(..., n)``, batched parameters
     allowed) as escape / periodic / quasi-periodic / chaotic; see the module docstring
     for the rules and their justification.
 
     ``periods`` periods are measured after ``transient`` ones. Periodic orbits are refined
-    by Newton's method (``refine``) to give their multipliers.
+    by Newton's method (``refine``) to give their multipliers. ``method``: ``"rk8"``
+    (fixed steps, compiled where possible) or ``"DOP853"`` (``rtol``/``atol``).
     """
     periods, transient = whole_number(periods, "periods"), whole_number(transient, "transient", zero=True)
     if periods < 4 * blocks:
@@ -337,36 +350,16 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, y0)
     m, n = rows.shape
-    v0 = np.zeros((m, n, 1))
-    v0[:, :, 0] = 1.0 / np.sqrt(n)
-    st = flow.Stack(system, rows, t0=t0, p=p, V=v0, rtol=rtol, atol=atol)
-    pts = np.full((periods + 1, m, n), np.nan)
-    logs = np.full((periods, m), np.nan)
-    esc_at = np.full(m, -1)
     total = transient + periods
-    if transient == 0:
-        pts[0] = rows
-    for j in range(1, total + 1):
-        st.advance(t0 + j * T)
-        norm = np.linalg.norm(st.y, axis=1)
-        big = st.active & ~(norm <= threshold)
-        esc_at[big] = j
-        st.active &= ~big
-        a = st.active
-        if j >= transient:
-            pts[j - transient, a | big] = st.y[a | big]
-        g = np.linalg.norm(st.V[a, :, 0], axis=1)
-        st.V[a] /= g[:, None, None]
-        if j > transient:
-            logs[j - transient - 1, a] = np.log(g)
-        if progress is not None:
-            progress(j, total)
-        if not st.active.any():
-            break
+    walk, logs, esc_at, failed, messages = variational.tangent_walk(
+        system, rows, p, t0=t0, T=T, periods=total, threshold=threshold, method=method,
+        steps_per_period=steps_per_period, rtol=rtol, atol=atol, progress=progress)
+    pts = walk[transient:]
+    logs = logs[transient:]
     orbits = MapOrbits(t0=float(t0), period=T, transient=transient,
                        points=pts.reshape((periods + 1,) + shape + (n,)),
-                       escaped=(esc_at > 0).reshape(shape), failed=st.failed.reshape(shape),
-                       escape_period=np.where(st.failed & (esc_at < 0), 0, esc_at).reshape(shape),
+                       escaped=(esc_at > 0).reshape(shape), failed=failed.reshape(shape),
+                       escape_period=np.where(failed & (esc_at < 0), 0, esc_at).reshape(shape),
                        state=system.state)
 
     kind = np.full(m, "", dtype=object)
@@ -377,8 +370,8 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     tq = t_quantile(confidence, blocks - 1)
     times = t0 + (transient + np.arange(periods + 1)) * T
     for i in range(m):
-        if st.failed[i]:
-            kind[i], reason[i] = "escape", f"integration failed: {st.messages.get(i, '')}"
+        if failed[i]:
+            kind[i], reason[i] = "escape", f"integration failed: {messages.get(i, '')}"
             continue
         if esc_at[i] > 0:
             kind[i], reason[i] = "escape", f"|y| > {threshold:g} after {esc_at[i]} periods"
@@ -424,7 +417,8 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             break
         pp = find_periodic_point(sub(idx), pts[-1, idx], k=q, t0=t0, period=period,
                                  max_step=0.25, tol=max(1e-10, 1e-3 * tol), maxiter=12,
-                                 max_distance=1.0, threshold=threshold, rtol=rtol, atol=atol)
+                                 max_distance=1.0, threshold=threshold, rtol=rtol, atol=atol,
+                                 method=method, steps_per_period=steps_per_period)
         for j, d in zip(idx, pp.as_dicts(), strict=True):
             if not (d["converged"] and d["stability"] == "stable"):
                 continue
@@ -445,7 +439,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
                 continue
             guess = pts[-1, idx]
             pp = find_periodic_point(sub(idx), guess, k=int(q), t0=t0, period=period,
-                                     tol=max(1e-10, 1e-3 * tol))
+                                     tol=max(1e-10, 1e-3 * tol), method=method, steps_per_period=steps_per_period)
             for j, d in zip(idx, pp.as_dicts(), strict=True):
                 found[int(j)] = d
     return Classification(kind=kind.reshape(shape).astype(str), period=per.reshape(shape),

@@ -199,15 +199,16 @@ class Stack:
                     samples[2][j, rows] = qj
 
 
-def trajectory(system, y0, t0: float, times, *, q0=None, rtol: float = RTOL,
+def trajectory(system, y0, t0: float, times, *, q0=None, p=None, rtol: float = RTOL,
                atol: float = ATOL, method: str = METHOD, progress=None, stop=None):
     """Rows ``y0`` (m, n) sampled exactly at ``times`` (increasing, after ``t0``).
 
     Returns ``(y (K+1, m, n), q (K+1, m, nq) or None, stack)`` including the start. Each
     interval is integrated on its own, so every sample is a step end (no interpolation).
-    ``stop(k, stack)`` may take rows out of ``stack.active`` after sample ``k``.
+    ``stop(k, stack)`` may take rows out of ``stack.active`` after sample ``k``; ``p``:
+    parameter rows (default the system's).
     """
-    st = Stack(system, y0, t0=t0, q=q0, rtol=rtol, atol=atol, method=method)
+    st = Stack(system, y0, t0=t0, p=p, q=q0, rtol=rtol, atol=atol, method=method)
     times = np.asarray(times, dtype=float)
     Y = np.full((len(times) + 1,) + st.y.shape, np.nan)
     Q = None if st.q is None else np.full((len(times) + 1,) + st.q.shape, np.nan)

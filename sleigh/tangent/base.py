@@ -35,5 +35,6 @@ class PeriodMap(Protocol):
         divint, fail)``; ``logsum`` (N, blocks, m) the sums of ``log |R_ii|`` over each
         block of ``block`` periods (default one block, at most :data:`KMAX`), ``divint``
         the integral of the divergence, ``fail`` the period index (in this call) of the
-        first failure or -1."""
+        first failure or -1. ``block < 0``: no re-orthonormalisation; ``Q`` comes back
+        as the product of the tangent maps (the monodromy matrix for ``Q = I``)."""
         ...

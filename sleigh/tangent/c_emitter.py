@@ -252,6 +252,7 @@ DRIVER = r"""
 /* casadi external: advance BL = G * W trajectories (G groups of W lanes) by nper periods.
    in:  y (BL x N), t0 (BL x 1), Q (BL x M*M), p (BL x NP), h (BL x 1), ctrl (1 x 4)
         = (nper, steps per period, blowup, periods per block)
+        (periods per block < 0: no re-orthonormalisation, logsum stays 0)
    out: y, Q, logsum (BL x M*KMAX): the sums of log |R_ii| of each block of the call,
         dI (BL x 1), fail (BL x 1): first failing period or -1.
    The G groups are independent; their steps are interleaved so that the processor can
@@ -267,8 +268,11 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
   (void)iw; (void)wk; (void)mem;
   const int nper = (int)arg[5][0], nsteps = (int)arg[5][1];
   const double blow = arg[5][2];
+  /* periods per block < 0: no re-orthonormalisation, Q_out is the product of the
+     period maps' tangent matrices (the monodromy matrix for Q = I) */
+  const int ortho = (int)arg[5][3] >= 0;
   const int blen = (int)arg[5][3] > 0 ? (int)arg[5][3] : 1;
-  if (nper > KMAX * blen) return 1;
+  if (ortho && nper > KMAX * blen) return 1;
   vd y[G][N], Q[G][M * M], P[G][NP > 0 ? NP : 1], yn[G][N], Qn[G][M * M], dI[G][1];
   vd lg[G][M * KMAX], t0[G], h[G], acc[G], fail[G];
   for (int g = 0; g < G; ++g) {
@@ -309,7 +313,7 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
     for (int g = 0; g < G; ++g) {
       vl bad = (vl){0};
       vd* q = Q[g];
-      for (int c = 0; c < M; ++c) {
+      for (int c = 0; ortho && c < M; ++c) {
         for (int d = 0; d < c; ++d) {
           vd s = vbc(0.0);
           for (int r = 0; r < M; ++r) s += q[r * M + d] * q[r * M + c];
@@ -404,3 +408,92 @@ def kernel_stats(system, *, time_direction: str = "exact") -> dict:
     stats: dict = {}
     emit_split(step_function(system, time_direction=time_direction), (0, 1, 4), stats=stats)
     return stats
+
+
+FLOW_DRIVER = r"""
+/* advance nb blocks of W trajectories by nper periods of nsteps RK8 steps of the state and
+   the configuration (no tangent frame), storing a sample of (y, q) every `every` steps.
+   Layouts (lanes fastest): y (nb, N, W), q (nb, NQ, W), p (nb, NP, W), t0 and h (nb, W);
+   samples (nb, S + 1, N + NQ, W) with S = nper * nsteps / every, sample 0 the start;
+   fail (nb, W): the first sample index at which the state was not finite or |y| > blow,
+   else -1. The time/parameter table of a period is built once per block. */
+#define N @N@
+#define NQ @NQ@
+#define NP @NP@
+#define TAB @TAB@
+int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
+           const double* t00, const double* h0, long long nper, long long nsteps,
+           long long every, double blow, double* samples, double* fail) {
+  if (every < 1 || nsteps % every) return 2;
+  const long long S = nper * nsteps / every, width = N + NQ;
+  vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * (size_t)TAB * nsteps) : 0;
+  if (TAB > 0 && !tab) return 1;
+  for (long long b = 0; b < nb; ++b) {
+    vd y[N], q[NQ > 0 ? NQ : 1], P[NP > 0 ? NP : 1], yn[N], qn[NQ > 0 ? NQ : 1];
+    for (int i = 0; i < N; ++i) y[i] = vload(y0 + (b * N + i) * W);
+    for (int i = 0; i < NQ; ++i) q[i] = vload(q0 + (b * NQ + i) * W);
+    for (int i = 0; i < NP; ++i) P[i] = vload(p0 + (b * NP + i) * W);
+    if (NQ == 0) q[0] = vbc(0.0);
+    const vd t0 = vload(t00 + b * W), h = vload(h0 + b * W);
+    const vd hv[1] = {h};
+    (void)hv;
+    for (long long j = 0; TAB > 0 && j < nsteps; ++j) {
+      const vd tv[1] = {t0 + (double)j * h};
+      PRE_CALL;
+    }
+    double* out = samples + b * (S + 1) * width * W;
+    for (int i = 0; i < N; ++i) vstore(out + i * W, y[i]);
+    for (int i = 0; i < NQ; ++i) vstore(out + (N + i) * W, q[i]);
+    vd fl = vbc(-1.0);
+    long long s = 0;
+    for (long long k = 0; k < nper; ++k) {
+      for (long long j = 0; j < nsteps; ++j) {
+        const vd tv[1] = {t0 + (double)j * h};
+        (void)tv;
+        MAIN_CALL;
+        for (int i = 0; i < N; ++i) y[i] = yn[i];
+        for (int i = 0; i < NQ; ++i) q[i] = qn[i];
+        if ((j + 1) % every == 0) {
+          ++s;
+          double* o = out + s * width * W;
+          vl bad = (vl){0};
+          for (int i = 0; i < N; ++i) { vstore(o + i * W, y[i]); bad |= ~(vabs(y[i]) <= blow); }
+          for (int i = 0; i < NQ; ++i) { vstore(o + (N + i) * W, q[i]); bad |= ~(vabs(q[i]) < 1e300); }
+          fl = vsel((fl < 0) & bad, vbc((double)s), fl);
+        }
+      }
+    }
+    vstore(fail + b * W, fl);
+  }
+  free(tab);
+  return 0;
+}
+"""
+
+
+def flow_source(system, *, configuration: bool = True, lanes: int = LANES, hoist: bool = True,
+                name: str = "sleigh_flow") -> str:
+    """The C file of the compiled flow kernel: fixed RK8 steps of the state and (with
+    ``configuration``) of ``(phi, X, Y)``, sampled every few steps (:data:`FLOW_DRIVER`).
+    Like :func:`c_source`, what depends only on time and parameters is computed once per
+    block for the step times of one period (the law is periodic with its period)."""
+    from sleigh.tangent.casadi_step import flow_step_function
+
+    fn = flow_step_function(system, configuration=configuration)
+    n, npar = system.dimension, len(system.parameters)
+    nq = len(system.configuration_names) if configuration else 0
+    kernel, ntab = emit_split(fn, (0, 1, 4) if hoist else ())
+    if hoist and not ntab:
+        kernel, ntab = emit_split(fn, ())
+    if ntab:
+        pre_call = "kstep_pre(tv, hv, P, tab + (size_t)j * TAB)"
+        main_call = "kstep(tab + (size_t)j * TAB, y, q, yn, qn)"
+    else:
+        pre_call = "(void)0"
+        main_call = "kstep(0, tv, hv, y, q, P, yn, qn)"
+    head = (f"/* flow kernel of {system.law} ({system.form}), RK8 step of the state"
+            f"{' and configuration' if nq else ''}, {lanes} lanes, hoisted table {ntab} */\n")
+    driver = (FLOW_DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
+              .replace("@N@", str(n)).replace("@NQ@", str(nq)).replace("@TAB@", str(ntab))
+              .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
+    return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver

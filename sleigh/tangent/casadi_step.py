@@ -213,3 +213,54 @@ def op_counts(fn) -> dict[str, int]:
         name = names.get(op, str(op))
         out[name] = out.get(name, 0) + 1
     return out
+
+
+def flow_step_function(system, *, configuration: bool = True):
+    """CasADi SX function of one RK8 step of the state and, with ``configuration``, of
+    ``(phi, X, Y)`` from the generated configuration equations; no tangent frame.
+
+    ``step(t, h, y, q, p) -> (y_next, q_next)`` (``q`` of size 0 without the configuration):
+    the input of the compiled flow kernel (:func:`sleigh.tangent.c_emitter.flow_source`).
+    """
+    import casadi as ca
+
+    from sleigh.integrate.ensemble import RK8
+
+    mod = system.casadi
+    n, npar = system.dimension, len(system.parameters)
+    nq = len(system.configuration_names) if configuration else 0
+    t, y, p = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("p", npar)
+    qs = ca.SX.sym("q", max(nq, 1))
+    exprs = [ca.densify(mod.rhs()(t, y, p))]
+    if nq:
+        exprs.append(ca.densify(mod.configuration()(t, y, qs, p)))
+    exprs = regroup(exprs, ca.vertcat(t, p))
+    f = ca.Function("f", [t, y, qs, p], exprs)
+    h = ca.SX.sym("h")
+    q = ca.SX.sym("q", nq)
+
+    def field(tt, yy, qq):
+        out = f(tt, yy, qq if nq else ca.SX.zeros(1), p)
+        out = out if isinstance(out, (list, tuple)) else [out]
+        return out[0], (out[1] if nq else ca.SX.zeros(0))
+
+    A, b, c = RK8.A, RK8.b, RK8.c
+    ks = []
+    for i in range(RK8.stages):
+        yi, qi = y, q
+        for j in range(i):
+            if A[i, j] != 0.0:
+                yi = yi + (h * A[i, j]) * ks[j][0]
+                if nq:
+                    qi = qi + (h * A[i, j]) * ks[j][1]
+        ks.append(field(t + c[i] * h, yi, qi))
+    yn, qn = y, q
+    for i in range(RK8.stages):
+        if b[i] != 0.0:
+            yn = yn + (h * b[i]) * ks[i][0]
+            if nq:
+                qn = qn + (h * b[i]) * ks[i][1]
+    outs = [ca.densify(yn), ca.densify(qn) if nq else ca.SX.zeros(0)]
+    outs = ca.cse(outs) if hasattr(ca, "cse") else outs
+    return ca.Function("rk8_flow_step", [t, h, y, q, p], outs, ["t", "h", "y", "q", "p"],
+                       ["y_next", "q_next"], {"live_variables": False})

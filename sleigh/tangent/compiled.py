@@ -39,7 +39,7 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 from sleigh.tangent.base import KMAX
-from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, kernel_stats  # noqa: F401
+from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, flow_source, kernel_stats  # noqa: F401
 from sleigh.tangent.toolchain import build, compiler, library_path, unavailable_reason  # noqa: F401
 
 _LOADED: dict = {}
@@ -121,7 +121,7 @@ class CompiledPeriodMap:
         N = y.shape[0]
         W, n, m = self.width, self.n, self.m
         block = nper if block is None else int(block)
-        nblk = -(-nper // block)
+        nblk = -(-nper // block) if block > 0 else 1  # block < 0: no re-orthonormalisation
         if nblk > KMAX:
             raise SleighError(f"compiled backend: at most {KMAX} blocks per call")
         nb = -(-N // W)
@@ -142,3 +142,96 @@ class CompiledPeriodMap:
         dI = self._unpack(outs[3], nb, 1)[:N, 0]
         fail = self._unpack(outs[4], nb, 1)[:N, 0].astype(int)
         return yo, Qo, lg, dI, fail
+
+
+_FLOWS: dict = {}
+
+
+class CompiledFlow:
+    """Fixed RK8 steps of the state and (``configuration=True``) of ``(phi, X, Y)`` for an
+    ensemble, compiled to C (:func:`sleigh.tangent.c_emitter.flow_source`), sampled every
+    ``every`` steps; no tangent frame. The library is built once and cached like the period
+    map's; it is called through ctypes, which releases the GIL, so ``threads`` Python
+    threads run disjoint blocks of lanes at once.
+
+    ``run(y, q, t0, p, h, nper, nsteps, every, blowup) -> (samples, fail)``: ``samples``
+    (S + 1, N, n + nq) with sample 0 the start, ``fail`` (N,) the first bad sample or -1.
+    """
+
+    name = "compiled"
+
+    def __init__(self, system, *, configuration: bool = True, lanes: int = LANES,
+                 threads: int | None = None):
+        import ctypes
+
+        self.n = system.dimension
+        self.nq = len(system.configuration_names) if configuration else 0
+        self.npar = len(system.parameters)
+        self.lanes = int(lanes)
+        self.threads = int(threads or os.cpu_count() or 1)
+        key = (system.entry.folder, system.law, system.form, bool(self.nq), self.lanes)
+        if key not in _FLOWS:
+            lib = library_path(_inputs_key(system, kernel="flow", configuration=bool(self.nq),
+                                           lanes=self.lanes), name="sleigh_flow")
+            if not lib.is_file():
+                build(flow_source(system, configuration=bool(self.nq), lanes=self.lanes),
+                      lib=lib, name="sleigh_flow")
+            cdll = ctypes.CDLL(str(lib))
+            fn = cdll.sleigh_flow
+            dp = ctypes.POINTER(ctypes.c_double)
+            ll = ctypes.c_longlong
+            fn.argtypes = [ll, dp, dp, dp, dp, dp, ll, ll, ll, ctypes.c_double, dp, dp]
+            fn.restype = ctypes.c_int
+            _FLOWS[key] = (cdll, fn, lib)
+        self._cdll, self.fn, self.library = _FLOWS[key]
+
+    def _blocks(self, a, nb):
+        """(N, d) rows -> (nb, d, W) contiguous, the last block padded with its last row."""
+        W = self.lanes
+        a = np.asarray(a, dtype=float).reshape(a.shape[0], -1)
+        pad = nb * W - a.shape[0]
+        if pad:
+            a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
+        return np.ascontiguousarray(a.reshape(nb, W, -1).transpose(0, 2, 1))
+
+    def run(self, y, q, t0, p, h, nper: int, nsteps: int, every: int, blowup: float):
+        import ctypes
+        from concurrent.futures import ThreadPoolExecutor
+
+        N, W, n, nq = y.shape[0], self.lanes, self.n, self.nq
+        if nsteps % every:
+            raise SleighError(f"samples: {nsteps} steps per period are not a multiple of "
+                              f"{every} steps per sample")
+        nb = -(-N // W)
+        S = nper * nsteps // every
+        yb = self._blocks(y, nb)
+        qb = self._blocks(q if nq else np.zeros((N, 1)), nb)
+        pb = self._blocks(p if self.npar else np.zeros((N, 1)), nb)
+        tb = self._blocks(np.broadcast_to(np.asarray(t0, dtype=float), (N,))[:, None], nb)
+        hb = self._blocks(np.broadcast_to(np.asarray(h, dtype=float), (N,))[:, None], nb)
+        out = np.empty((nb, S + 1, n + nq, W))
+        fail = np.empty((nb, W))
+        dp = ctypes.POINTER(ctypes.c_double)
+
+        def ptr(a, b0):
+            return ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp) if a.size else \
+                ctypes.cast(0, dp)
+
+        def chunk(bounds):
+            b0, b1 = bounds
+            rc = self.fn(b1 - b0, ptr(yb, b0), ptr(qb, b0), ptr(pb, b0), ptr(tb, b0),
+                         ptr(hb, b0), int(nper), int(nsteps), int(every), float(blowup),
+                         ptr(out, b0), ptr(fail, b0))
+            if rc:
+                raise SleighError(f"compiled flow kernel failed (code {rc})")
+
+        threads = max(1, min(self.threads, nb))
+        cuts = np.linspace(0, nb, threads + 1).astype(int)
+        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+        if len(parts) == 1:
+            chunk(parts[0])
+        else:
+            with ThreadPoolExecutor(len(parts)) as ex:
+                list(ex.map(chunk, parts))
+        samples = out.transpose(1, 0, 3, 2).reshape(S + 1, nb * W, n + nq)[:, :N]
+        return samples, fail.reshape(nb * W)[:N].astype(int)

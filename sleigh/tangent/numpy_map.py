@@ -52,13 +52,15 @@ class NumpyPeriodMap:
         """``nper`` periods from phase ``t0``: returns ``(y, Q, logsum, divint, fail)``;
         ``logsum`` (shape ``(N, blocks, m)``) holds the sums of ``log |R_ii|`` over each
         block of ``block`` periods (default: one block), ``fail`` the period index (in
-        this call) of the first failure, or -1."""
+        this call) of the first failure, or -1. ``block < 0``: no re-orthonormalisation,
+        ``Q`` comes back as the product of the tangent maps (the monodromy for ``Q = I``)."""
         n, m = self.n, self.m
         N = y.shape[0]
         block = nper if block is None else int(block)
+        ortho = block > 0  # block < 0: no re-orthonormalisation (Q becomes the monodromy)
         fun = self._fun(p)
         z = np.concatenate([y, Q.reshape(N, m * m), np.zeros((N, 1))], axis=-1)
-        logsum = np.zeros((N, -(-nper // block), m))
+        logsum = np.zeros((N, -(-nper // block) if ortho else 1, m))
         divint = np.zeros(N)
         fail = np.full(N, -1)
         for k in range(nper):
@@ -68,12 +70,14 @@ class NumpyPeriodMap:
                     z = rk_step(fun, t0 + j * h, z, h)
                 Qk = z[:, n:n + m * m].reshape(N, m, m)
                 finite = np.all(np.isfinite(z), axis=-1)
-                Qk = np.where(finite[:, None, None], Qk, np.eye(m))
-                q, r = np.linalg.qr(Qk)
-                d = np.abs(np.diagonal(r, axis1=-2, axis2=-1))
-                logsum[:, k // block] += np.log(d)
                 divint += z[:, -1]
                 bad = ~finite | np.any(~(np.abs(z[:, :n]) <= blowup), axis=-1)
+                if ortho:
+                    Qk = np.where(finite[:, None, None], Qk, np.eye(m))
+                    q, r = np.linalg.qr(Qk)
+                    d = np.abs(np.diagonal(r, axis1=-2, axis2=-1))
+                    logsum[:, k // block] += np.log(d)
             fail = np.where((fail < 0) & bad, k, fail)
-            z[:, n:n + m * m] = q.reshape(N, m * m)
+            if ortho:
+                z[:, n:n + m * m] = q.reshape(N, m * m)
         return z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail
