@@ -27,6 +27,7 @@ from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.adaptive import solve_raw
 from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
+from sleigh.tangent.sampled import sample_flow
 
 
 @dataclass
@@ -73,12 +74,14 @@ class ContactPath:
 
 def contact_path(system, y0, *, periods: int = 10, t0: float = 0.0, q0=(0.0, 0.0, 0.0),
                  samples_per_period: int = 64, period=None, rtol=RTOL, atol=ATOL,
-                 progress=None) -> ContactPath:
+                 method: str = "rk8", steps_per_period=None, progress=None) -> ContactPath:
     """Integrate the reduced state from ``y0`` (shape ``(..., n)``, batched parameters
     allowed) with the configuration from ``q0`` for ``periods`` periods.
 
-    Whole periods are integrated exactly (they are step ends); the ``samples_per_period - 1``
-    samples inside each period come from the integrator's dense output.
+    ``method="rk8"`` (the default): fixed RK8 steps (compiled where possible), rounded up to
+    a multiple of ``samples_per_period`` so that every sample is a step end. An adaptive
+    method (``"DOP853"``, ...): whole periods are step ends and the
+    ``samples_per_period - 1`` samples inside each period come from the dense output.
     """
 
     periods = whole_number(periods, "periods")
@@ -87,7 +90,20 @@ def contact_path(system, y0, *, periods: int = 10, t0: float = 0.0, q0=(0.0, 0.0
     rows, p, shape = flow.broadcast_states(system, y0)
     m = rows.shape[0]
     q0 = np.broadcast_to(np.asarray(q0, dtype=float), shape + (3,)).reshape(m, 3)
-    st = flow.Stack(system, rows, t0=t0, p=p, q=q0, rtol=rtol, atol=atol)
+    n = rows.shape[1]
+    if method == "rk8":
+        smp = sample_flow(system, rows, periods=periods, T=T, p=p, t0=t0, q0=q0,
+                          samples_per_period=spp, steps_per_period=steps_per_period,
+                          progress=progress)
+        if smp.failed.any():
+            raise SleighError(f"integration failed for {int(smp.failed.sum())} "
+                              f"trajectory(ies): {next(iter(smp.messages.values()))}")
+        K = periods * spp + 1
+        return ContactPath(tau=smp.tau, y=smp.y.reshape((K,) + shape + (n,)),
+                           q=smp.q.reshape((K,) + shape + (3,)),
+                           period_index=np.arange(0, K, spp), state=system.state,
+                           configuration=system.configuration_names)
+    st = flow.Stack(system, rows, t0=t0, p=p, q=q0, rtol=rtol, atol=atol, method=method)
     K = periods * spp + 1
     Y = np.full((K, m, rows.shape[1]), np.nan)
     Q = np.full((K, m, 3), np.nan)

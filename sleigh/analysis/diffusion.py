@@ -40,6 +40,7 @@ from scipy import stats
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import period_of, whole_number
+from sleigh.tangent.sampled import sample_flow
 
 
 @dataclass
@@ -173,12 +174,14 @@ def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
               transient: int = 50, trajectories: int = 1, spread: float = 1e-6,
               groups: int = 20, t0: float = 0.0, period=None, rtol: float = 1e-9,
               atol: float = 1e-11, seed: int = 0, bootstrap: int = 1000,
-              progress=None) -> DiffusionResult:
+              method: str = "rk8", steps_per_period=None, progress=None) -> DiffusionResult:
     """Diffusion statistics from ``segments`` segments of ``segment_periods`` periods each,
     after ``transient`` periods, from ``y0`` (one parameter set).
 
     With ``trajectories = K > 1`` the segments are split among K trajectories started at
-    ``y0 + spread * noise`` (seeded) and advanced together.
+    ``y0 + spread * noise`` (seeded) and advanced together. ``method``: ``"rk8"`` (fixed
+    steps, compiled where possible; ``steps_per_period``) or an adaptive one (``"DOP853"``,
+    ... with ``rtol``/``atol``).
     """
 
     if system.batch_shape:
@@ -195,12 +198,12 @@ def diffusion(system, y0, *, segment_periods: int = 20, segments: int = 200,
     start = rows + spread * rng.standard_normal((K, system.dimension)) * (np.arange(K) > 0)[:, None]
     per_traj = -(-segments // K)
     total = transient + per_traj * N
-    times = t0 + T * np.arange(1, total + 1)
-    _, Q, st = flow.trajectory(system, start, t0, times, q0=np.zeros((K, 3)), rtol=rtol,
-                                atol=atol, progress=progress)
-    if st.failed.any():
-        raise SleighError(f"integration failed: {next(iter(st.messages.values()))}")
-    Q = Q[transient:]  # (per_traj * N + 1, K, 3)
+    smp = sample_flow(system, start, periods=total, T=T, t0=t0, q0=np.zeros((K, 3)),
+                      method=method, steps_per_period=steps_per_period, rtol=rtol, atol=atol,
+                      progress=progress)
+    if smp.failed.any():
+        raise SleighError(f"integration failed: {next(iter(smp.messages.values()))}")
+    Q = smp.q[transient:]  # (per_traj * N + 1, K, 3)
     dX, dY = segment_displacements(Q[..., 1], Q[..., 2], N)  # (per_traj, K)
     dX, dY = dX.T.ravel()[:segments], dY.T.ravel()[:segments]  # trajectory by trajectory
     return displacement_statistics(dX, dY, N * T, groups=min(groups, segments // 2),

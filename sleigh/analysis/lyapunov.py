@@ -43,7 +43,11 @@ from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPerio
 from sleigh.tangent.base import KMAX
 
 DEFAULT_STEPS_PER_PERIOD = 48
+DEFAULT_BLOCKS = 10
 MIN_CALL = 50  # periods per call of the period map where blocks are short
+#: periods of the transient per call of the period map (one call for the usual transients;
+#: more calls only for progress reports on long ones)
+TRANSIENT_CALL = 1000
 MAX_GROUP = KMAX  # blocks per call: what one call of a period map can return
 
 
@@ -101,7 +105,8 @@ class LyapunovResult:
 
 
 def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
-                      steps_per_period: int = DEFAULT_STEPS_PER_PERIOD, blocks: int = 10,
+                      steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+                      blocks: int | None = None,
                       t0: float = 0.0, period=None, time_direction: str = "exact",
                       backend: str = "auto", blowup: float = DEFAULT_BLOWUP, seed: int = 0,
                       threads: int | None = None, progress=None) -> LyapunovResult:
@@ -112,14 +117,20 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     included) that are discarded. ``steps_per_period``: RK8 steps per excitation period
     (for the transverse law on its strange attractor 48 steps give a period-map error below
     1e-9; see ``benchmarks/bench_lyapunov.py``). ``blocks``: number of blocks for the standard
-    error. ``period``: the time unit (default: the law's excitation period; needed for an
+    error (default ``min(10, periods)``). ``period``: the time unit (default: the law's excitation period; needed for an
     autonomous law). ``backend``: ``"auto"`` (compiled when a C compiler is there, else
     numpy), ``"compiled"`` or ``"numpy"``; ``threads``: threads of the compiled backend
     (default: all cores). ``progress(done, total)``: called after each block.
     """
-    periods, transient, blocks = int(periods), int(transient), int(blocks)
+    periods, transient = int(periods), int(transient)
     if periods < 1:
         raise SleighError("periods: expected a positive number of periods")
+    if blocks is None:  # not the user's choice: as many blocks as the run allows, up to 10
+        if periods < 2:
+            raise SleighError("periods: expected at least 2 periods (2 blocks for the "
+                              f"standard error), got {periods}")
+        blocks = min(DEFAULT_BLOCKS, periods)
+    blocks = int(blocks)
     if transient < 0:
         raise SleighError("transient: expected a number of periods >= 0")
     if not 2 <= blocks <= periods:
@@ -157,7 +168,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
             status = np.where(newly, np.where(nanlike, NAN, BLOWUP), status)
             fail_period = np.where(newly, offset + fail, fail_period)
 
-    chunk = max(1, min(transient, 50))
+    chunk = max(1, min(transient, TRANSIENT_CALL))
     while done < transient:
         k = min(chunk, transient - done)
         y, Q, _, _, fail = pm.advance(y, Q, t0v, p, h, k, blowup, block=k)

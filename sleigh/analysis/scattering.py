@@ -26,6 +26,7 @@ import numpy as np
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import RTOL, period_of, whole_number
+from sleigh.tangent.sampled import sample_flow
 
 
 @dataclass
@@ -65,9 +66,17 @@ def check_invariant_line(system) -> None:
 
 def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
                    max_periods: int = 2000, z1_tol: float = 1e-10, period=None,
-                   rtol=RTOL, atol: float = 1e-14, progress=None) -> ScatteringResult:
+                   rtol=RTOL, atol: float = 1e-14, method: str = "DOP853",
+                   steps_per_period=None, progress=None) -> ScatteringResult:
     """``Z1^+`` for each ``Z1^-`` in ``z1_minus`` (any shape, vectorised), starting from
-    ``(Z1^-, eps)`` at ``tau0``. ``atol`` is small by default because ``Z2`` starts at ``eps``."""
+    ``(Z1^-, eps)`` at ``tau0``. ``atol`` is small by default because ``Z2`` starts at ``eps``.
+
+    ``method``: ``"DOP853"`` (the default, or another adaptive one, with ``rtol``/``atol``)
+    advances the orbits one period at a time; ``"rk8"`` (fixed steps, compiled where
+    possible) advances them in chunks of periods and applies the stopping rule to the period
+    samples. The adaptive default stays because the rates of this map grow like ``|Z1^-|``:
+    at ``Z1^- = -200`` the default fixed step is outside RK8's stability region, so fixed
+    steps need ``steps_per_period`` of order ``|Z1^-|`` there."""
 
     if system.batch_shape:
         raise SleighError("scattering_map works on one parameter set")
@@ -82,7 +91,10 @@ def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
     flat = z1m.ravel()
     m = flat.size
     y0 = np.stack([flat, np.full(m, float(eps))], axis=-1)
-    st = flow.Stack(system, y0, t0=tau0, rtol=rtol, atol=atol)
+    if method == "rk8":
+        return _scattering_fixed(system, flat, z1m.shape, y0, eps, tau0, T, max_periods,
+                                 z1_tol, steps_per_period, progress)
+    st = flow.Stack(system, y0, t0=tau0, rtol=rtol, atol=atol, method=method)
     prev = y0.copy()
     z2max = y0[:, 1].copy()
     done = np.zeros(m, dtype=bool)
@@ -107,6 +119,57 @@ def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
     z1p = np.where(st.failed, np.nan, st.y[:, 0])
     shape = z1m.shape
     return ScatteringResult(z1_minus=z1m, z1_plus=z1p.reshape(shape),
+                            delta=(z1p + flat).reshape(shape), converged=done.reshape(shape),
+                            periods=used.reshape(shape), z2_max=z2max.reshape(shape),
+                            eps=float(eps), tau0=float(tau0))
+
+
+def _scattering_fixed(system, flat, shape, y0, eps, tau0, T, max_periods, z1_tol,
+                      steps_per_period, progress):
+    """The stopping rule of :func:`scattering_map` on fixed-step period samples, advanced in
+    chunks of periods (the rows still flying) until all have landed or ``max_periods``."""
+    m = flat.size
+    y = y0.copy()
+    prev = y0.copy()
+    z2max = y0[:, 1].copy()
+    done = np.zeros(m, dtype=bool)
+    failed = np.zeros(m, dtype=bool)
+    used = np.zeros(m, dtype=int)
+    active = np.ones(m, dtype=bool)
+    j = 0
+    chunk = 25
+    while j < max_periods and active.any():
+        k = min(chunk, max_periods - j)
+        a = np.flatnonzero(active)
+        smp = sample_flow(system, y[a], periods=k, T=T, t0=tau0 + j * T,
+                          steps_per_period=steps_per_period)
+        for s in range(1, k + 1):
+            live = active[a]
+            if not live.any():
+                break
+            z = smp.y[s]
+            bad = live & ~np.all(np.isfinite(z), axis=1)
+            failed[a[bad]] = True
+            active[a[bad]] = False
+            live &= ~bad
+            ia = a[live]
+            z1, z2 = z[live, 0], z[live, 1]
+            z2max[ia] = np.maximum(z2max[ia], z2)
+            used[ia] = j + s
+            land = (z2 <= eps) & (z2 < prev[ia, 1]) & (z1 > 0) & (
+                np.abs(z1 - prev[ia, 0]) <= z1_tol * (1 + np.abs(z1)))
+            done[ia[land]] = True
+            active[ia[land]] = False
+            prev[ia] = z[live]
+            y[ia] = z[live]
+        j += k
+        chunk = min(2 * chunk, 400)
+        if progress is not None:
+            progress(min(j, max_periods), max_periods)
+    if progress is not None:
+        progress(max_periods, max_periods)
+    z1p = np.where(failed, np.nan, y[:, 0])
+    return ScatteringResult(z1_minus=flat.reshape(shape), z1_plus=z1p.reshape(shape),
                             delta=(z1p + flat).reshape(shape), converged=done.reshape(shape),
                             periods=used.reshape(shape), z2_max=z2max.reshape(shape),
                             eps=float(eps), tau0=float(tau0))

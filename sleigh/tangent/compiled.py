@@ -96,28 +96,39 @@ class CompiledPeriodMap:
             _LOADED[key] = (fn, lib, {})
         self.fn, self.library, self._maps = _LOADED[key]
 
-    def _mapped(self, nblocks: int):
-        # the loaded library is shared by every map of this law; the mapped functions are
-        # cached by block count and thread count (a map built for 2 threads must not serve 1)
-        threads = min(self.threads, nblocks)
-        key = (nblocks, threads)
-        if key not in self._maps:
-            self._maps[key] = self.fn if nblocks == 1 else self.fn.map(nblocks, "thread", threads)
-        return self._maps[key]
+    def _ctypes(self):
+        """The library's entry point through ctypes (shared by every map of this law): called
+        block by block from Python threads, with the GIL released during each call."""
+        if "ctypes" not in self._maps:
+            import ctypes
 
-    def _pack(self, a, nb):
-        """(N, d) -> casadi layout (W, d * nb): lanes fastest, then component, then block."""
-        W = self.width
-        a = np.asarray(a, dtype=float).reshape(nb * W, -1)
-        d = a.shape[1]
-        return np.ascontiguousarray(a.reshape(nb, W, d).transpose(0, 2, 1)).reshape(nb * d, W).T
+            fn = ctypes.CDLL(str(self.library)).sleigh_period_map
+            dpp = ctypes.POINTER(ctypes.POINTER(ctypes.c_double))
+            fn.argtypes = [dpp, dpp, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+            fn.restype = ctypes.c_int
+            self._maps["ctypes"] = fn
+        return self._maps["ctypes"]
 
-    def _unpack(self, dm, nb, d):
+    def _blocks(self, a, N, nb):
+        """(N, d) rows -> (nb, d, W) contiguous: per block the external's layout (lanes
+        fastest, then component); the last block padded with the last row."""
         W = self.width
-        arr = np.asarray(dm).reshape(W, nb * d) if d else np.zeros((W, 0))
-        return arr.T.reshape(nb, d, W).transpose(0, 2, 1).reshape(nb * W, d)
+        a = np.asarray(a, dtype=float).reshape(N, -1)
+        pad = nb * W - N
+        if pad:
+            a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
+        return np.ascontiguousarray(a.reshape(nb, W, -1).transpose(0, 2, 1))
+
+    @staticmethod
+    def _rows(a, N):
+        """(nb, d, W) -> (N, d)."""
+        nb, d, W = a.shape
+        return a.transpose(0, 2, 1).reshape(nb * W, d)[:N]
 
     def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
+        import ctypes
+        from concurrent.futures import ThreadPoolExecutor
+
         N = y.shape[0]
         W, n, m = self.width, self.n, self.m
         block = nper if block is None else int(block)
@@ -125,22 +136,42 @@ class CompiledPeriodMap:
         if nblk > KMAX:
             raise SleighError(f"compiled backend: at most {KMAX} blocks per call")
         nb = -(-N // W)
-        pad = nb * W - N
+        ins = [self._blocks(y, N, nb), self._blocks(np.broadcast_to(t0, (N,)), N, nb),
+               self._blocks(Q.reshape(N, m * m), N, nb),
+               self._blocks(p if self.npar else np.zeros((N, 1)), N, nb),
+               self._blocks(np.broadcast_to(h, (N,)), N, nb)]
+        ctrl = np.array([float(nper), float(self.steps), float(blowup), float(block)])
+        outs = [np.zeros((nb, n, W)), np.zeros((nb, m * m, W)), np.zeros((nb, m * KMAX, W)),
+                np.zeros((nb, 1, W)), np.zeros((nb, 1, W))]
+        fn = self._ctypes()
+        dp = ctypes.POINTER(ctypes.c_double)
+        cp = ctypes.cast(ctrl.ctypes.data, dp)
 
-        def padded(a):
-            a = np.asarray(a, dtype=float).reshape(N, -1)
-            return np.concatenate([a, np.repeat(a[-1:], pad, axis=0)]) if pad else a
+        def run(bounds):
+            arg = (dp * 6)()
+            res = (dp * 5)()
+            arg[5] = cp
+            for b in range(*bounds):
+                for i, a in enumerate(ins):
+                    arg[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
+                for i, a in enumerate(outs):
+                    res[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
+                if fn(arg, res, None, None, 0):
+                    raise SleighError("compiled backend: the period map refused its input")
 
-        ins = [self._pack(padded(y), nb), self._pack(padded(t0), nb),
-               self._pack(padded(Q.reshape(N, m * m)), nb), self._pack(padded(p), nb),
-               self._pack(padded(h), nb), np.array([[float(nper), float(self.steps),
-                                                     float(blowup), float(block)]])]
-        outs = self._mapped(nb).call(ins)
-        yo = self._unpack(outs[0], nb, n)[:N]
-        Qo = self._unpack(outs[1], nb, m * m)[:N].reshape(N, m, m)
-        lg = self._unpack(outs[2], nb, m * KMAX)[:N].reshape(N, KMAX, m)[:, :nblk]
-        dI = self._unpack(outs[3], nb, 1)[:N, 0]
-        fail = self._unpack(outs[4], nb, 1)[:N, 0].astype(int)
+        threads = max(1, min(self.threads, nb))
+        cuts = np.linspace(0, nb, threads + 1).astype(int)
+        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+        if len(parts) == 1:
+            run(parts[0])
+        else:
+            with ThreadPoolExecutor(len(parts)) as ex:
+                list(ex.map(run, parts))
+        yo = self._rows(outs[0], N)
+        Qo = self._rows(outs[1], N).reshape(N, m, m)
+        lg = self._rows(outs[2], N).reshape(N, KMAX, m)[:, :nblk]
+        dI = self._rows(outs[3], N)[:, 0]
+        fail = self._rows(outs[4], N)[:, 0].astype(int)
         return yo, Qo, lg, dI, fail
 
 
