@@ -118,13 +118,14 @@ def cmd_poincare(args) -> int:
         cls = _run("poincare", poincare.classify, system, y0, periods=args.periods,
                    transient=args.transient, t0=args.t0, threshold=args.threshold,
                    tol=args.tol, max_period=args.max_period, period=args.period_length,
-                   rtol=args.rtol, atol=args.rtol * 1e-2)
+                   rtol=args.rtol, atol=args.rtol * 1e-2, **_method(args))
         orbits = cls.orbits
         out["orbits"] = cls.as_dicts()
     else:
         orbits = _run("poincare", poincare.stroboscopic_map, system, y0, periods=args.periods,
                       transient=args.transient, t0=args.t0, threshold=args.threshold,
-                      period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2)
+                      period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
+                      **_method(args))
         out["orbits"] = [{"start": y0[i], "final": orbits.points[-1, i],
                           "escaped": bool(orbits.escaped[i]), "failed": bool(orbits.failed[i]),
                           "escape_period": int(orbits.escape_period[i])}
@@ -132,7 +133,7 @@ def cmd_poincare(args) -> int:
     out["period"] = orbits.period
     if args.find_periodic:
         pp = poincare.find_periodic_point(system, y0, k=args.k, t0=args.t0,
-                                          period=args.period_length)
+                                          period=args.period_length, **_method(args))
         out["periodic_points"] = pp.as_dicts()
     if args.out:
         _write_orbits(args.out, orbits)
@@ -187,7 +188,7 @@ def cmd_growth(args) -> int:
                fit_fraction=args.fit_fraction, confidence=args.confidence,
                min_exponent=args.min_exponent, component=args.component or 0,
                period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
-               method=args.method)
+               **_method(args))
     out = dict(_params_json(system), y0=y0, periods=args.periods, **res.summary())
     if args.out:
         cols = {"tau": res.tau}
@@ -220,7 +221,7 @@ def cmd_diffusion(args) -> int:
                segments=args.segments, transient=args.transient,
                trajectories=args.trajectories, groups=args.groups, t0=args.t0,
                period=args.period_length, rtol=args.rtol, atol=args.rtol * 1e-2,
-               seed=args.seed)
+               seed=args.seed, **_method(args))
     out = dict(_params_json(system), y0=y0, **res.summary())
     if args.out:
         options.write_data(args.out, {"dX": res.dX, "dY": res.dY, "r": res.r,
@@ -255,7 +256,7 @@ def cmd_scattering(args) -> int:
     else:
         z1 = _range(args.z1 or "-3:-0.1:30", "--z1")
     res = _run("scattering", scattering.scattering_map, system, z1, eps=eps, tau0=args.tau0,
-               max_periods=args.periods, rtol=args.rtol)
+               max_periods=args.periods, rtol=args.rtol, **_method(args))
     out = dict(_params_json(system), eps=eps, tau0=args.tau0, max_periods=args.periods,
                points=[{"z1_minus": a, "z1_plus": b, "delta": c, "converged": bool(d),
                         "periods": int(e)}
@@ -312,6 +313,23 @@ def cmd_figure(args) -> int:
 
 
 # ---------------------------------------------------------------------- parsers
+def _method(args) -> dict:
+    """The integrator options of an analysis: ``method`` and ``steps_per_period``."""
+    return {"method": args.method, "steps_per_period": args.steps_per_period}
+
+
+def _method_options(p, default: str = "rk8") -> None:
+    from sleigh.tangent.sampled import METHODS, STEPS_PER_PERIOD
+
+    p.add_argument("--method", choices=METHODS, default=default,
+                   help=f"integrator (default {default}): rk8 takes fixed RK8 steps, compiled "
+                        "to C where a compiler is present (else numpy); DOP853, Radau, ... "
+                        "and cvodes are adaptive, with --rtol")
+    p.add_argument("--steps-per-period", type=_int_option("--steps-per-period"), default=None,
+                   help=f"RK8 steps per period for --method rk8 (default {STEPS_PER_PERIOD}: "
+                        "per-period map error below 1e-9 at the paper's parameter sets)")
+
+
 def _common(p, *, periods: int, tolerance: float = 1e-10) -> None:
     options.add_system_args(p, periods=periods)
     p.add_argument("--t0", type=_float_option("--t0"), default=0.0,
@@ -345,6 +363,7 @@ def register(sub) -> None:
                    help="Newton's method for a periodic point from each initial point")
     p.add_argument("--k", type=_int_option("--k"), default=1,
                    help="period of the periodic point looked for (default 1)")
+    _method_options(p)
     p.set_defaults(func=cmd_poincare)
 
     p = sub.add_parser("growth", help="unbounded growth: fit |Z1| ~ tau^k with an interval",
@@ -360,8 +379,7 @@ def register(sub) -> None:
                    help="growth counts as acceleration when the interval of k lies above "
                         "this (default 0.1)")
     p.add_argument("--component", help="state variable to fit (default the first, Z1)")
-    p.add_argument("--method", default="DOP853",
-                   help="integrator: DOP853 (default), RK45, Radau, BDF, LSODA")
+    _method_options(p)
     p.set_defaults(func=cmd_growth)
 
     p = sub.add_parser("diffusion", help="diffusion of the contact point on an attractor",
@@ -385,6 +403,7 @@ def register(sub) -> None:
     options.add_period_option(p)
     p.add_argument("--rtol", type=_float_option("--rtol", positive=True), default=1e-9,
                    help="relative tolerance of the integrator (default 1e-9)")
+    _method_options(p)
     p.set_defaults(func=cmd_diffusion)
 
     p = sub.add_parser("scattering", help="scattering map Z1^- -> Z1^+ for alpha = 0",
@@ -398,6 +417,7 @@ def register(sub) -> None:
                    help="initial Z2 (default 1e-7)")
     p.add_argument("--tau0", type=_float_option("--tau0"), default=0.0,
                    help="start time (default 0)")
+    _method_options(p, default="DOP853")
     p.set_defaults(func=cmd_scattering)
 
     p = sub.add_parser("figure", help="redraw one of the paper's figures",
