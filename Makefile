@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install generate check-generated test lint bench-derive bench-invariants bench clean
+.PHONY: all install generate check-generated test lint bench-derive bench-invariants bench bench-analyses clean
 
 all: $(STAMP)
 	$(SLEIGH) generate
@@ -47,6 +47,9 @@ bench-invariants: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_lyapunov.py
+
+bench-analyses: $(STAMP)
+	$(PY) benchmarks/bench_analyses.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

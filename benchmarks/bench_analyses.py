@@ -1,0 +1,214 @@
+"""Wall time of the analyses: the default path (fixed RK8 steps, compiled) and the scipy path
+(DOP853 through ``sleigh.integrate.flow``, the analyses' integrator before the integration
+core), side by side in one run at the same accuracy, with the ratio; and the Lyapunov
+ensemble at its defaults in trajectory-periods per second.
+
+Accuracy. First the steps of the default path are checked: the one-period map of the state
+and the configuration ``(phi, X, Y)`` against a tight DOP853 reference (rtol 1e-13) at
+points on orbits of the paper's parameter sets, for several steps per period (the table
+behind ``sleigh.tangent.sampled.STEPS_PER_PERIOD``). Then, as ``bench_lyapunov.py`` does for
+its peers, scipy's tolerance is the loosest (cheapest) whose per-period map error is
+<= 1e-9 on the same points; the scipy path runs at that tolerance.
+
+Workloads (transverse law):
+  growth        fit_growth, fig22 parameters, y0 = (0, 0.3), 2000 periods
+  diffusion     diffusion() at its defaults (20 x 200 periods + 50), fig22 parameters
+  classify      poincare.classify on a 10 x 10 grid (Z1 in [-1, 1], Z2 in [0, 0.8]),
+                fig50 parameters, 500 periods after 100
+  contact       contact_path of fig22, y0 = (0, 0.3), 2000 periods, 48 samples a period
+  lyapunov      lyapunov_spectrum(s, (5, 0), periods=20) at its defaults (transient 100) on
+                10**4 trajectories with mu ~ U[0.05, 0.95], alpha ~ U[0, 0.8], delta = 0.3,
+                J = 0.25 (allow_unphysical: part of that box is outside the physical
+                region); the rate counts the 120 periods each trajectory is advanced
+
+The scipy path is slow, so by default it runs a fraction of each workload's periods
+(``--scipy-fraction``, default 0.1: its cost is linear in the periods) and its time is
+scaled up; ``--scipy-fraction 1`` runs it whole. Times are medians of ``--repeats`` runs
+(the scipy path: fewer). The machine may be shared: the load average is printed, and the
+CPU time of the process (all threads) is given beside the wall time.
+
+    python benchmarks/bench_analyses.py [--repeats 5] [--scipy-fraction 0.1] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import sys
+import time
+
+import numpy as np
+
+import sleigh
+from sleigh.analysis import contact, diffusion, growth, poincare
+from sleigh.analysis.lyapunov import lyapunov_spectrum
+from sleigh.tangent import compiled, sampled
+
+FIG22 = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)
+FIG50 = dict(alpha=0.5, delta=0.3, mu=0.25, J=0.25)
+FIG55 = dict(alpha=0.95, delta=0.3, mu=0.1, J=0.25)
+FIG07 = dict(alpha=1 / 3, delta=0.0, J=1 / 16, mu=1 / 4)
+FIG20 = dict(alpha=0.0, delta=0.0, J=1 / 16, mu=1 / 4)
+SCATT = dict(alpha=0.0, delta=0.3, mu=0.6, J=0.7)
+ACCURACY_SETS = {"fig22": (FIG22, (0.0, 0.3)), "fig50": (FIG50, (0.0, 0.4)),
+                 "fig55": (FIG55, (0.0, 1.0)), "fig07": (FIG07, (0.0, 0.5)),
+                 "fig20": (FIG20, (0.0, 0.5)), "scatt": (SCATT, (-2.0, 0.1))}
+TARGET = 1e-9
+TWO_PI = 2 * math.pi
+
+
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def timed(fn, repeats):
+    """Median wall time, all wall times, median CPU time, the last result."""
+    walls, cpus, out = [], [], None
+    for _ in range(repeats):
+        c0, t0 = _cpu(), time.perf_counter()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(_cpu() - c0)
+    return float(np.median(walls)), walls, float(np.median(cpus)), out
+
+
+def orbit_points(params, y0, count=10):
+    """Points on the orbit from y0: the period samples 3 apart (DOP853, rtol 1e-12)."""
+    s = sleigh.load("transverse", **params)
+    smp = sampled.sample_flow(s, np.array([y0]), periods=3 * count, T=TWO_PI,
+                              method="DOP853", rtol=1e-12, atol=1e-14)
+    pts = smp.y[::3, 0]
+    return s, pts[np.all(np.isfinite(pts), axis=1)]
+
+
+def map_error(s, pts, **kw):
+    """Largest error of the one-period map of (y, phi, X, Y) from pts against DOP853 1e-13."""
+    q0 = np.zeros((len(pts), 3))
+    ref = sampled.sample_flow(s, pts, periods=1, T=TWO_PI, q0=q0, method="DOP853",
+                              rtol=1e-13, atol=1e-15)
+    got = sampled.sample_flow(s, pts, periods=1, T=TWO_PI, q0=q0, **kw)
+    return max(float(np.abs(got.y[-1] - ref.y[-1]).max()),
+               float(np.abs(got.q[-1] - ref.q[-1]).max()))
+
+
+def accuracy():
+    print(f"per-period map error of (y, phi, X, Y), max over points on each orbit "
+          f"(default {sampled.STEPS_PER_PERIOD} steps):")
+    steps = (48, 64, 80, 96, 128)
+    print(f"  {'set':<7}" + "".join(f"{s:>10}" for s in steps) + f"{'scipy rtol':>12}{'error':>10}")
+    sets = {}
+    rtols = []
+    for name, (params, y0) in ACCURACY_SETS.items():
+        s, pts = orbit_points(params, y0)
+        sets[name] = (s, pts)
+        errs = [map_error(s, pts, steps_per_period=k) for k in steps]
+        for rtol in (1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12):
+            e = map_error(s, pts, method="DOP853", rtol=rtol, atol=rtol * 1e-2)
+            if e <= TARGET:
+                break
+        rtols.append(rtol)
+        print(f"  {name:<7}" + "".join(f"{e:>10.1e}" for e in errs) + f"{rtol:>12g}{e:>10.1e}")
+    return sets, rtols
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--scipy-repeats", type=int, default=1)
+    ap.add_argument("--scipy-fraction", type=float, default=0.1)
+    ap.add_argument("--trajectories", type=int, default=10_000)
+    ap.add_argument("--json", help="also write the results to this file")
+    args = ap.parse_args(argv)
+    reason = compiled.unavailable_reason()
+    if reason is not None:
+        print(f"compiled backend unavailable ({reason}); nothing to benchmark", file=sys.stderr)
+        return 1
+    cores = os.cpu_count() or 1
+    print(f"{cores} cores; load average at start "
+          f"{', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    _sets, rtols = accuracy()
+    rtol = min(rtols)
+    print(f"scipy path at rtol {rtol:g}, atol {rtol * 1e-2:g} (the cheapest meeting "
+          f"{TARGET:g} on every set)")
+    fr = args.scipy_fraction
+
+    s22 = sleigh.load("transverse", **FIG22)
+    s50 = sleigh.load("transverse", **FIG50)
+    z1, z2 = np.meshgrid(np.linspace(-1, 1, 10), np.linspace(0, 0.8, 10), indexing="ij")
+    grid = np.stack([z1.ravel(), z2.ravel()], axis=-1)
+    y22 = np.array([0.0, 0.3])
+
+    def scaled(n):
+        return max(1, int(round(n * fr)))
+
+    work = {
+        "growth 2000 periods": (
+            lambda: growth.fit_growth(s22, y22, periods=2000),
+            lambda: growth.fit_growth(s22, y22, periods=scaled(2000), method="DOP853",
+                                      rtol=rtol, atol=rtol * 1e-2),
+            2000 / scaled(2000)),
+        "diffusion defaults": (
+            lambda: diffusion.diffusion(s22, y22),
+            lambda: diffusion.diffusion(s22, y22, segments=max(40, scaled(200)),
+                                        transient=scaled(50), method="DOP853", rtol=rtol,
+                                        atol=rtol * 1e-2),
+            (50 + 20 * 200) / (scaled(50) + 20 * max(40, scaled(200)))),
+        "classify 10x10x500": (
+            lambda: poincare.classify(s50, grid, periods=500, transient=100),
+            lambda: poincare.classify(s50, grid, periods=max(40, scaled(500)),
+                                      transient=scaled(100), method="DOP853", rtol=rtol,
+                                      atol=rtol * 1e-2),
+            600 / (max(40, scaled(500)) + scaled(100))),
+        "contact fig22 2000 periods": (
+            lambda: contact.contact_path(s22, y22, periods=2000, samples_per_period=48),
+            lambda: contact.contact_path(s22, y22, periods=scaled(2000), samples_per_period=48,
+                                         method="DOP853", rtol=rtol, atol=rtol * 1e-2),
+            2000 / scaled(2000)),
+    }
+    # warm the compiled kernels (built once per law and variant, then cached on disk)
+    contact.contact_path(s22, y22, periods=1, samples_per_period=48)
+    growth.fit_growth(s22, y22, periods=4)
+    poincare.classify(s50, grid[:2], periods=40, transient=0)
+    rows = []
+    print()
+    print(f"{'workload':<28}{'default s':>10}{'(CPU s)':>9}{'scipy s':>10}{'(scaled from)':>14}"
+          f"{'ratio':>8}")
+    for name, (ours, theirs, scale) in work.items():
+        t_o, all_o, c_o, _ = timed(ours, args.repeats)
+        t_s, _, c_s, _ = timed(theirs, args.scipy_repeats)
+        t_full = t_s * scale
+        rows.append({"workload": name, "default_s": t_o, "default_runs": all_o,
+                     "default_cpu_s": c_o, "scipy_s": t_full, "scipy_measured_s": t_s,
+                     "scipy_scale": scale, "ratio": t_full / t_o})
+        print(f"{name:<28}{t_o:>10.3f}{c_o:>9.2f}{t_full:>10.1f}{t_s:>9.2f} x{scale:<4.3g}"
+              f"{t_full / t_o:>8.0f}")
+
+    rng = np.random.default_rng(0)
+    N = args.trajectories
+    sl = sleigh.load("transverse", alpha=rng.uniform(0, 0.8, N), delta=0.3,
+                     mu=rng.uniform(0.05, 0.95, N), J=0.25, allow_unphysical=True)
+    y0 = np.array([5.0, 0.0])
+    lyapunov_spectrum(sl, y0, periods=2)  # warm (and: periods=2 at the defaults works)
+    t_l, all_l, c_l, res = timed(lambda: lyapunov_spectrum(sl, y0, periods=20), args.repeats)
+    per = N * (res.transient + res.periods)
+    print()
+    print(f"lyapunov_spectrum defaults, {N} random-parameter trajectories x "
+          f"{res.transient} + {res.periods} periods ({res.backend}): median {t_l:.3f} s "
+          f"(runs {', '.join(f'{v:.2f}' for v in all_l)}) -> {per / t_l:.3g} "
+          f"trajectory-periods/s of wall time, {per / c_l:.3g} per CPU second")
+    print(f"load average at the end {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"rows": rows, "lyapunov": {"seconds": t_l, "runs": all_l,
+                                                  "cpu_seconds": c_l,
+                                                  "rate": per / t_l, "rate_cpu": per / c_l},
+                       "scipy_rtol": rtol, "load": os.getloadavg()}, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
