@@ -29,12 +29,14 @@ class PeriodMap(Protocol):
     steps: int  # RK8 steps per period
 
     def advance(self, y: np.ndarray, Q: np.ndarray, t0, p, h, nper: int, blowup: float,
-                block: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                block: int | None = None, trace: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                     np.ndarray, np.ndarray]:
         """``nper`` periods from phase ``t0`` with step ``h``: returns ``(y, Q, logsum,
         divint, fail)``; ``logsum`` (N, blocks, m) the sums of ``log |R_ii|`` over each
         block of ``block`` periods (default one block, at most :data:`KMAX`), ``divint``
         the integral of the divergence, ``fail`` the period index (in this call) of the
         first failure or -1. ``block < 0``: no re-orthonormalisation; ``Q`` comes back
-        as the product of the tangent maps (the monodromy matrix for ``Q = I``)."""
+        as the product of the tangent maps (the monodromy matrix for ``Q = I``).
+        ``trace=True``: a sixth value, the state after each period (N, nper, n), with
+        ``nper <= KMAX``."""
         ...

@@ -254,7 +254,8 @@ DRIVER = r"""
         = (nper, steps per period, blowup, periods per block)
         (periods per block < 0: no re-orthonormalisation, logsum stays 0)
    out: y, Q, logsum (BL x M*KMAX): the sums of log |R_ii| of each block of the call,
-        dI (BL x 1), fail (BL x 1): first failing period or -1.
+        dI (BL x 1), fail (BL x 1): first failing period or -1, trace (BL x N*KMAX): the
+        state after each of the first KMAX periods.
    The G groups are independent; their steps are interleaved so that the processor can
    overlap one group's chain of stages with the other's. */
 #define N @N@
@@ -330,6 +331,9 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
       }
       for (int i = 0; i < N; ++i) bad |= ~(vabs(y[g][i]) <= blow);
       fail[g] = vsel((fail[g] < 0) & bad, vbc((double)k), fail[g]);
+      /* the state after each of the first KMAX periods, where asked */
+      if (res[5] && k < KMAX)
+        for (int i = 0; i < N; ++i) vstore(res[5] + (k * N + i) * BL + g * W, y[g][i]);
     }
   }
   free(tab);
@@ -343,24 +347,26 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
   return 0;
 }
 static const long long s_y[3] = {BL, N, 1}, s_1[3] = {BL, 1, 1}, s_q[3] = {BL, M * M, 1},
-  s_p[3] = {BL, NP, 1}, s_c[3] = {1, 4, 1}, s_m[3] = {BL, M * KMAX, 1};
+  s_p[3] = {BL, NP, 1}, s_c[3] = {1, 4, 1}, s_m[3] = {BL, M * KMAX, 1},
+  s_t[3] = {BL, N * KMAX, 1};
 long long @NAME@_n_in(void) { return 6; }
-long long @NAME@_n_out(void) { return 5; }
+long long @NAME@_n_out(void) { return 6; }
 const long long* @NAME@_sparsity_in(long long i) {
   switch (i) { case 0: return s_y; case 1: return s_1; case 2: return s_q; case 3: return s_p;
                case 4: return s_1; case 5: return s_c; default: return 0; } }
 const long long* @NAME@_sparsity_out(long long i) {
   switch (i) { case 0: return s_y; case 1: return s_q; case 2: return s_m; case 3: return s_1;
-               case 4: return s_1; default: return 0; } }
+               case 4: return s_1; case 5: return s_t; default: return 0; } }
 const char* @NAME@_name_in(long long i) {
   switch (i) { case 0: return "y"; case 1: return "t0"; case 2: return "Q"; case 3: return "p";
                case 4: return "h"; case 5: return "ctrl"; default: return 0; } }
 const char* @NAME@_name_out(long long i) {
   switch (i) { case 0: return "y_out"; case 1: return "Q_out"; case 2: return "logsum";
-               case 3: return "dI"; case 4: return "fail"; default: return 0; } }
+               case 3: return "dI"; case 4: return "fail"; case 5: return "trace";
+               default: return 0; } }
 int @NAME@_work(long long* sz_arg, long long* sz_res, long long* sz_iw, long long* sz_w) {
   if (sz_arg) *sz_arg = 6;
-  if (sz_res) *sz_res = 5;
+  if (sz_res) *sz_res = 6;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;

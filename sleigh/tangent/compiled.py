@@ -125,7 +125,10 @@ class CompiledPeriodMap:
         nb, d, W = a.shape
         return a.transpose(0, 2, 1).reshape(nb * W, d)[:N]
 
-    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
+    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None,
+                trace: bool = False):
+        """See :class:`sleigh.tangent.base.PeriodMap`; ``trace=True`` also returns the
+        state after each period (N, nper, n), ``nper <= KMAX``."""
         import ctypes
         from concurrent.futures import ThreadPoolExecutor
 
@@ -141,15 +144,19 @@ class CompiledPeriodMap:
                self._blocks(p if self.npar else np.zeros((N, 1)), N, nb),
                self._blocks(np.broadcast_to(h, (N,)), N, nb)]
         ctrl = np.array([float(nper), float(self.steps), float(blowup), float(block)])
+        if trace and nper > KMAX:
+            raise SleighError(f"compiled backend: a trace of at most {KMAX} periods per call")
         outs = [np.zeros((nb, n, W)), np.zeros((nb, m * m, W)), np.zeros((nb, m * KMAX, W)),
                 np.zeros((nb, 1, W)), np.zeros((nb, 1, W))]
+        if trace:
+            outs.append(np.zeros((nb, n * KMAX, W)))
         fn = self._ctypes()
         dp = ctypes.POINTER(ctypes.c_double)
         cp = ctypes.cast(ctrl.ctypes.data, dp)
 
         def run(bounds):
             arg = (dp * 6)()
-            res = (dp * 5)()
+            res = (dp * 6)()  # res[5], the trace, stays NULL unless asked
             arg[5] = cp
             for b in range(*bounds):
                 for i, a in enumerate(ins):
@@ -172,6 +179,8 @@ class CompiledPeriodMap:
         lg = self._rows(outs[2], N).reshape(N, KMAX, m)[:, :nblk]
         dI = self._rows(outs[3], N)[:, 0]
         fail = self._rows(outs[4], N)[:, 0].astype(int)
+        if trace:
+            return yo, Qo, lg, dI, fail, self._rows(outs[5], N).reshape(N, KMAX, n)[:, :nper]
         return yo, Qo, lg, dI, fail
 
 

@@ -48,12 +48,14 @@ class NumpyPeriodMap:
 
         return fun
 
-    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
+    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None,
+                trace: bool = False):
         """``nper`` periods from phase ``t0``: returns ``(y, Q, logsum, divint, fail)``;
         ``logsum`` (shape ``(N, blocks, m)``) holds the sums of ``log |R_ii|`` over each
         block of ``block`` periods (default: one block), ``fail`` the period index (in
         this call) of the first failure, or -1. ``block < 0``: no re-orthonormalisation,
-        ``Q`` comes back as the product of the tangent maps (the monodromy for ``Q = I``)."""
+        ``Q`` comes back as the product of the tangent maps (the monodromy for ``Q = I``).
+        ``trace=True`` also returns the state after each period, shape (N, nper, n)."""
         n, m = self.n, self.m
         N = y.shape[0]
         block = nper if block is None else int(block)
@@ -63,6 +65,7 @@ class NumpyPeriodMap:
         logsum = np.zeros((N, -(-nper // block) if ortho else 1, m))
         divint = np.zeros(N)
         fail = np.full(N, -1)
+        states = np.full((N, nper, n), np.nan) if trace else None
         for k in range(nper):
             z[:, -1] = 0.0
             with np.errstate(all="ignore"):
@@ -78,6 +81,9 @@ class NumpyPeriodMap:
                     d = np.abs(np.diagonal(r, axis1=-2, axis2=-1))
                     logsum[:, k // block] += np.log(d)
             fail = np.where((fail < 0) & bad, k, fail)
+            if trace:
+                states[:, k] = z[:, :n]
             if ortho:
                 z[:, n:n + m * m] = q.reshape(N, m * m)
-        return z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail
+        out = (z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail)
+        return out + (states,) if trace else out

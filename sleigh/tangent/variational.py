@@ -15,6 +15,7 @@ import numpy as np
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, DEFAULT_BLOWUP, EXPLICIT, RTOL
+from sleigh.tangent.base import KMAX
 from sleigh.tangent.sampled import STEPS_PER_PERIOD, check_method
 
 
@@ -95,27 +96,34 @@ def tangent_walk(system, rows, p, *, t0: float, T: float, periods: int, threshol
         h = np.full(m, T / pm.steps)
         tt = np.full(m, float(t0))
         active = np.ones(m, dtype=bool)
-        for j in range(1, periods + 1):
+        j = 0
+        while j < periods and active.any():
+            # up to KMAX periods per call, with the state after each (the trace)
+            k = min(KMAX, periods - j)
             a = np.flatnonzero(active)
-            ya, Qa, lg, _, fail = pm.advance(y[a], Q[a], tt[a], p[a], h[a], 1, DEFAULT_BLOWUP,
-                                             block=1)
-            bad = fail >= 0
-            failed[a[bad]] = True
-            for i in a[bad]:
-                messages[int(i)] = f"non-finite state or blow-up in period {j}"
+            ya, Qa, lg, _, fail, tr = pm.advance(y[a], Q[a], tt[a], p[a], h[a], k,
+                                                 DEFAULT_BLOWUP, block=1, trace=True)
+            with np.errstate(invalid="ignore"):
+                big = ~(np.linalg.norm(tr, axis=-1) <= threshold)  # (len(a), k); NaN is big
+            for r, i in enumerate(a):
+                hit = np.flatnonzero(big[r])
+                stop = int(hit[0]) if hit.size else k  # the period (in this call) it stops
+                f = int(fail[r])
+                if f >= 0 and f <= stop:  # non-finite or blow-up before leaving the ball
+                    failed[i], active[i] = True, False
+                    messages[int(i)] = f"non-finite state or blow-up in period {j + f + 1}"
+                    pts[j + 1:j + f + 1, i] = tr[r, :f]
+                    logs[j:j + f, i] = lg[r, :f, 0]
+                    continue
+                last = min(stop + 1, k)
+                pts[j + 1:j + last + 1, i] = tr[r, :last]
+                logs[j:j + last, i] = lg[r, :last, 0]
+                if stop < k:
+                    esc_at[i], active[i] = j + stop + 1, False
             y[a], Q[a] = ya, Qa
-            good = a[~bad]
-            logs[j - 1, good] = lg[~bad, 0, 0]
-            norm = np.linalg.norm(y[good], axis=1)
-            big = good[~(norm <= threshold)]
-            esc_at[big] = j
-            pts[j, good] = y[good]
-            active[a[bad]] = False
-            active[big] = False
+            j += k
             if progress is not None:
                 progress(j, periods)
-            if not active.any():
-                break
         return pts, logs, esc_at, failed, messages
     v = np.zeros((m, n, 1))
     v[:, :, 0] = v0
