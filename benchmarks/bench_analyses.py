@@ -153,10 +153,10 @@ def main(argv=None) -> int:
             2000 / scaled(2000)),
         "diffusion defaults": (
             lambda: diffusion.diffusion(s22, y22),
-            lambda: diffusion.diffusion(s22, y22, segments=max(40, scaled(200)),
+            lambda: diffusion.diffusion(s22, y22, segments=max(4, scaled(200)), groups=2,
                                         transient=scaled(50), method="DOP853", rtol=rtol,
                                         atol=rtol * 1e-2),
-            (50 + 20 * 200) / (scaled(50) + 20 * max(40, scaled(200)))),
+            (50 + 20 * 200) / (scaled(50) + 20 * max(4, scaled(200)))),
         "classify 10x10x500": (
             lambda: poincare.classify(s50, grid, periods=500, transient=100),
             lambda: poincare.classify(s50, grid, periods=max(40, scaled(500)),

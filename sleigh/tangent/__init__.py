@@ -1,8 +1,9 @@
 """The tangent layer: period maps of the variational equations, behind one protocol
 (:class:`PeriodMap`) with a numpy backend (:mod:`sleigh.tangent.numpy_map`) and a compiled
 one (:mod:`sleigh.tangent.compiled`, split into :mod:`~sleigh.tangent.casadi_step`,
-:mod:`~sleigh.tangent.c_emitter` and :mod:`~sleigh.tangent.toolchain`). See
-docs/architecture.md.
+:mod:`~sleigh.tangent.c_emitter` and :mod:`~sleigh.tangent.toolchain`); the integration
+core of the analyses (:mod:`sleigh.tangent.sampled`) and the variational equations of the
+stroboscopic map (:mod:`sleigh.tangent.variational`). See docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -19,8 +19,12 @@ per-trajectory failure flag (NaN or ``|y| > blowup``).
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
 ``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, this
-file, the options), the compiler and the CPU; ``casadi.external`` loads it and
-``Function.map(blocks, "thread", threads)`` runs it over the ensemble. Without a C compiler
+file, the options), the compiler and the CPU. The library keeps the casadi external
+calling convention; it is called through ctypes, block of lanes by block, from ``threads``
+Python threads (ctypes releases the GIL), on arrays laid out as the external expects, so
+there is no copy through CasADi's matrices. The same module runs the flow kernel
+(:class:`CompiledFlow`): the state and the configuration without a tangent frame, sampled
+every few steps, for the analyses (:mod:`sleigh.tangent.sampled`). Without a C compiler
 (or with ``SLEIGH_NO_COMPILE=1``) :func:`unavailable_reason` says why and
 :func:`sleigh.lyapunov_spectrum` falls back to numpy.
 
