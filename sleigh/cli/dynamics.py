@@ -120,7 +120,7 @@ def cmd_lyapunov(args) -> int:
 
     system, y0 = _prepare(args)
     period = _period(system, args) if system.period is None else None
-    if args.blocks > args.periods:
+    if args.blocks is not None and args.blocks > args.periods:
         raise SleighError(f"--blocks {args.blocks}: at most --periods ({args.periods})")
     bar = options.Progress(args.periods + args.transient, "lyapunov")
     try:
@@ -194,7 +194,8 @@ def register(sub) -> None:
                                                       whole=True), default=48,
                    help="RK8 steps per period (default 48)")
     p.add_argument("--blocks", type=_number("--blocks", positive=True, whole=True),
-                   default=10, help="blocks for the standard error (default 10)")
+                   default=None,
+                   help="blocks for the standard error (default min(10, --periods))")
     p.add_argument("--backend", choices=("auto", "compiled", "numpy"), default="auto")
     p.add_argument("--time-direction", choices=("exact", "tangent"), default="exact",
                    help="exact zero for the time direction (default) or integrate it")

@@ -33,6 +33,8 @@ FAST = ["--rtol", "1e-7"]
     ["poincare", *FIG22, "-p", "mu=1.5"],
     ["growth", *BAL, "--component", "W", "--periods", "3"],
     ["growth", *BAL, "--confidence", "abc"],
+    ["growth", *BAL, "--method", "euler"],
+    ["growth", *BAL, "--steps-per-period", "0"],
     ["growth", "classic", "-p", "m_s=1", "-p", "I_s=0.5", "-p", "d1=0.2", "-p", "d2=0"],
     ["diffusion", *FIG22, "--segments", "3", "--periods", "1", "--transient", "0"],
     ["scattering", "-p", "alpha=0.1", "-p", "delta=0.3", "-p", "mu=0.6", "-p", "J=0.7"],
@@ -65,6 +67,20 @@ def test_growth_json(capsys):
     assert isinstance(d["exponent"], float) and d["accelerating"] is True
     assert len(d["interval"]) == 2 and d["interval"][0] <= d["exponent"] <= d["interval"][1]
     assert d["rate"] == pytest.approx(-1 / 9, rel=1e-3)  # <g> for alpha = 0.3333
+
+
+@pytest.mark.parametrize("method", ["DOP853", "Radau", "cvodes"])
+def test_growth_methods_agree(method, capsys):
+    """The fixed-step default and the adaptive methods give the same samples (delta = 0:
+    no chaos; the map error of either is below 1e-9 a period)."""
+    argv = ["growth", *BAL, "--y0", "0,0.1", "--periods", "6", "--json"]
+    rc, out, err = run(argv, capsys)
+    assert rc == 0, err
+    rc, out2, err = run(argv + ["--method", method], capsys)
+    assert rc == 0, err
+    a, b = json.loads(out), json.loads(out2)
+    for k in a["final_state"]:
+        assert a["final_state"][k] == pytest.approx(b["final_state"][k], abs=1e-6)
 
 
 def test_growth_text_out_and_plot(capsys, tmp_path):

@@ -89,6 +89,14 @@ def test_lyapunov_summary_out_plot(tmp_path, capsys):
     assert png.stat().st_size > 1000
 
 
+def test_lyapunov_short_run_without_blocks(capsys):
+    """--periods 2 without --blocks: two blocks, no complaint about --blocks."""
+    rc, out, err = run(["lyapunov", *FIG22, "--periods", "2", "--transient", "1", "--json"],
+                       capsys)
+    assert rc == 0, err
+    assert json.loads(out)["blocks"] == 2
+
+
 @pytest.mark.parametrize("argv", [
     ["simulate", "-p", "alpha=x"],
     ["simulate", *FIG22, "-p", "nu=1"],

@@ -121,35 +121,37 @@ def test_monodromy_fixed_step_agrees_with_dop853():
 
 def test_every_analysis_runs_without_a_compiler(monkeypatch):
     """SLEIGH_NO_COMPILE=1: the numpy fallback serves every analysis, with the numbers of the
-    adaptive path to within the fixed steps' error (short runs: the numpy path is slow)."""
+    adaptive path to within the fixed steps' error (short runs and 48 steps a period, whose
+    map error at fig50 is ~3e-11: the numpy path is slow)."""
     monkeypatch.setenv("SLEIGH_NO_COMPILE", "1")
     assert compiled.unavailable_reason() == "SLEIGH_NO_COMPILE is set"
     s = sleigh.load("transverse", **FIG50)
     y0 = np.array([0.0, 0.4])
-    smp = sampled.sample_flow(s, y0[None], periods=2, T=TWO_PI)
+    fast = dict(steps_per_period=48)
+    smp = sampled.sample_flow(s, y0[None], periods=1, T=TWO_PI, **fast)
     assert smp.backend == "numpy"
-    orb = poincare.stroboscopic_map(s, y0, periods=3)
+    orb = poincare.stroboscopic_map(s, y0, periods=3, **fast)
     ref = poincare.stroboscopic_map(s, y0, periods=3, method="DOP853")
     np.testing.assert_allclose(orb.points, ref.points, atol=1e-8)
-    g = growth.fit_growth(s, y0, periods=8)
-    np.testing.assert_allclose(g.y, growth.fit_growth(s, y0, periods=8, method="DOP853").y,
-                               atol=1e-7)
+    g = growth.fit_growth(s, y0, periods=4, **fast)
+    np.testing.assert_allclose(g.y, growth.fit_growth(s, y0, periods=4, method="DOP853").y,
+                               atol=1e-8)
     cls = poincare.classify(s, np.array([[0.0, 0.4], [5e3, 0.0]]), periods=40, transient=0,
-                            refine=False)
+                            refine=False, steps_per_period=16)
     assert cls.kind[1] == "escape" and cls.kind[0] in poincare.CLASSES
-    pp = poincare.find_periodic_point(s, [0.3, 0.1], maxiter=8)
-    assert pp.iterations.size == 1
-    path = contact.contact_path(s, y0, periods=2, samples_per_period=4)
-    assert path.q.shape == (9, 3) and np.all(np.isfinite(path.q))
-    d = diffusion.diffusion(s, y0, segment_periods=1, segments=8, transient=0, groups=2,
-                            bootstrap=0)
-    assert d.segments == 8 and np.isfinite(d.D)
+    pp = poincare.find_periodic_point(s, [0.3, 0.1], maxiter=3, **fast)
+    assert pp.iterations.size == 1 and np.all(np.isfinite(pp.monodromy))
+    path = contact.contact_path(s, y0, periods=1, samples_per_period=4, **fast)
+    assert path.q.shape == (5, 3) and np.all(np.isfinite(path.q))
+    d = diffusion.diffusion(s, y0, segment_periods=1, segments=4, transient=0, groups=2,
+                            bootstrap=0, steps_per_period=16)
+    assert d.segments == 4 and np.isfinite(d.D)
     sc = sleigh.load("transverse", **SCATT)
-    res = scattering.scattering_map(sc, [-1.0], method="rk8", max_periods=30)
+    res = scattering.scattering_map(sc, [-1.0], method="rk8", max_periods=30, **fast)
     ref = scattering.scattering_map(sc, [-1.0], max_periods=30)
     assert res.converged[0] and ref.converged[0]
     assert abs(res.z1_plus[0] - ref.z1_plus[0]) < 1e-6
-    ly = lyapunov_spectrum(s, y0, periods=2, transient=0)
+    ly = lyapunov_spectrum(s, y0, periods=2, transient=0, steps_per_period=16)
     assert ly.backend == "numpy" and ly.status == 0
 
 
