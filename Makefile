@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test lint bench-derive \
-	bench-invariants bench-generate bench clean
+	bench-invariants bench-generate bench bench-analyses clean
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -62,6 +62,9 @@ bench-generate: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_lyapunov.py
+
+bench-analyses: $(STAMP)
+	$(PY) benchmarks/bench_analyses.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

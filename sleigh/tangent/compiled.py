@@ -19,8 +19,12 @@ per-trajectory failure flag (NaN or ``|y| > blowup``).
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
 ``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, this
-file, the options), the compiler and the CPU; ``casadi.external`` loads it and
-``Function.map(blocks, "thread", threads)`` runs it over the ensemble. Without a C compiler
+file, the options), the compiler and the CPU. The library keeps the casadi external
+calling convention; it is called through ctypes, block of lanes by block, from ``threads``
+Python threads (ctypes releases the GIL), on arrays laid out as the external expects, so
+there is no copy through CasADi's matrices. The same module runs the flow kernel
+(:class:`CompiledFlow`): the state and the configuration without a tangent frame, sampled
+every few steps, for the analyses (:mod:`sleigh.tangent.sampled`). Without a C compiler
 (or with ``SLEIGH_NO_COMPILE=1``) :func:`unavailable_reason` says why and
 :func:`sleigh.lyapunov_spectrum` falls back to numpy.
 
@@ -39,7 +43,7 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 from sleigh.tangent.base import KMAX
-from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, kernel_stats  # noqa: F401
+from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, flow_source, kernel_stats  # noqa: F401
 from sleigh.tangent.toolchain import build, compiler, library_path, unavailable_reason  # noqa: F401
 
 _LOADED: dict = {}
@@ -96,49 +100,182 @@ class CompiledPeriodMap:
             _LOADED[key] = (fn, lib, {})
         self.fn, self.library, self._maps = _LOADED[key]
 
-    def _mapped(self, nblocks: int):
-        # the loaded library is shared by every map of this law; the mapped functions are
-        # cached by block count and thread count (a map built for 2 threads must not serve 1)
-        threads = min(self.threads, nblocks)
-        key = (nblocks, threads)
-        if key not in self._maps:
-            self._maps[key] = self.fn if nblocks == 1 else self.fn.map(nblocks, "thread", threads)
-        return self._maps[key]
+    def _ctypes(self):
+        """The library's entry point through ctypes (shared by every map of this law): called
+        block by block from Python threads, with the GIL released during each call."""
+        if "ctypes" not in self._maps:
+            import ctypes
 
-    def _pack(self, a, nb):
-        """(N, d) -> casadi layout (W, d * nb): lanes fastest, then component, then block."""
+            fn = ctypes.CDLL(str(self.library)).sleigh_period_map
+            dpp = ctypes.POINTER(ctypes.POINTER(ctypes.c_double))
+            fn.argtypes = [dpp, dpp, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+            fn.restype = ctypes.c_int
+            self._maps["ctypes"] = fn
+        return self._maps["ctypes"]
+
+    def _blocks(self, a, N, nb):
+        """(N, d) rows -> (nb, d, W) contiguous: per block the external's layout (lanes
+        fastest, then component); the last block padded with the last row."""
         W = self.width
-        a = np.asarray(a, dtype=float).reshape(nb * W, -1)
-        d = a.shape[1]
-        return np.ascontiguousarray(a.reshape(nb, W, d).transpose(0, 2, 1)).reshape(nb * d, W).T
+        a = np.asarray(a, dtype=float).reshape(N, -1)
+        pad = nb * W - N
+        if pad:
+            a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
+        return np.ascontiguousarray(a.reshape(nb, W, -1).transpose(0, 2, 1))
 
-    def _unpack(self, dm, nb, d):
-        W = self.width
-        arr = np.asarray(dm).reshape(W, nb * d) if d else np.zeros((W, 0))
-        return arr.T.reshape(nb, d, W).transpose(0, 2, 1).reshape(nb * W, d)
+    @staticmethod
+    def _rows(a, N):
+        """(nb, d, W) -> (N, d)."""
+        nb, d, W = a.shape
+        return a.transpose(0, 2, 1).reshape(nb * W, d)[:N]
 
-    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None):
+    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None,
+                trace: bool = False):
+        """See :class:`sleigh.tangent.base.PeriodMap`; ``trace=True`` also returns the
+        state after each period (N, nper, n), ``nper <= KMAX``."""
+        import ctypes
+        from concurrent.futures import ThreadPoolExecutor
+
         N = y.shape[0]
         W, n, m = self.width, self.n, self.m
         block = nper if block is None else int(block)
-        nblk = -(-nper // block)
+        nblk = -(-nper // block) if block > 0 else 1  # block < 0: no re-orthonormalisation
         if nblk > KMAX:
             raise SleighError(f"compiled backend: at most {KMAX} blocks per call")
         nb = -(-N // W)
-        pad = nb * W - N
+        ins = [self._blocks(y, N, nb), self._blocks(np.broadcast_to(t0, (N,)), N, nb),
+               self._blocks(Q.reshape(N, m * m), N, nb),
+               self._blocks(p if self.npar else np.zeros((N, 1)), N, nb),
+               self._blocks(np.broadcast_to(h, (N,)), N, nb)]
+        ctrl = np.array([float(nper), float(self.steps), float(blowup), float(block)])
+        if trace and nper > KMAX:
+            raise SleighError(f"compiled backend: a trace of at most {KMAX} periods per call")
+        outs = [np.zeros((nb, n, W)), np.zeros((nb, m * m, W)), np.zeros((nb, m * KMAX, W)),
+                np.zeros((nb, 1, W)), np.zeros((nb, 1, W))]
+        if trace:
+            outs.append(np.zeros((nb, n * KMAX, W)))
+        fn = self._ctypes()
+        dp = ctypes.POINTER(ctypes.c_double)
+        cp = ctypes.cast(ctrl.ctypes.data, dp)
 
-        def padded(a):
-            a = np.asarray(a, dtype=float).reshape(N, -1)
-            return np.concatenate([a, np.repeat(a[-1:], pad, axis=0)]) if pad else a
+        def run(bounds):
+            arg = (dp * 6)()
+            res = (dp * 6)()  # res[5], the trace, stays NULL unless asked
+            arg[5] = cp
+            for b in range(*bounds):
+                for i, a in enumerate(ins):
+                    arg[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
+                for i, a in enumerate(outs):
+                    res[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
+                if fn(arg, res, None, None, 0):
+                    raise SleighError("compiled backend: the period map refused its input")
 
-        ins = [self._pack(padded(y), nb), self._pack(padded(t0), nb),
-               self._pack(padded(Q.reshape(N, m * m)), nb), self._pack(padded(p), nb),
-               self._pack(padded(h), nb), np.array([[float(nper), float(self.steps),
-                                                     float(blowup), float(block)]])]
-        outs = self._mapped(nb).call(ins)
-        yo = self._unpack(outs[0], nb, n)[:N]
-        Qo = self._unpack(outs[1], nb, m * m)[:N].reshape(N, m, m)
-        lg = self._unpack(outs[2], nb, m * KMAX)[:N].reshape(N, KMAX, m)[:, :nblk]
-        dI = self._unpack(outs[3], nb, 1)[:N, 0]
-        fail = self._unpack(outs[4], nb, 1)[:N, 0].astype(int)
+        threads = max(1, min(self.threads, nb))
+        cuts = np.linspace(0, nb, threads + 1).astype(int)
+        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+        if len(parts) == 1:
+            run(parts[0])
+        else:
+            with ThreadPoolExecutor(len(parts)) as ex:
+                list(ex.map(run, parts))
+        yo = self._rows(outs[0], N)
+        Qo = self._rows(outs[1], N).reshape(N, m, m)
+        lg = self._rows(outs[2], N).reshape(N, KMAX, m)[:, :nblk]
+        dI = self._rows(outs[3], N)[:, 0]
+        fail = self._rows(outs[4], N)[:, 0].astype(int)
+        if trace:
+            return yo, Qo, lg, dI, fail, self._rows(outs[5], N).reshape(N, KMAX, n)[:, :nper]
         return yo, Qo, lg, dI, fail
+
+
+_FLOWS: dict = {}
+
+
+class CompiledFlow:
+    """Fixed RK8 steps of the state and (``configuration=True``) of ``(phi, X, Y)`` for an
+    ensemble, compiled to C (:func:`sleigh.tangent.c_emitter.flow_source`), sampled every
+    ``every`` steps; no tangent frame. The library is built once and cached like the period
+    map's; it is called through ctypes, which releases the GIL, so ``threads`` Python
+    threads run disjoint blocks of lanes at once.
+
+    ``run(y, q, t0, p, h, nper, nsteps, every, blowup) -> (samples, fail)``: ``samples``
+    (S + 1, N, n + nq) with sample 0 the start, ``fail`` (N,) the first bad sample or -1.
+    """
+
+    name = "compiled"
+
+    def __init__(self, system, *, configuration: bool = True, lanes: int = LANES,
+                 threads: int | None = None):
+        import ctypes
+
+        self.n = system.dimension
+        self.nq = len(system.configuration_names) if configuration else 0
+        self.npar = len(system.parameters)
+        self.lanes = int(lanes)
+        self.threads = int(threads or os.cpu_count() or 1)
+        key = (system.entry.folder, system.law, system.form, bool(self.nq), self.lanes)
+        if key not in _FLOWS:
+            lib = library_path(_inputs_key(system, kernel="flow", configuration=bool(self.nq),
+                                           lanes=self.lanes), name="sleigh_flow")
+            if not lib.is_file():
+                build(flow_source(system, configuration=bool(self.nq), lanes=self.lanes),
+                      lib=lib, name="sleigh_flow")
+            cdll = ctypes.CDLL(str(lib))
+            fn = cdll.sleigh_flow
+            dp = ctypes.POINTER(ctypes.c_double)
+            ll = ctypes.c_longlong
+            fn.argtypes = [ll, dp, dp, dp, dp, dp, ll, ll, ll, ctypes.c_double, dp, dp]
+            fn.restype = ctypes.c_int
+            _FLOWS[key] = (cdll, fn, lib)
+        self._cdll, self.fn, self.library = _FLOWS[key]
+
+    def _blocks(self, a, nb):
+        """(N, d) rows -> (nb, d, W) contiguous, the last block padded with its last row."""
+        W = self.lanes
+        a = np.asarray(a, dtype=float).reshape(a.shape[0], -1)
+        pad = nb * W - a.shape[0]
+        if pad:
+            a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
+        return np.ascontiguousarray(a.reshape(nb, W, -1).transpose(0, 2, 1))
+
+    def run(self, y, q, t0, p, h, nper: int, nsteps: int, every: int, blowup: float):
+        import ctypes
+        from concurrent.futures import ThreadPoolExecutor
+
+        N, W, n, nq = y.shape[0], self.lanes, self.n, self.nq
+        if nsteps % every:
+            raise SleighError(f"samples: {nsteps} steps per period are not a multiple of "
+                              f"{every} steps per sample")
+        nb = -(-N // W)
+        S = nper * nsteps // every
+        yb = self._blocks(y, nb)
+        qb = self._blocks(q if nq else np.zeros((N, 1)), nb)
+        pb = self._blocks(p if self.npar else np.zeros((N, 1)), nb)
+        tb = self._blocks(np.broadcast_to(np.asarray(t0, dtype=float), (N,))[:, None], nb)
+        hb = self._blocks(np.broadcast_to(np.asarray(h, dtype=float), (N,))[:, None], nb)
+        out = np.empty((nb, S + 1, n + nq, W))
+        fail = np.empty((nb, W))
+        dp = ctypes.POINTER(ctypes.c_double)
+
+        def ptr(a, b0):
+            return ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp) if a.size else \
+                ctypes.cast(0, dp)
+
+        def chunk(bounds):
+            b0, b1 = bounds
+            rc = self.fn(b1 - b0, ptr(yb, b0), ptr(qb, b0), ptr(pb, b0), ptr(tb, b0),
+                         ptr(hb, b0), int(nper), int(nsteps), int(every), float(blowup),
+                         ptr(out, b0), ptr(fail, b0))
+            if rc:
+                raise SleighError(f"compiled flow kernel failed (code {rc})")
+
+        threads = max(1, min(self.threads, nb))
+        cuts = np.linspace(0, nb, threads + 1).astype(int)
+        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+        if len(parts) == 1:
+            chunk(parts[0])
+        else:
+            with ThreadPoolExecutor(len(parts)) as ex:
+                list(ex.map(chunk, parts))
+        samples = out.transpose(1, 0, 3, 2).reshape(S + 1, nb * W, n + nq)[:, :N]
+        return samples, fail.reshape(nb * W)[:N].astype(int)
