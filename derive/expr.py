@@ -41,9 +41,15 @@ _BINOPS = {
     ast.Div: lambda a, b: a / b,
     ast.Pow: lambda a, b: a**b,
 }
-_MAX_LENGTH = 4000
-_MAX_DEPTH = 60
-_MAX_POWER = 64
+#: size limits of one expression (docs/laws.md, "Size limits"). The guard is on size: the
+#: number of syntax nodes (numbers, names, operations, calls). Chains of one operator (a flat sum of many harmonics, a long
+#: product) count as one level of nesting, so the depth limit only stops pathological
+#: nesting (sin(sin(sin(...)))) before it can exhaust the interpreter's recursion.
+MAX_NODES = 1500
+MAX_LENGTH = 20000
+MAX_DEPTH = 32
+MAX_POWER = 64
+_SHOW_TEXT = 60
 
 
 def parse_expr(text: object, symbols: Mapping[str, sp.Expr], *, where: str) -> sp.Expr:
@@ -56,20 +62,27 @@ def parse_expr(text: object, symbols: Mapping[str, sp.Expr], *, where: str) -> s
         raise LawError(f"{where}: expected an expression (a string or a number), got {_show(text)}")
     if isinstance(text, (int, float)):
         return _number(text, where, text)
-    if len(text) > _MAX_LENGTH:
-        raise LawError(f"{where}: expression longer than {_MAX_LENGTH} characters")
+    if len(text) > MAX_LENGTH:
+        raise LawError(f"{where}: expression of {len(text)} characters is too large "
+                       f"(at most {MAX_LENGTH})")
     if not text.strip():
         raise LawError(f"{where}: empty expression")
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as exc:
-        raise LawError(f"{where}: not a valid expression: {text!r} ({exc.msg})") from None
+        raise LawError(f"{where}: not a valid expression: {_show(text)} ({exc.msg})") from None
+    except (RecursionError, MemoryError):
+        raise LawError(f"{where}: expression nested too deeply to parse") from None
+    nodes = sum(1 for n in ast.walk(tree.body) if isinstance(n, ast.expr))
+    if nodes > MAX_NODES:
+        raise LawError(f"{where}: expression of {nodes} syntax nodes is too large "
+                       f"(at most {MAX_NODES}; see docs/laws.md)")
     return _Builder(symbols, where, text).build(tree.body, 0)
 
 
 def _show(value: object) -> str:
     s = repr(value)
-    return s if len(s) <= 60 else s[:57] + "..."
+    return s if len(s) <= _SHOW_TEXT else s[: _SHOW_TEXT - 3] + "..."
 
 
 def _number(value: int | float, where: str, text: object) -> sp.Expr:
@@ -90,11 +103,12 @@ class _Builder:
         self.text = text
 
     def fail(self, what: str) -> LawError:
-        return LawError(f"{self.where}: {what} in {self.text!r}")
+        return LawError(f"{self.where}: {what} in {_show(self.text)}")
 
     def build(self, node: ast.AST, depth: int) -> sp.Expr:
-        if depth > _MAX_DEPTH:
-            raise self.fail("expression nested too deeply")
+        if depth > MAX_DEPTH:
+            raise LawError(f"{self.where}: expression nested more than {MAX_DEPTH} levels deep "
+                           "(see docs/laws.md)")
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 raise self.fail(f"only numbers are allowed as constants, not {_show(node.value)}")
@@ -114,10 +128,12 @@ class _Builder:
             op = _BINOPS.get(type(node.op))
             if op is None:
                 raise self.fail(f"operator {type(node.op).__name__} is not allowed")
-            left, right = self.build(node.left, depth + 1), self.build(node.right, depth + 1)
-            if isinstance(node.op, ast.Pow) and right.is_number and abs(right) > _MAX_POWER:
-                raise self.fail(f"exponent {right} is too large (at most {_MAX_POWER})")
-            return op(left, right)
+            if isinstance(node.op, ast.Pow):
+                left, right = self.build(node.left, depth + 1), self.build(node.right, depth + 1)
+                if right.is_number and abs(right) > MAX_POWER:
+                    raise self.fail(f"exponent {right} is too large (at most {MAX_POWER})")
+                return op(left, right)
+            return self.chain(node, depth)
         if isinstance(node, ast.UnaryOp):
             if isinstance(node.op, ast.USub):
                 return -self.build(node.operand, depth + 1)
@@ -148,3 +164,22 @@ class _Builder:
         if isinstance(node, ast.Subscript):
             raise self.fail("subscripts are not allowed")
         raise self.fail(f"{type(node).__name__} is not allowed")
+
+    def chain(self, node: ast.BinOp, depth: int) -> sp.Expr:
+        """A left-nested chain a + b - c + ... (or a * b / c ...), walked iteratively: the
+        whole chain is one level of nesting, and sums are built in one step, not term by
+        term."""
+        additive = isinstance(node.op, (ast.Add, ast.Sub))
+        family = (ast.Add, ast.Sub) if additive else (ast.Mult, ast.Div)
+        rights = []
+        while isinstance(node, ast.BinOp) and isinstance(node.op, family):
+            rights.append((node.op, node.right))
+            node = node.left
+        terms = [self.build(node, depth + 1)]
+        for op, right in reversed(rights):
+            e = self.build(right, depth + 1)
+            if additive:
+                terms.append(-e if isinstance(op, ast.Sub) else e)
+            else:
+                terms.append(1 / e if isinstance(op, ast.Div) else e)
+        return sp.Add(*terms) if additive else sp.Mul(*terms)

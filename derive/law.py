@@ -204,6 +204,10 @@ class _Reader:
             raise self.err("[platform]", f"unknown key(s) {', '.join(sorted(unknown))}")
         pm = self.const_expr(platform.get("mass", "m_s"), scope, "[platform] mass")
         pI = self.const_expr(platform.get("inertia", "I_s"), scope, "[platform] inertia")
+        self.check_positive(pm, "[platform] mass" if "mass" in platform
+                            else "[platform] mass (default m_s)", "the platform mass")
+        self.check_positive(pI, "[platform] inertia" if "inertia" in platform
+                            else "[platform] inertia (default I_s)", "the platform inertia")
         com = platform.get("com", ["d1", "d2"])
         if not isinstance(com, list) or len(com) != 2:
             raise self.err("[platform] com", "expected a list of two expressions")
@@ -290,6 +294,7 @@ class _Reader:
             if "rho" not in p:
                 raise self.err(where, "missing key 'rho'")
             mass = self.const_expr(p["mass"], scope, f"{where} mass")
+            self.check_positive(mass, f"{where} mass", "a mass")
             rho = p["rho"]
             if not isinstance(rho, list) or len(rho) != 2:
                 raise self.err(f"{where} rho", "expected a list of two expressions [rho1, rho2]")
@@ -299,6 +304,17 @@ class _Reader:
                 raise self.err(f"{where} name", "expected a string")
             out.append(Point(mass, r, name))
         return tuple(out)
+
+    def check_positive(self, e: sp.Expr, where: str, what: str) -> None:
+        """Refuse a mass or inertia that is not positive for any value of the parameters
+        allowed by their assumptions (``-m_p`` with m_p positive, a fixed value -0.5, 0).
+        An expression whose sign depends on the parameters is left to the physical region,
+        checked when a system is made."""
+        if e.is_nonpositive:
+            shown = sp.sstr(e)
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise self.err(where, f"{what} must be positive, but {shown} is never positive "
+                           "for the declared parameters")
 
     def check_periodic(self, points, period) -> None:
         from .simplify import is_zero

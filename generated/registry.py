@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2b22c4d55b92e43ed9eab725ec888d5cb504f1432eabfbe637d1b2a3f7d0d2d4",
+        "sha256": "736a3bad6980a23986217de16a167e2534154f3048a969041c229156e54814ae",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "115ea5139d84bbdd60999f3031d12cdaf5f5c17e9d10a4e3cd149a5e6aa7bf76",
+        "sha256": "0fa848ec026ba03b1e0ab6235bed1de583ede1031071a2018af50ab4bb532a0c",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "bf276dd725b977ea5c0e63e9bb90b7ca28a1f1432b671867e394abbfe2325999",
+        "sha256": "9a5c4bf1727f7e150989abf23db7c5dd4785b6c918b165b05e5908452ef7e7af",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "6ada47dca2f8884c1458906983942340a255c430dbc2cbf7013c5b2b65378018",
+        "sha256": "79e77caa946b87d4822a4c41eabaff1aeded5710de4551506f57107a0daa63c4",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "312915f914c24fb57e6e57786ea518850b9a1cd6a56b885c53b2d297f859a73b",
+        "sha256": "6bec16fb981bc9c3d35077b0b6de332cd0a47c027db79a0d20b4e8014e12a6f3",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8c05784fe96a4eadad2a42bede6e57af64d4b7f6ab3d2191a712e9c91e4be3c9",
+        "sha256": "7a3bd4a080f08b99201e122f517ddb24f552ff5b195948f2650b2287d03b17fb",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -4,6 +4,7 @@ the file is executed, and nothing is written."""
 from __future__ import annotations
 
 import pytest
+import sympy as sp
 
 import derive
 from derive import LawError
@@ -36,6 +37,14 @@ parameters = { alpha = "a/b", delta = "c1/b", mu = "m_p/m", J = "(I_s + m_p*a**2
 """
 
 RHO = 'rho  = ["a", "b*sin(Omega*t)"]'
+
+
+def harmonics(n: int) -> str:
+    """A flat sum of n harmonics of Omega (about 12 syntax nodes each)."""
+    return " + ".join(f"b/{i}*sin({i}*Omega*t)" for i in range(1, n + 1))
+
+
+HUGE = harmonics(160)
 CANARY = "sleigh_canary_file"
 
 
@@ -85,6 +94,17 @@ CASES = [
     ("huge-power", _bad(RHO, 'rho = ["a", "2**10**10"]'), ["rho[1]", "too large"]),
     ("time-in-mass", _bad('mass = "m_p"', 'mass = "m_p*t"'), ["[[points]][0] mass", "depend on t"]),
     ("missing-summary", _bad('summary = "a test law"\n', ""), ["[law]", "'summary'"]),
+    ("negative-mass", _bad('mass = "m_p"', 'mass = "-m_p"'),
+     ["[[points]][0] mass", "must be positive", "-m_p"]),
+    ("zero-mass", _bad('mass = "m_p"', 'mass = "m_p - m_p"'), ["[[points]][0] mass", "must be positive"]),
+    ("negative-platform-value", _bad("m_s   = { positive = true }", "m_s   = { value = -0.5 }"),
+     ["[platform] mass (default m_s)", "must be positive", "-1/2"]),
+    ("nonpositive-inertia", _bad("I_s   = { positive = true }", "I_s   = { value = 0 }"),
+     ["[platform] inertia (default I_s)", "must be positive"]),
+    ("too-many-nodes", _bad(RHO, 'rho = ["a", "' + HUGE + '"]'),
+     ["[[points]][0] rho[1]", "syntax nodes is too large", "at most 1500"]),
+    ("too-deep", _bad(RHO, 'rho = ["a", "b*' + "sin(" * 40 + "Omega*t" + ")" * 40 + '"]'),
+     ["[[points]][0] rho[1]", "nested more than 32 levels"]),
 ]
 
 
@@ -120,6 +140,36 @@ def test_cli_refuses_with_exit_2_and_writes_nothing(tmp_path, monkeypatch, capsy
     assert not out.exists()
     assert cli.main(["derive", str(path)]) == 2
     assert not (tmp_path / CANARY).exists()
+
+
+def test_size_errors_do_not_echo_the_expression(tmp_path):
+    path = tmp_path / "mylaw.toml"
+    path.write_text(_bad(RHO, 'rho = ["a", "' + HUGE + '"]'))
+    with pytest.raises(LawError) as info:
+        derive.load_law(path)
+    assert "sin(" not in str(info.value) and len(str(info.value)) < 200 + len(str(path))
+
+
+def test_a_flat_sum_of_60_harmonics_is_within_the_limit(tmp_path):
+    """Size, not the depth of the parse tree, is what is limited: a sum of 60 terms is a
+    chain of 60 left-nested additions but one level of nesting."""
+    path = tmp_path / "mylaw.toml"
+    path.write_text(_bad(RHO, 'rho = ["a", "' + harmonics(60) + '"]'))
+    law = derive.load_law(path)
+    rho2 = law.points[0].rho[1]
+    assert len(rho2.args) == 60
+    assert sp.diff(rho2, sp.Symbol("t", real=True)).subs(sp.Symbol("t", real=True), 0) != 0
+
+
+def test_nesting_within_the_depth_limit_is_accepted(tmp_path):
+    path = tmp_path / "mylaw.toml"
+    path.write_text(_bad(RHO, 'rho = ["a", "b*' + "sin(" * 20 + "Omega*t" + ")" * 20 + '"]'))
+    e = derive.load_law(path).points[0].rho[1]
+    depth = 0
+    while e.atoms(sp.sin):
+        e = max(e.atoms(sp.sin), key=lambda f: sp.count_ops(f)).args[0]
+        depth += 1
+    assert depth == 20
 
 
 def test_the_good_law_is_accepted(tmp_path):
