@@ -41,10 +41,11 @@ _BINOPS = {
     ast.Div: lambda a, b: a / b,
     ast.Pow: lambda a, b: a**b,
 }
-#: size limits of one expression (docs/laws.md, "Size limits"). The guard is on size: the
-#: number of syntax nodes (numbers, names, operations, calls). Chains of one operator (a flat sum of many harmonics, a long
-#: product) count as one level of nesting, so the depth limit only stops pathological
-#: nesting (sin(sin(sin(...)))) before it can exhaust the interpreter's recursion.
+#: size limits of one expression (docs/laws.md, "Size limits"). The guard is on size:
+#: the number of syntax nodes (numbers, names, operations, calls). Chains of one operator
+#: (a flat sum of many harmonics, a long product) count as one level of nesting, so the
+#: depth limit only stops pathological nesting (sin(sin(sin(...)))) before it can exhaust
+#: the interpreter's recursion.
 MAX_NODES = 1500
 MAX_LENGTH = 20000
 MAX_DEPTH = 32

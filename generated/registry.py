@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "736a3bad6980a23986217de16a167e2534154f3048a969041c229156e54814ae",
+        "sha256": "4f8345fe8717e69f561923acc362531acd03abc6b700fe8e77e36b63d0c901b9",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "0fa848ec026ba03b1e0ab6235bed1de583ede1031071a2018af50ab4bb532a0c",
+        "sha256": "172ca1e9c05b523516e41d7ad8bbbad0977e0a7249a2805a711044d9e79822a1",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "9a5c4bf1727f7e150989abf23db7c5dd4785b6c918b165b05e5908452ef7e7af",
+        "sha256": "0a5a8741e5b4e418e1e12788c9b586e20384ff563f945eaa4243dfa9dd803467",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "79e77caa946b87d4822a4c41eabaff1aeded5710de4551506f57107a0daa63c4",
+        "sha256": "d82999934e525154be0c5648a5b35086aec052f1969ecda86cd5a4eb4bbef816",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "6bec16fb981bc9c3d35077b0b6de332cd0a47c027db79a0d20b4e8014e12a6f3",
+        "sha256": "4295d60c76ca8580aece4df5c0ca7bd9ce1db12bcd524f8bca58ce65ffa4abf7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "7a3bd4a080f08b99201e122f517ddb24f552ff5b195948f2650b2287d03b17fb",
+        "sha256": "b23ed77f89283fe045af5f669f7cab5feebd90c27236fda30d5efe00cb82ed01",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -95,32 +95,9 @@ def system_json(system) -> dict:
 
 
 def format_system(law, system, *, latex: bool = False) -> str:
-    import sympy as sp
+    from derive.present import format_system as fmt
 
-    from derive.simplify import tidy
-
-    def show(e):
-        e = tidy(e) if sp.count_ops(e) < 200 else e
-        return sp.latex(e) if latex else sp.sstr(e)
-
-    t = system.time
-    d = (lambda v: rf"\frac{{d{sp.latex(v)}}}{{d{sp.latex(t)}}}") if latex else (lambda v: f"d{v}/d{t}")
-    lines = [f"{law.name} ({system.form}): {' '.join(law.summary.split())}",
-             f"state ({', '.join(map(str, system.state))}), time {t}, "
-             f"parameters ({', '.join(map(str, system.parameters))})"]
-    eq = " = "
-    for v, e in zip(system.state, system.rhs, strict=True):
-        lines.append(f"  {d(v)}{eq}{show(e)}")
-    for k, e in system.velocities.items():
-        lines.append(f"  {k}{eq}{show(e)}")
-    for v, e in zip(system.configuration_state, system.configuration, strict=True):
-        lines.append(f"  {d(v)}{eq}{show(e)}")
-    lines.append(f"  div{eq}{show(system.divergence)}")
-    if system.period is not None:
-        lines.append(f"  period{eq}{show(system.period)}")
-    for c in system.region:
-        lines.append(f"  physical: {c}   ({c.origin})")
-    return "\n".join(lines)
+    return fmt(law, system, latex=latex)
 
 
 # ---------------------------------------------------------------- generate

@@ -1,0 +1,123 @@
+"""`sleigh derive` as text and LaTeX: each printed equation is the derived one (checked
+numerically at random points), sums are free of sin(a)**2 + cos(a)**2 for every angle a,
+and every line of --latex is a LaTeX formula that matplotlib's mathtext renders."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+import derive
+from derive.present import collect, format_system, pythagoras, readable, tex_text
+from tests.cli import run
+from tests.conftest import SHIPPED
+
+THREE = Path(__file__).resolve().parent / "laws" / "three_points.toml"
+LAWS = [*SHIPPED, str(THREE)]
+
+
+def _pythagorean_pairs(e) -> list:
+    """(angle, sum) for every sum in ``e`` holding both sin(a)**2 and cos(a)**2 factors."""
+    out = []
+    for add in e.atoms(sp.Add):
+        sq = {f: set() for f in (sp.sin, sp.cos)}
+        for term in add.args:
+            for f in sp.Mul.make_args(term):
+                if f.is_Pow and f.exp == 2 and isinstance(f.base, (sp.sin, sp.cos)):
+                    sq[f.base.func].add(f.base.args[0])
+        out += [(a, add) for a in sq[sp.sin] & sq[sp.cos]]
+    return out
+
+
+def _agree(printed, derived, symbols, rng) -> bool:
+    for _ in range(3):
+        vals = {s: sp.Rational(rng.randint(3, 17), 10) * (1 if s.is_positive or rng.random() < .5 else -1)
+                for s in symbols}
+        a, b = sp.N(printed.xreplace(vals), 30), sp.N(derived.xreplace(vals), 30)
+        if abs(a - b) > sp.Float(1e-20) * max(1, abs(b)):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda s: Path(s).stem)
+def test_text_is_the_derivation_in_a_shorter_form(models, law):
+    model = models(law) if law in SHIPPED else derive.derive(derive.load_law(law))
+    for system in model.forms:
+        lines = format_system(model.law, system).splitlines()
+        exprs = [*system.rhs, *system.velocities.values(), *system.configuration,
+                 system.divergence]
+        body = lines[2: 2 + len(exprs)]
+        names = {str(s): s for s in (*system.state, system.time, *system.parameters,
+                                     *system.configuration_state)}
+        rng = random.Random(5)
+        for line, expr in zip(body, exprs, strict=True):
+            lhs, text = line.split(" = ", 1)
+            printed = sp.sympify(text, locals=names)
+            assert not _pythagorean_pairs(printed), (lhs, _pythagorean_pairs(printed)[:1])
+            assert _agree(printed, expr, sorted(expr.free_symbols | printed.free_symbols,
+                                                key=str), rng), lhs
+            assert sp.count_ops(printed) <= sp.count_ops(expr), lhs
+
+
+def test_three_point_law_loses_its_pythagorean_sums(capsys):
+    """The law's moment of inertia holds m_3*r**2*(sin(3*Omega*t)**2 + cos(3*Omega*t)**2):
+    the derivation keeps it, the text does not."""
+    model = derive.derive(derive.load_law(THREE))
+    assert any(_pythagorean_pairs(e) for e in model.dimensional.rhs)
+    rc, out, _ = run(["derive", str(THREE)], capsys)
+    assert rc == 0 and "cos(3*Omega*t)**2" not in out and "m_3*r**2" in out
+
+
+def test_pythagoras_on_compound_angles():
+    A, w, t, x, c = sp.symbols("A Omega t x c", real=True)
+    th = A * sp.sin(w * t)
+    e = c * sp.sin(th) ** 2 + c * sp.cos(th) ** 2 + x
+    assert pythagoras(e) == c + x
+    e2 = 2 * sp.sin(3 * w * t) ** 2 + 3 * sp.cos(3 * w * t) ** 2 + x
+    out = pythagoras(e2)
+    assert sp.expand((out - e2).subs(sp.cos(3 * w * t) ** 2, 1 - sp.sin(3 * w * t) ** 2)) == 0
+    assert len(out.args) == 3
+    # nested inside products and quotients, and a sum it cannot shorten is kept
+    nested = (x + sp.sin(th) ** 2 + sp.cos(th) ** 2) / (1 + sp.sin(w * t) ** 2)
+    assert pythagoras(nested) == (x + 1) / (1 + sp.sin(w * t) ** 2)
+    assert pythagoras(sp.sin(w * t) ** 2 + x) == sp.sin(w * t) ** 2 + x
+
+
+def test_collect_factors_the_coefficients_of_the_variables():
+    J, mu, tau, Z = sp.symbols("J mu tau Z", real=True)
+    e = J - mu**2 * sp.sin(tau) ** 2 + mu * sp.sin(tau) ** 2
+    out = collect(e, {tau, Z})
+    assert sp.expand(out - e) == 0
+    assert out.count(sp.sin(tau)) == 1
+    assert readable(e, {tau}) == out
+
+
+def test_cli_latex_prints_the_same_lines(capsys):
+    rc, out, err = run(["derive", "transverse", "--latex"], capsys)
+    assert rc == 0, err
+    model = derive.derive(derive.load_law("transverse"))
+    assert out.rstrip("\n") == format_system(model.law, model.dimensionless, latex=True)
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda s: Path(s).stem)
+def test_latex_is_latex_only_and_renders(models, law):
+    mathtext = pytest.importorskip("matplotlib.mathtext")
+    parser = mathtext.MathTextParser("path")
+    model = models(law) if law in SHIPPED else derive.derive(derive.load_law(law))
+    for system in model.forms:
+        lines = format_system(model.law, system, latex=True).splitlines()
+        assert len(lines) >= 4 + len(system.region)
+        for line in lines:
+            assert line.strip() == line and line, repr(line)
+            bare = line.replace(r"\text{", "\0")
+            # nothing outside \text{...} is plain prose: no "v1 =", "physical:", "d x/d t"
+            outside = "".join(part.split("}", 1)[-1] for part in bare.split("\0"))
+            assert "physical" not in outside and not outside.startswith(("v1 ", "omega ", "div ")), line
+            parser.parse(f"${line}$")
+
+
+def test_tex_text_escapes_specials():
+    assert tex_text("a_b 50% {x}") == r"\text{a\_b 50\% \{x\}}"
