@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install generate check-generated test lint bench-derive bench-invariants bench clean
+.PHONY: all install generate check-generated test test-slow lint bench-derive bench-invariants bench clean
 
 all: $(STAMP)
 	$(SLEIGH) generate
@@ -35,6 +35,9 @@ check-generated: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -m slow
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check derive sleigh tests benchmarks

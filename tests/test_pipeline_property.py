@@ -1,0 +1,340 @@
+"""No law can break the pipeline (issue: arbitrary laws on the symbolic side).
+
+Hypothesis writes random periodic laws as TOML text: 1 to 4 points whose positions are sums
+and products of harmonics at integer multiples of Omega, nested angles sin(A*sin(k*Omega*t)),
+rational functions of sin and cos with positive denominators (1/(2 + cos(k*Omega*t))),
+circles and offsets, each point with its own mass; amplitudes are parameters or small
+rationals. Every law carries the section-1 claims (eq001, eq02, eq03, eq004, as in
+derive/laws/two_masses.toml). Each one goes through
+
+    derive -> generate (into a temporary folder) -> sleigh.load -> 2 periods of solve
+    -> verify of the section-1 claims -> the search at degree 1 within a time budget
+
+and every stage ends in success or in a one-line refusal (a LawError or SleighError whose
+message is one line); a search that overruns its budget is a refusal too. Anything else --
+a traceback of another type, a message of several lines, a refuted section-1 claim, a
+trajectory that is not finite -- is a failure, reported with the law and the constructs it
+uses. A few examples run by default; `make test-slow` runs many more (marker ``slow``); with
+SLEIGH_PIPELINE_LOG=FILE each law's outcome per stage is appended to FILE as a JSON line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import json
+import os
+import signal
+import sys
+import tempfile
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+import derive
+import sleigh
+from derive import codegen, invariants, search
+from derive.errors import LawError
+from sleigh.errors import SleighError
+
+SECTION1 = ("eq001", "eq02", "eq03", "eq004")
+#: seconds for the search at degree 1 (beyond it the search counts as a refusal)
+SEARCH_BUDGET_S = 20
+#: seconds for each of the other stages (beyond it the law is a failure: they must finish)
+STAGE_BUDGET_S = 120
+
+_COUNTER = itertools.count()
+
+#: failures of today's code that are known and worked on, as (stage, exception type, start
+#: of the message): recorded as "known: ..." instead of failing the run, and each pinned by
+#: a strict xfail test below, which starts to pass (and so fails) once the limit is gone.
+#: The search handles one angle only; laws with nested angles (sin(A*sin(Omega*t))) raise
+#: a ValueError there.
+KNOWN = [("invariants --degree 1", ValueError, "several angles")]
+
+
+def _claims_text() -> str:
+    """The section-1 claims of two_masses.toml, verbatim (they hold for any law)."""
+    text = (Path(derive.law.LAWS_DIR) / "two_masses.toml").read_text()
+    blocks = text.split("[[claims]]")[1:]
+    keep = [b for b in blocks if any(f'id = "{c}"' in b for c in SECTION1)]
+    assert len(keep) == len(SECTION1)
+    return "".join("[[claims]]" + b.rstrip() + "\n\n" for b in keep)
+
+
+CLAIMS = _claims_text()
+
+
+# --- random laws -------------------------------------------------------------------------
+
+@dataclass
+class LawSpec:
+    points: list                  # [(mass, [rho1, rho2])]
+    symbols: dict = field(default_factory=dict)   # name -> "positive" | "real"
+    constructs: set = field(default_factory=set)
+
+    def toml(self, name: str) -> str:
+        lines = ["[law]", f'name = "{name}"', 'summary = "a random periodic law"',
+                 'period = "2*pi/Omega"', "", "[parameters]",
+                 "m_s   = { positive = true }", "I_s   = { positive = true }",
+                 "d1    = { real = true }", "d2    = { real = true }",
+                 "Omega = { positive = true }"]
+        lines += [f"{s} = {{ {kind} = true }}" for s, kind in self.symbols.items()]
+        for mass, (r1, r2) in self.points:
+            lines += ["", "[[points]]", f'mass = "{mass}"', f'rho  = ["{r1}", "{r2}"]']
+        return "\n".join(lines) + "\n\n" + CLAIMS
+
+
+@st.composite
+def amplitude(draw, spec: LawSpec, prefix: str, kind: str = "real"):
+    if draw(st.booleans()):
+        name = f"{prefix}{len(spec.symbols)}"
+        spec.symbols[name] = kind
+        return name
+    num, den = draw(st.integers(1, 9)), draw(st.integers(1, 5))
+    return f"{num}/{den}"
+
+
+@st.composite
+def component(draw, spec: LawSpec):
+    """One coordinate of rho: an offset plus one to three constructs."""
+    k = lambda: draw(st.integers(1, 3))  # noqa: E731
+    trig = lambda: draw(st.sampled_from(["sin", "cos"]))  # noqa: E731
+    parts = []
+    if draw(st.booleans()):
+        parts.append(draw(amplitude(spec, "a")))
+        spec.constructs.add("offset")
+    for _ in range(draw(st.integers(1, 3 if len(spec.points) < 2 else 2))):
+        what = draw(st.sampled_from(["harmonic", "product", "nested", "rational"]))
+        amp = draw(amplitude(spec, "b"))
+        if what == "harmonic":
+            parts.append(f"{amp}*{trig()}({k()}*Omega*t)")
+        elif what == "product":
+            parts.append(f"{amp}*{trig()}({k()}*Omega*t)*{trig()}({k()}*Omega*t)")
+        elif what == "nested":
+            A = draw(amplitude(spec, "A", "positive"))
+            parts.append(f"{amp}*{trig()}({A}*{trig()}({k()}*Omega*t))")
+        else:
+            c = draw(st.integers(2, 4))
+            parts.append(f"{amp}/({c} + {trig()}({k()}*Omega*t))")
+        spec.constructs.add(what)
+    return " + ".join(parts)
+
+
+@st.composite
+def laws(draw, max_points: int = 4):
+    spec = LawSpec(points=[])
+    for i in range(draw(st.integers(1, max_points))):
+        mass = f"m_{i + 1}"
+        spec.symbols[mass] = "positive"
+        if draw(st.integers(0, 3)) == 0:
+            e1, e2 = draw(amplitude(spec, "e")), draw(amplitude(spec, "e"))
+            r, k = draw(amplitude(spec, "r", "positive")), draw(st.integers(1, 3))
+            rho = [f"{e1} + {r}*cos({k}*Omega*t)", f"{e2} + {r}*sin({k}*Omega*t)"]
+            spec.constructs.add("circle")
+        else:
+            rho = [draw(component(spec)), draw(component(spec))]
+        spec.points.append((mass, rho))
+    return spec
+
+
+def parameter_values(law) -> dict:
+    """Values inside the physical region: platform inertia well above m_s |d|^2."""
+    rng = np.random.default_rng(len(law.symbols))
+    vals = {}
+    for p in law.parameters:
+        if p.symbol is None:
+            continue
+        n = p.name
+        if n == "m_s":
+            vals[n] = 1.0
+        elif n == "I_s":
+            vals[n] = 2.0
+        elif n in ("d1", "d2"):
+            vals[n] = float(rng.uniform(-0.3, 0.3))
+        elif n == "Omega":
+            vals[n] = float(rng.uniform(1.0, 3.0))
+        elif p.symbol.is_positive:
+            vals[n] = float(rng.uniform(0.2, 0.8))
+        else:
+            vals[n] = float(rng.uniform(-0.5, 0.5))
+    return vals
+
+
+# --- the pipeline ------------------------------------------------------------------------
+
+class OverBudget(BaseException):
+    """A stage ran past its budget (BaseException: no `except Exception` swallows it)."""
+
+
+@contextlib.contextmanager
+def budget(seconds: float):
+    def alarm(signum, frame):
+        raise OverBudget(f"over the budget of {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _refusal(exc: BaseException) -> bool:
+    return isinstance(exc, (LawError, SleighError)) and "\n" not in str(exc) and str(exc)
+
+
+@contextlib.contextmanager
+def _no_search_at_generate():
+    """generate derives and emits code; the search is its own stage (step 6). Where
+    generate still runs the search for its report, it is switched off here."""
+    old = getattr(search, "report_settings", None)
+    if old is None:
+        yield
+        return
+
+    def none(model):
+        return dict(old(model), forms=[])
+
+    search.report_settings = none
+    try:
+        yield
+    finally:
+        search.report_settings = old
+
+
+def run_pipeline(spec: LawSpec, folder: Path) -> list[tuple[str, str]]:
+    """(stage, outcome) for each stage reached; outcome "ok", "refused: ..." or "FAILED: ...".
+    Stops at the first refusal or failure."""
+    name = f"random_{next(_COUNTER)}"
+    path = folder / f"{name}.toml"
+    path.write_text(spec.toml(name))
+    out = folder / "gen"
+    log = []
+    state = {}
+
+    def stage(label, fn, seconds=STAGE_BUDGET_S, overrun_is_refusal=False):
+        try:
+            with budget(seconds):
+                fn()
+        except OverBudget as exc:
+            log.append((label, ("refused: " if overrun_is_refusal else "FAILED: ") + str(exc)))
+            return False
+        except Exception as exc:  # noqa: BLE001 -- classifying every outcome is the point
+            if _refusal(exc):
+                log.append((label, f"refused: {exc}"))
+            elif any(label == s and isinstance(exc, e) and str(exc).startswith(m)
+                     for s, e, m in KNOWN):
+                log.append((label, f"known: {type(exc).__name__}: {exc}"))
+            else:
+                log.append((label, "FAILED: " + "".join(traceback.format_exception(exc))))
+            return False
+        log.append((label, "ok"))
+        return True
+
+    def do_derive():
+        state["law"] = derive.load_law(path)
+        state["model"] = derive.derive(state["law"])
+
+    def do_generate():
+        with _no_search_at_generate():
+            codegen.generate([str(path)], out)
+
+    def do_load():
+        state["system"] = sleigh.load(name, path=out, form="dimensional",
+                                      **parameter_values(state["law"]))
+
+    def do_simulate():
+        s = state["system"]
+        sol = sleigh.solve(s, [0.1, 0.2], (0.0, 2 * s.period))
+        if not (np.all(sol.ok) and np.all(np.isfinite(sol.y))):
+            raise AssertionError(f"2 periods did not integrate: {sol.message}")
+
+    def do_verify():
+        results = {r.id: r for r in invariants.verify(state["model"])}
+        bad = {c: (results[c].status, results[c].detail[:300]) for c in SECTION1
+               if results[c].status != "proved"}
+        refuted = {c: v for c, v in bad.items() if v[0] == "refuted"}
+        if refuted:
+            raise AssertionError(f"section-1 claims refuted: {refuted}")
+        if bad:
+            raise SleighError(f"section-1 claims not checkable: {', '.join(bad)}")
+
+    def do_search():
+        search.search(state["model"], degree=1)
+
+    for label, fn, kw in (("derive", do_derive, {}), ("generate", do_generate, {}),
+                          ("load", do_load, {}), ("simulate", do_simulate, {}),
+                          ("verify", do_verify, {}),
+                          ("invariants --degree 1", do_search,
+                           {"seconds": SEARCH_BUDGET_S, "overrun_is_refusal": True})):
+        if not stage(label, fn, **kw):
+            break
+    return log
+
+
+def check(spec: LawSpec) -> None:
+    with tempfile.TemporaryDirectory(prefix="sleigh_law_") as tmp:
+        log = run_pipeline(spec, Path(tmp))
+    if os.environ.get("SLEIGH_PIPELINE_LOG"):     # one JSON line per law, for a summary
+        with open(os.environ["SLEIGH_PIPELINE_LOG"], "a") as fh:
+            fh.write(json.dumps({"points": len(spec.points), "constructs": sorted(spec.constructs),
+                                 "stages": [(s, o.splitlines()[0][:200]) for s, o in log]}) + "\n")
+    failed = [(s, o) for s, o in log if o.startswith("FAILED")]
+    if failed:
+        stage, outcome = failed[0]
+        pytest.fail(f"stage {stage!r} failed for a law with constructs "
+                    f"{sorted(spec.constructs)}:\n{spec.toml('random').split('[[claims]]')[0]}"
+                    f"\n{outcome}", pytrace=False)
+
+
+_SETTINGS = dict(deadline=None, derandomize=True, database=None,
+                 phases=[Phase.explicit, Phase.generate],   # shrinking a law costs minutes
+                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+@settings(max_examples=2, **_SETTINGS)
+@given(laws(max_points=2))
+def test_random_laws_go_through_the_pipeline(spec):
+    check(spec)
+
+
+@pytest.mark.slow
+@settings(max_examples=40, **_SETTINGS)
+@given(laws(max_points=4))
+def test_many_random_laws_go_through_the_pipeline(spec):
+    check(spec)
+
+
+@pytest.mark.xfail(strict=True, reason="derive.search handles one angle only (KNOWN)")
+def test_nested_angles_are_searched(tmp_path):
+    spec = LawSpec(points=[("m_1", ["a0", "b1*sin(A*sin(Omega*t))"])],
+                   symbols={"m_1": "positive", "a0": "real", "b1": "positive", "A": "positive"},
+                   constructs={"nested", "offset"})
+    log = run_pipeline(spec, tmp_path)
+    assert log[-1][0] == "invariants --degree 1"
+    assert not log[-1][1].startswith(("known", "FAILED")), log[-1]
+
+
+def test_the_budget_makes_an_overrun_a_refusal(tmp_path, monkeypatch):
+    """The harness itself: a search that never ends is a refusal, not a hang or a failure;
+    a traceback of another type is a failure."""
+    import time
+
+    spec = LawSpec(points=[("m_1", ["a0", "b1*sin(Omega*t)"])],
+                   symbols={"m_1": "positive", "a0": "real", "b1": "positive"})
+    monkeypatch.setattr(sys.modules[__name__], "SEARCH_BUDGET_S", 1)
+    monkeypatch.setattr(search, "search", lambda *a, **k: time.sleep(60))
+    log = run_pipeline(spec, tmp_path)
+    assert [s for s, _ in log][:5] == ["derive", "generate", "load", "simulate", "verify"]
+    assert all(o == "ok" for _, o in log[:5]), log
+    assert log[-1][0] == "invariants --degree 1" and log[-1][1].startswith("refused: over")
+    monkeypatch.setattr(search, "search", lambda *a, **k: {}["boom"])
+    log = run_pipeline(spec, tmp_path)
+    assert log[-1][1].startswith("FAILED: Traceback") and "KeyError" in log[-1][1]
