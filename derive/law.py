@@ -2,7 +2,8 @@
 
 A law names its parameters (with sympy assumptions), the platform, the moving points with
 their prescribed positions rho(t) in the platform frame, the period, an optional
-dimensionless form and optional claims. See DESIGN.md for the format.
+dimensionless form and optional claims. The format is documented in docs/laws.md (claims:
+docs/claims.md).
 """
 
 from __future__ import annotations

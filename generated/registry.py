@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "4f8345fe8717e69f561923acc362531acd03abc6b700fe8e77e36b63d0c901b9",
+        "sha256": "9f34910ff01de268a66950f05604c4f3a389c313f0667106096c995b7a945cfd",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "172ca1e9c05b523516e41d7ad8bbbad0977e0a7249a2805a711044d9e79822a1",
+        "sha256": "e1ecbf735787c4af232cb27dbf176c412700143ec31946cb4c12fe9ffffef040",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0a5a8741e5b4e418e1e12788c9b586e20384ff563f945eaa4243dfa9dd803467",
+        "sha256": "85557a74af7813ec45d0c5547b532d8c6cf52ebde4b409c747cf25f13a193d4e",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "d82999934e525154be0c5648a5b35086aec052f1969ecda86cd5a4eb4bbef816",
+        "sha256": "71f77bbf80c282ba5a42dd714f9e5d64a0fedcbb1472dca859f8d232ff3776cd",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "4295d60c76ca8580aece4df5c0ca7bd9ce1db12bcd524f8bca58ce65ffa4abf7",
+        "sha256": "2a5e08b134bb7f5bcbfc22cea3f7ccc106691f7e574794bfe5db170d55a299f7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "b23ed77f89283fe045af5f669f7cab5feebd90c27236fda30d5efe00cb82ed01",
+        "sha256": "2ba0abf723729b1fd23eaf724898dd9159a3840b666b953ac4a98700ae69eaac",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
