@@ -28,6 +28,10 @@ harmonics of Omega
     rho1_i(t) = a_i + b_i*sin(Omega*t) + e_i*cos(2*Omega*t)
     rho2_i(t) = h_i + f_i*sin(2*Omega*t) + g_i*cos(Omega*t)
 
+The harmonics case (full run only) is one point across the knife edge on a flat sum of 50
+harmonics, rho = (a, sum_j b/j sin(j Omega t)): the size of a single position rather than the
+number of points (the peer is not run for it).
+
 Reported: the median wall time over 3 repetitions (1 when the first run took longer than
 20 s; the peer is skipped for n = 8 when n = 4 took longer than 120 s), the ratio peer/ours,
 the size of the generated code (bytes of all numpy + CasADi modules; for ``transverse`` this
@@ -72,6 +76,7 @@ from derive.law import M, P, omega, t, v1
 SLOW_FIRST_RUN_S = 20.0   # above this, a measurement is not repeated
 PEER_N8_GUARD_S = 120.0   # skip the peer at n = 8 when n = 4 took longer than this
 SAMPLES = 3
+HARMONICS = 50            # the harmonics case: one point on a sum of this many harmonics
 DIGITS = 30
 
 
@@ -105,6 +110,21 @@ def general_law_toml(n: int) -> str:
             f'        "h_{i} + f_{i}*sin(2*Omega*t) + g_{i}*cos(Omega*t)"]',
         ]
     return "\n".join(lines) + "\n"
+
+
+def harmonics_law_toml(h: int) -> str:
+    """TOML text of one point across the knife edge on a flat sum of ``h`` harmonics,
+    rho2(t) = sum_j b/j sin(j Omega t) (see the module docstring)."""
+    rho2 = " + ".join(f"b/{j}*sin({j}*Omega*t)" for j in range(1, h + 1))
+    return "\n".join([
+        "[law]", f'name = "harmonics_{h}"',
+        f'summary = "one point across the knife edge on a sum of {h} harmonics"',
+        'period = "2*pi/Omega"', "", "[parameters]",
+        "m_s = { positive = true }", "I_s = { positive = true }", "d1 = { real = true }",
+        "d2 = { real = true }", "m_p = { positive = true }", "a = { real = true }",
+        "b = { positive = true }", "Omega = { positive = true }", "",
+        "[[points]]", 'mass = "m_p"', f'rho = ["a", "{rho2}"]',
+    ]) + "\n"
 
 
 # --- ours -----------------------------------------------------------------------------------
@@ -259,7 +279,10 @@ def bench(cases, *, quick: bool, log) -> list[dict]:
                    code_files=sorted(files),
                    rhs_cse_ops=cse_ops(model.dimensional.rhs))
         log(f"[{label}] ours {row['ours_s']:.2f} s; peer ...")
-        if n == 8 and peer_time.get(4, 0.0) > PEER_N8_GUARD_S:
+        if label.startswith("harmonics"):
+            row.update(peer_s=None, peer_runs=[], deviation=None,
+                       note="peer not run: this case measures the size of one law's positions")
+        elif n == 8 and peer_time.get(4, 0.0) > PEER_N8_GUARD_S:
             row.update(peer_s=None, peer_runs=[], deviation=None,
                        note=f"peer skipped: n = 4 took {peer_time[4]:.0f} s "
                             f"(> {PEER_N8_GUARD_S:.0f} s)")
@@ -308,7 +331,7 @@ def table(rows) -> str:
 def growth(rows) -> str:
     """Bytes and ops per point, the increment per added point and the local exponent
     log(size(n2) / size(n1)) / log(n2 / n1) (at most 1: at most linear growth)."""
-    gen = [r for r in rows if r["law"].startswith("general")]
+    gen = [r for r in rows if r["law"].startswith("general")]  # the harmonics case is apart
     if not gen:
         return ""
     lines = ["growth of the generated code with n (general laws)",
@@ -347,6 +370,10 @@ def main(argv=None) -> int:
             path = Path(tmp) / f"general_{n}.toml"
             path.write_text(general_law_toml(n))
             cases.append((f"general_{n}", n, str(path)))
+        if not args.quick:
+            path = Path(tmp) / f"harmonics_{HARMONICS}.toml"
+            path.write_text(harmonics_law_toml(HARMONICS))
+            cases.append((f"harmonics_{HARMONICS}", 1, str(path)))
         rows = bench(cases, quick=args.quick, log=log)
     print(f"derive + generate vs sympy.physics.mechanics KanesMethod "
           f"(python {platform.python_version()}, sympy {sp.__version__}, "

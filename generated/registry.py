@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "9f34910ff01de268a66950f05604c4f3a389c313f0667106096c995b7a945cfd",
+        "sha256": "a63d495fef483078b39a3bab86cc18cb7c700890fdf457571f9e23d256ffbe65",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "e1ecbf735787c4af232cb27dbf176c412700143ec31946cb4c12fe9ffffef040",
+        "sha256": "ac6a257bb25c29baa67f8d382f2551bf2d92a8893a0ce7d20de0a6f563b52e82",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "85557a74af7813ec45d0c5547b532d8c6cf52ebde4b409c747cf25f13a193d4e",
+        "sha256": "64359101051059a8993e08b80594b9e5c27ede9976c1bf7fcda47eedb47a3448",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "71f77bbf80c282ba5a42dd714f9e5d64a0fedcbb1472dca859f8d232ff3776cd",
+        "sha256": "5a5d403f56fb44cbe996c573051a8016991e8a68775d336868ce82d5be6b256f",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "2a5e08b134bb7f5bcbfc22cea3f7ccc106691f7e574794bfe5db170d55a299f7",
+        "sha256": "ec0cac75f5abdaa2282992c53a47dfebc5593c50e4a403bf23deee1015393f6d",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "2ba0abf723729b1fd23eaf724898dd9159a3840b666b953ac4a98700ae69eaac",
+        "sha256": "7e3dd618d69d85a5c2b83fabf57e05bc22c0f87e3c9a91b294f51f6617b03737",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
