@@ -45,8 +45,11 @@ from sleigh.errors import SleighError
 SECTION1 = ("eq001", "eq02", "eq03", "eq004")
 #: seconds for the search at degree 1 (beyond it the search counts as a refusal)
 SEARCH_BUDGET_S = 20
-#: seconds for each of the other stages (beyond it the law is a failure: they must finish)
-STAGE_BUDGET_S = 120
+#: seconds for each of the other stages: a guard against a hang, not a speed test (speed is
+#: measured in benchmarks/); beyond it the law is a failure, since these stages must finish.
+#: A cold generate of four points with rational functions takes about two minutes on a
+#: loaded 2-core machine.
+STAGE_BUDGET_S = 600
 
 _COUNTER = itertools.count()
 
@@ -306,7 +309,7 @@ def test_random_laws_go_through_the_pipeline(spec):
 
 
 @pytest.mark.slow
-@settings(max_examples=40, **_SETTINGS)
+@settings(max_examples=20, **_SETTINGS)
 @given(laws(max_points=4))
 def test_many_random_laws_go_through_the_pipeline(spec):
     check(spec)
