@@ -175,6 +175,31 @@ def reduce_equations(T: sp.Expr) -> Reduced:
     return Reduced(momenta, velocities, rhs, configuration)
 
 
+def freeze(expr: sp.Expr, variables) -> tuple[sp.Expr, dict]:
+    """``expr`` with every largest subexpression free of ``variables`` replaced by a
+    symbol, and the map back. Differentiating the frozen form in a variable gives the same
+    derivative without sympy looking into the coefficient functions of time (for a law of
+    many harmonics each is a long sum, and every product built by the chain rule would ask
+    its assumptions)."""
+    variables = set(variables)
+    names: dict = {}
+
+    def walk(e):
+        if e.is_Atom:
+            return e
+        if not (e.free_symbols & variables):
+            if e not in names:
+                names[e] = sp.Dummy(f"f{len(names)}")
+            return names[e]
+        return e.func(*(walk(a) for a in e.args))
+
+    return walk(expr), {d: e for e, d in names.items()}
+
+
 def divergence(rhs, state) -> sp.Expr:
     """div of the vector field ``rhs`` on ``state``."""
-    return sum((sp.diff(f, s) for f, s in zip(rhs, state, strict=True)), sp.Integer(0))
+    total = sp.Integer(0)
+    for f, s in zip(rhs, state, strict=True):
+        frozen, back = freeze(f, state)
+        total += sp.diff(frozen, s).xreplace(back)
+    return total

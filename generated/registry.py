@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "a63d495fef483078b39a3bab86cc18cb7c700890fdf457571f9e23d256ffbe65",
+        "sha256": "a732907c16ca69569d99fa65f52f2aad6d8b27520c3f5769ec63f61bf297e089",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "ac6a257bb25c29baa67f8d382f2551bf2d92a8893a0ce7d20de0a6f563b52e82",
+        "sha256": "31c4efab13493eea98ce903a375ba5050d81d068b1ca556898cb64c4f4ed2cc3",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "64359101051059a8993e08b80594b9e5c27ede9976c1bf7fcda47eedb47a3448",
+        "sha256": "1dca337a897759c4f03308d5fad8a7b4c1370d6c9d403fa11941a7a851527616",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "5a5d403f56fb44cbe996c573051a8016991e8a68775d336868ce82d5be6b256f",
+        "sha256": "1a8a6fef603a2638eaecc8015f5f0d1309837c27f0e6e49e11e686b3b6226ec7",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "ec0cac75f5abdaa2282992c53a47dfebc5593c50e4a403bf23deee1015393f6d",
+        "sha256": "4fc87581cfb66a39e46aa0725b87cd76626ba34a4e5efc7e862caaa50e69cf4c",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "7e3dd618d69d85a5c2b83fabf57e05bc22c0f87e3c9a91b294f51f6617b03737",
+        "sha256": "3a53e4e97b825f89dc563aa454b16ec9de1cf5d2c6ec7a409045dddeed1415b7",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
