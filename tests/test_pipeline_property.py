@@ -341,3 +341,30 @@ def test_the_budget_makes_an_overrun_a_refusal(tmp_path, monkeypatch):
     monkeypatch.setattr(search, "search", lambda *a, **k: {}["boom"])
     log = run_pipeline(spec, tmp_path)
     assert log[-1][1].startswith("FAILED: Traceback") and "KeyError" in log[-1][1]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="verify refutes eq001 for this law although the "
+                   "derived T agrees with eq001 (1.4) at random points (the zero test)")
+def test_section1_claims_of_a_four_point_law_with_a_nested_angle():
+    """Found by the slow property test: four points (two circles, a product, sin(2*sin(3*
+    Omega*t)), 1/(3 + cos(Omega*t))). The derivation is right -- the velocity gradient of
+    T minus the printed eq001 is 0 to 160 digits at random points, checked here too -- but
+    verify calls eq001 refuted."""
+    import random
+
+    import sympy as sp
+
+    from derive.law import omega, t, v1, v2
+
+    law = derive.load_law(Path(__file__).resolve().parent / "laws" / "four_points_nested.toml")
+    mo = derive.derive(law)
+    printed = (mo.m * (v1**2 + v2**2) / 2 + mo.m * omega * (mo.c1 * v2 - mo.c2 * v1)
+               + mo.I * omega**2 / 2 + mo.m * (v1 * sp.diff(mo.c1, t) + v2 * sp.diff(mo.c2, t))
+               + mo.k * omega)
+    gap = mo.T - printed
+    rng = random.Random(3)
+    vals = {s: sp.Rational(rng.randint(2, 19), 7) for s in gap.free_symbols}
+    assert all(abs(sp.N(sp.diff(gap, w).xreplace(vals), 60)) < 1e-50 for w in (v1, v2, omega))
+    status = {r.id: r.status for r in invariants.verify(mo)}
+    assert status["eq001"] == "proved"
