@@ -43,7 +43,13 @@ class System:
     substitution: dict = field(default_factory=dict)   # dimensional params -> this form's
 
     def jacobian(self) -> sp.Matrix:
-        return sp.Matrix(self.rhs).jacobian(self.state)
+        """d(rhs_i)/d(state_j), differentiated with the coefficient functions of time frozen
+        (mechanics.freeze), as the divergence is, so the two share their terms."""
+        rows = []
+        for f in self.rhs:
+            frozen, back = mechanics.freeze(f, self.state)
+            rows.append([sp.diff(frozen, s).xreplace(back) for s in self.state])
+        return sp.Matrix(rows)
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "a732907c16ca69569d99fa65f52f2aad6d8b27520c3f5769ec63f61bf297e089",
+        "sha256": "be8f3fb069354b506ce0489d99276cbdcbf979661f113c995c0739ae15f90522",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "31c4efab13493eea98ce903a375ba5050d81d068b1ca556898cb64c4f4ed2cc3",
+        "sha256": "d79cfc00df56d4b240c2bc4b1b2bc461fe8affe9cff383ffa89b9996d8b16a15",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "1dca337a897759c4f03308d5fad8a7b4c1370d6c9d403fa11941a7a851527616",
+        "sha256": "3d6c690f49d9b9b76f9051906c99bacdb41d793186f2d6492a4a107bf139796e",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "1a8a6fef603a2638eaecc8015f5f0d1309837c27f0e6e49e11e686b3b6226ec7",
+        "sha256": "03378baa8ad1c1daef7493b7a57a0e7d4effc8757d5deb295729d8e81b9c926d",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -319,7 +319,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "4fc87581cfb66a39e46aa0725b87cd76626ba34a4e5efc7e862caaa50e69cf4c",
+        "sha256": "924da8a66765662868da82d16cbf2d6702699c50ee251caf368792a9b1a03ffc",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +361,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "3a53e4e97b825f89dc563aa454b16ec9de1cf5d2c6ec7a409045dddeed1415b7",
+        "sha256": "0661ea691af9f1d373ffded0984bd40f4a99477fcce42e47a4f186bb78fb20e9",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
