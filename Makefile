@@ -5,8 +5,8 @@ PY     := $(VENV)/bin/python
 SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
-.PHONY: all install generate search check-generated check-search test lint bench-derive \
-	bench-invariants bench-generate bench bench-analyses clean
+.PHONY: all install generate search check-generated check-search test test-slow lint \
+	bench-derive bench-invariants bench-generate bench bench-analyses clean
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -47,6 +47,9 @@ check-search: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -m slow
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check derive sleigh tests benchmarks

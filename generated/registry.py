@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "91c27c96cc91c07a5a78b89e4496092fbd450654f1027faf2b6b3edb537ac3ce",
+        "sha256": "2fad5fbffe8a34e977a57a7bf35d7e75e62f87379439d2dcde2e7c0b15168664",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "69136e9f2a1b0b73224333ca6b89dd64fb53d5abf24cd248dc2cc3e9cf4f4323",
+        "sha256": "dad0d1cf48151705f76db4a3eb88ee55eb852c0a61ff288150776b9d76e25b9b",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "1a8449ef8305f395081146302c8ccabb8b29960984c095d5cad389c698d5f96c",
+        "sha256": "4faa19896051357c5a0f00be5e39552aa4be5522b1d62ca45d778f8c8a1ca442",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "81a9882c87c2a667f3ea7d625a581284c164b69b011ab2ab5d8fc5dff8654e02",
+        "sha256": "96c91f24af9b56c52c48df2215bc2697d6bccce0313ee3741a1d4ba4fcbc51f7",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "transverse": {
@@ -337,7 +337,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "db4223e179801b4a54e58b4aef3c4d3165d8d7f9c6a552f9910dfde6fc3e15a3",
+        "sha256": "7cb1c5362171723fe9227dc5db182f8150bd0739be89c9043e6247d78ff01d6f",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -381,7 +381,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "0709b07fdd46a4052357765a4a2b76b878431e4dc00f324bb4f7982e1a90cf80",
+        "sha256": "6e080578db885827ce1d6866770a1bb65f2a739165b58fccbf827f0ade9b5878",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
