@@ -9,3 +9,8 @@ class LawError(ValueError):
 class DerivationError(LawError):
     """A well-formed law cannot be derived as declared (e.g. its dimensionless form leaves
     dimensional symbols behind)."""
+
+
+class SearchError(DerivationError):
+    """The invariant search cannot treat a law (a construct outside the functions of time
+    it handles). The message is one line naming the construct."""

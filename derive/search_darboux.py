@@ -1,0 +1,284 @@
+"""Darboux polynomials and invariant densities of Darboux type.
+
+* **Darboux polynomials** (invariant relations g = 0 with a polynomial cofactor) among the
+  state variables and the factors of the system's numerators, each with the parameter
+  conditions under which g divides dg/dt. A Darboux polynomial times a factor that depends
+  on time alone (and on the parameters) is the same invariant relation and is listed once.
+* **Invariant densities of Darboux type** rho = exp(eta(t)) * prod g**b with constant
+  exponents b and eta' a trigonometric polynomial: the Liouville equation
+  eta' + sum b*K_g + div f = 0 is again linear in the unknowns.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .model import System
+from .search_common import (
+    _TRIG_DEFAULT,
+    MAX_CONDITION_TERMS,
+    PROGRESS,
+    Finding,
+    _candidate_conditions,
+    _compatible,
+    _feasibility,
+    _Field,
+    _nullspace,
+    _Ring,
+    _same_sub,
+)
+
+
+def _same_up_to_time(g, h, system: System) -> bool:
+    """g = c(t)*h with c free of the state (a function of time and the parameters, not 0):
+    the same relation g = 0."""
+    try:
+        q = sp.cancel(sp.together(sp.sympify(g) / h))
+    except (ZeroDivisionError, sp.PolynomialError):
+        return False
+    return q != 0 and not (q.free_symbols & set(system.state)) and q.is_finite is not False
+
+
+def _candidates(system: System) -> list[sp.Expr]:
+    """State variables and the irreducible factors of the numerators of the right-hand side,
+    the velocities and the divergence that involve the state (degree <= 2 in it)."""
+    out = []
+
+    def add(g):
+        g = sp.expand(g)
+        if not g.free_symbols & set(system.state):
+            return
+        if any(_same_up_to_time(g, h, system) for h in out):
+            return
+        try:
+            if sp.Poly(g, *system.state).total_degree() > 2:
+                return
+        except sp.PolynomialError:
+            return
+        out.append(g)
+
+    for z in system.state:
+        add(z)
+    exprs = list(system.rhs) + list(system.velocities.values()) + [system.divergence]
+    for e in exprs:
+        num = sp.numer(sp.together(e))
+        for g, _e in sp.factor_list(num)[1]:
+            add(g)
+    return out
+
+
+def _cofactor(ring: _Ring, g):
+    """(K, remainder): Q*dg/dt = K*g when g divides it (remainder 0, K a polynomial in the
+    state); otherwise the remainder of Q*dg/dt on g = 0, whose vanishing is the condition."""
+    gsc = ring.to_sc(g)
+    dt = ring.dt_gens(gsc)
+    if dt is None:
+        return None, None
+    dg = dt * ring.Q
+    dg += sum((sp.diff(gsc, z) * n for z, n in zip(ring.state, ring.N, strict=True)),
+              sp.Integer(0))
+    dg = ring.reduce(dg)
+    var = next((z for z in ring.state if gsc.has(z) and sp.degree(gsc, z) == 1), None)
+    if var is None:
+        return None, None
+    root = sp.solve(gsc, var)[0]
+    rem = ring.reduce(sp.numer(sp.together(dg.xreplace({var: root}))))
+    if rem != 0:
+        return None, rem
+    K = sp.cancel(sp.together(dg / gsc))
+    if sp.denom(K).free_symbols & set(ring.state):
+        return None, None
+    return ring.reduce(sp.expand(K)) if sp.denom(K) == 1 else K, sp.Integer(0)
+
+
+def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
+    """[(g, cofactor over Q, conditions)] for each candidate factor that divides its own
+    derivative, generically or under conditions on the parameters."""
+    feasible = _feasibility(system)
+    out = []
+    base = _Ring(system)
+    for g in _candidates(system):
+        K, rem = _cofactor(base, g)
+        if rem is None:
+            continue
+        if rem == 0:
+            out.append((g, K, {}))
+            continue
+        conds = _conditions_for_zero(base, rem, feasible)
+        for cond in conds:
+            ring = _Ring(system, cond)
+            gg = sp.sympify(g).xreplace(cond)
+            if not gg.free_symbols & set(system.state):
+                continue
+            K2, rem2 = _cofactor(ring, gg)
+            if K2 is not None and rem2 == 0:
+                out.append((gg, K2, cond))
+    uniq = []
+    for g, K, cond in out:
+        if not any(_same_sub(cond, c) and _same_up_to_time(g, h, system) for h, _k, c in uniq):
+            uniq.append((g, K, cond))
+    return uniq
+
+
+def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
+    """Parameter substitutions under which the polynomial ``rem`` (in state, S, C) vanishes."""
+    coeffs = list(ring.coeffs(rem).values())
+    if not coeffs:
+        return [{}]
+    params = [p for p in ring.params if any(c.has(p) for c in coeffs)]
+    if not params:
+        return []
+    try:
+        sols = sp.solve(coeffs, params, dict=True)
+    except NotImplementedError:
+        return []
+    out = []
+    for s in sols:
+        s = {k: sp.cancel(v) for k, v in s.items() if k != v}
+        if s and feasible(s):
+            out.append(s)
+    out.sort(key=lambda d: sp.default_sort_key(tuple(d.items())))
+    return out
+
+
+def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, depth: int = 1,
+                        integrals=(), max_terms: int = MAX_CONDITION_TERMS,
+                        pruned: set | None = None) -> tuple[list[Finding], list[Finding]]:
+    """Densities rho = exp(eta(t)) * prod g**b over the Darboux polynomials g found (and
+    the polynomial first ``integrals`` given, cofactor 0), and the Darboux polynomials
+    themselves as invariant relations: (densities, relations)."""
+    feasible = _feasibility(system)
+    dps = darboux_polynomials(system)
+    for F in integrals:
+        cond = dict(F.conditions)
+        try:
+            ring = _Ring(system, cond)
+        except ValueError:
+            continue
+        K, rem = _cofactor(ring, F.expr)
+        if K is not None and rem == 0 and not any(
+                _same_sub(c, cond) and _same_up_to_time(F.expr, g, system)
+                for g, _k, c in dps):
+            dps.append((F.expr, K, cond))
+    relations = []
+    for g, K, cond in dps:
+        if K == 0:                   # a first integral, reported as such
+            continue
+        relations.append(Finding("darboux_polynomial", system.form, g,
+                                 tuple(sorted(cond.items(), key=lambda kv: str(kv[0]))),
+                                 "invariant relation g = 0, d g/dt = K*g with K = "
+                                 f"{sp.sstr(sp.factor(_cofactor_expr(system, K, cond)))}"))
+    branches = [{}] + [c for _g, _K, c in dps if c]
+    uniq = []
+    for b in branches:
+        if not any(_same_sub(b, u) for u in uniq):
+            uniq.append(b)
+    found = []
+    done = []
+
+    def run(sub, level):
+        if any(_same_sub(sub, d) for d in done):
+            return
+        done.append(sub)
+        ring = _Ring(system, sub)
+        fld = _Field(ring.params)
+        gs = [(g, K) for g, K, c in dps if _compatible(c, sub)]
+        gs = [(sp.sympify(g).xreplace(sub), K) for g, K in gs]
+        gs = [(g, _cofactor(ring, g)[0]) for g, _ in gs if g.free_symbols & set(system.state)]
+        gs = [(g, K) for g, K in gs if K is not None]
+        basis = ring.basis(trig_order)
+        cols, labels = [], []
+        for g, K in gs:
+            cols.append(ring.coeffs(K))
+            labels.append(("b", g))
+        for lab, b, _db in basis:
+            cols.append(ring.coeffs(b * ring.Q))
+            labels.append(("eta", lab))
+        target = ring.coeffs(-ring.times_Q(ring.div))
+        keys = sorted({k for c in cols for k in c} | set(target))
+        index = {k: i for i, k in enumerate(keys)}
+        rows = [dict() for _ in keys]
+        for j, c in enumerate(cols):
+            for k, v in c.items():
+                rows[index[k]][j] = fld.of(v)
+        rhs = [fld.of(target.get(k, 0)) for k in keys]
+        part, nbasis, used = _nullspace(rows, len(cols), fld, rhs)
+        if part is not None:
+            rho, free = _density_expr(part, nbasis, labels, fld, ring)
+            free = list(dict.fromkeys(free))
+            conds = tuple(sorted(sub.items(), key=lambda kv: str(kv[0])))
+            if rho == 1 and free:
+                found.append(Finding("invariant_density", system.form, rho, conds,
+                                     "div f = 0: phase volume is preserved; any function of "
+                                     + ", ".join(sp.sstr(f) for f in free)
+                                     + " (first integrals) times it is a density too"))
+            elif rho != 1:
+                detail = "Darboux type: exp(eta(t)) * prod g**b"
+                if free:
+                    detail += "; times any function of " + ", ".join(sp.sstr(f) for f in free)
+                found.append(Finding("invariant_density", system.form, rho, conds, detail))
+        if level > 0:
+            for cond in _candidate_conditions(used, fld, feasible, sub, max_terms=max_terms,
+                                              pruned=pruned):
+                child = {k: sp.sympify(v).xreplace(cond) for k, v in sub.items()}
+                child.update(cond)
+                run(child, level - 1)
+
+    for b in uniq:
+        PROGRESS.say(f"{system.form}: densities, branch {len(done) + 1}")
+        run(b, depth)
+    found.sort(key=lambda f: len(f.conditions))
+    kept = []
+    for f in found:
+        cond = dict(f.conditions)
+        if any(set(dict(k.conditions).items()) <= set(cond.items())
+               and sp.simplify(k.expr.xreplace(cond) - f.expr) == 0 for k in kept):
+            continue
+        kept.append(f)
+    return kept, relations
+
+
+def _cofactor_expr(system, K, cond):
+    ring = _Ring(system, cond)
+    return ring.from_sc(K) / ring.from_sc(ring.Q)
+
+
+def _density_expr(part, nbasis, labels, fld, ring):
+    """exp(eta) * prod g**b for the particular solution; the Darboux factors left free by the
+    nullspace (each an integral when its exponent is free)."""
+    rho = sp.Integer(1)
+    eta_dot = sp.Integer(0)
+    for x, (kind, obj) in zip(part, labels, strict=True):
+        if not x:
+            continue
+        v = fld.expr(x)
+        if kind == "b":
+            rho *= obj ** v
+        else:
+            eta_dot += v * obj
+    free = []
+    for vec in nbasis:
+        gs = [obj for x, (kind, obj) in zip(vec, labels, strict=True) if x and kind == "b"]
+        if len(gs) == 1 and all(not x for x, (kind, _o) in zip(vec, labels, strict=True)
+                                if kind == "eta"):
+            free.append(gs[0])
+    if eta_dot != 0:
+        th = ring.time
+        rho *= sp.exp(sp.integrate(eta_dot, th))
+    return sp.powsimp(rho), free
+
+
+
+
+def _implied(f: Finding, others, system: System) -> bool:
+    """A Darboux polynomial found under conditions that a weaker-conditioned one (the same
+    polynomial after substitution, up to a factor that depends on time alone) already
+    covers."""
+    cond = dict(f.conditions)
+    for g in others:
+        if g is f or len(g.conditions) >= len(f.conditions):
+            continue
+        if set(dict(g.conditions).items()) <= set(cond.items()) and \
+                _same_up_to_time(sp.sympify(g.expr).xreplace(cond), f.expr, system):
+            return True
+    return False
