@@ -68,8 +68,7 @@ def search(model: Model, *, degree: int = 2, trig_order: int = _TRIG_DEFAULT, de
                          depth=depth, flips=flips, max_terms=max_terms)
     except SearchError:
         raise
-    except (ValueError, TypeError, ArithmeticError, NotImplementedError,
-            sp.PolynomialError, sp.CoercionFailed, RecursionError) as exc:
+    except Exception as exc:  # noqa: BLE001  (the search never ends in a traceback)
         first = " ".join(str(exc).split())[:120] or type(exc).__name__
         raise SearchError(f"{model.law.name}: the search cannot treat this law "
                           f"({type(exc).__name__}: {first})") from exc

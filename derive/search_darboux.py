@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .errors import SearchError
 from .model import System
 from .search_common import (
     _TRIG_DEFAULT,
@@ -74,6 +75,12 @@ def _cofactor(ring: _Ring, g):
     dt = ring.dt_gens(gsc)
     if dt is None:
         return None, None
+    try:
+        gp, dtp = ring.poly(gsc), ring.poly(dt)
+    except SearchError:
+        gp = None
+    if gp is not None:
+        return _cofactor_poly(ring, gsc, gp, dtp)
     dg = dt * ring.Q
     dg += sum((sp.diff(gsc, z) * n for z, n in zip(ring.state, ring.N, strict=True)),
               sp.Integer(0))
@@ -89,6 +96,50 @@ def _cofactor(ring: _Ring, g):
     if sp.denom(K).free_symbols & set(ring.state):
         return None, None
     return ring.reduce(sp.expand(K)) if sp.denom(K) == 1 else K, sp.Integer(0)
+
+
+def _pw(x, k, R):
+    return R.one if k == 0 else x**k
+
+
+def _cofactor_poly(ring: _Ring, gsc, gp, dtp):
+    """_cofactor in sympy's sparse ring: the remainder on g = a*z + b = 0 is the numerator
+    sum_k c_k (-b)**k a**(d - k) of dg at z = -b/a."""
+    R = ring.R
+    dg = dtp * ring.Qp
+    for z, n in zip(ring.state, ring.Np, strict=True):
+        x = R.gens[R.symbols.index(z)]
+        d = gp.diff(x)
+        if d:
+            dg += d * n
+    dg = ring.reduce_p(dg)
+    var = None
+    for z in ring.state:
+        x = R.gens[R.symbols.index(z)]
+        if gp.degree(x) == 1:
+            var = x
+            break
+    if var is None:
+        return None, None
+    a, b = gp.coeff_wrt(var, 1), gp.coeff_wrt(var, 0)
+    deg = max(dg.degree(var), 0)
+    rem = R.zero
+    for k in range(deg + 1):
+        c = dg.coeff_wrt(var, k)
+        if c:
+            rem += c * _pw(-b, k, R) * _pw(a, deg - k, R)
+    rem = ring.reduce_p(rem)
+    if rem:
+        return None, rem.as_expr()
+    q, r = dg.div(gp)
+    if isinstance(q, list | tuple):
+        q = q[0]
+    if ring.reduce_p(r):
+        K = sp.cancel(sp.together(dg.as_expr() / gsc))
+        if sp.denom(K).free_symbols & set(ring.state):
+            return None, None
+        return ring.reduce(sp.expand(K)) if sp.denom(K) == 1 else K, sp.Integer(0)
+    return ring.reduce_p(q).as_expr(), sp.Integer(0)
 
 
 def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:

@@ -84,6 +84,9 @@ class _Entries:
                         d[k] = x
                 out.append(d)
             return out
+        if all(sp.sympify(v).is_polynomial(*fld.params) and not
+               (sp.sympify(v).free_symbols - set(fld.params)) for v in sub.values()):
+            return self._compose(cols, sub, fld)
         out = []
         for c in cols:
             d = {}
@@ -92,6 +95,33 @@ class _Entries:
                              sp.Mul(*(s**n for s, n in zip(self.params, m, strict=True)))
                              for m, v in terms.items()))
                 x = fld.of(sp.sympify(e).xreplace(sub))
+                if x:
+                    d[k] = x
+            out.append(d)
+        return out
+
+    def _compose(self, cols, sub, fld: _Field):
+        """Polynomial substitutions, done in sympy's sparse ring of the parameters."""
+        R = sp.polys.rings.ring(self.params, sp.QQ)[0]
+        pairs = [(R.gens[self.params.index(p)], R.from_expr(sp.sympify(v)) if v != 0 else R.zero)
+                 for p, v in sub.items() if p in self.params]
+        keep = [i for i, p in enumerate(self.params) if p in fld.params]
+        K = fld.K
+        ring = K.field.ring if fld.params else None
+        out = []
+        for c in cols:
+            d = {}
+            for k, terms in c.items():
+                q = R.from_dict(dict(terms))
+                if pairs:
+                    q = q.compose(pairs)
+                if not q:
+                    continue
+                if ring is None:
+                    x = K.convert(q.LC if q.is_ground else q.coeff(1))
+                else:
+                    x = K.field.field_new(ring.from_dict(
+                        {tuple(m[i] for i in keep): v for m, v in q.items()}))
                 if x:
                     d[k] = x
             out.append(d)
