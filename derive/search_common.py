@@ -16,6 +16,7 @@ elimination needs (its solutions are then checked against every row, exactly).
 
 from __future__ import annotations
 
+import math
 import random
 import sys
 from dataclasses import dataclass, field
@@ -165,25 +166,27 @@ class _Ring:
                               f"functions of time: {_short(e)}") from exc
 
     def reduce_p(self, p):
-        """p with C**2 replaced by 1 - S**2 for every angle (a PolyElement of R)."""
+        """p with C**2 replaced by 1 - S**2 for every angle (a PolyElement of R), term by
+        term: C**k = C**(k % 2) * sum_l binomial(h, l) * (-S**2)**l with h = k // 2."""
         for S, C in self._rel:
-            i = self.R.gens.index(C)
+            i, j = self.R.gens.index(C), self.R.gens.index(S)
             if not any(m[i] >= 2 for m in p.keys()):
                 continue
-            out = self.R.zero
-            one_minus = 1 - S**2
-            cache = {0: self.R.one}
+            acc: dict = {}
             for m, c in p.items():
                 k = m[i]
                 if k < 2:
-                    out += self.R({m: c})
+                    acc[m] = acc.get(m, 0) + c
                     continue
-                mm = list(m)
-                mm[i] = k % 2
-                if k // 2 not in cache:
-                    cache[k // 2] = one_minus ** (k // 2)
-                out += self.R({tuple(mm): c}) * cache[k // 2]
-            p = out
+                h = k // 2
+                base = list(m)
+                base[i] = k % 2
+                for l_ in range(h + 1):
+                    mm = list(base)
+                    mm[j] += 2 * l_
+                    key = tuple(mm)
+                    acc[key] = acc.get(key, 0) + c * (math.comb(h, l_) * (-1) ** l_)
+            p = self.R.from_dict({m: self.R.domain.convert(c) for m, c in acc.items() if c})
         return p
 
     def specialise(self, sub: dict) -> _Ring:

@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+import random
+
 import sympy as sp
 
 from .errors import SearchError
@@ -32,12 +34,31 @@ from .search_common import (
 
 def _same_up_to_time(g, h, system: System) -> bool:
     """g = c(t)*h with c free of the state (a function of time and the parameters, not 0):
-    the same relation g = 0."""
+    the same relation g = 0. A random point (30 digits) screens out most pairs first: the
+    ratio g/h must not change with the state."""
+    g, h = sp.sympify(g), sp.sympify(h)
+    st = set(system.state)
+    if (g.free_symbols & st) != (h.free_symbols & st):
+        return False
+    rng = random.Random(1)
+    others = sorted((g.free_symbols | h.free_symbols) - st, key=str)
+    base = {s: sp.Rational(rng.randint(3, 97), rng.randint(5, 89)) for s in others}
+    ratios = []
+    for _ in range(2):
+        pt = {**base, **{z: sp.Rational(rng.randint(3, 97), rng.randint(5, 89))
+                         for z in system.state}}
+        gv, hv = sp.N(g.xreplace(pt), 30), sp.N(h.xreplace(pt), 30)
+        if not (gv.is_number and hv.is_number) or hv == 0:
+            ratios = None
+            break
+        ratios.append(gv / hv)
+    if ratios and abs(ratios[0] - ratios[1]) > 1e-15 * (abs(ratios[0]) + abs(ratios[1])):
+        return False
     try:
-        q = sp.cancel(sp.together(sp.sympify(g) / h))
+        q = sp.cancel(sp.together(g / h))
     except (ZeroDivisionError, sp.PolynomialError):
         return False
-    return q != 0 and not (q.free_symbols & set(system.state)) and q.is_finite is not False
+    return q != 0 and not (q.free_symbols & st) and q.is_finite is not False
 
 
 def _candidates(system: System) -> list[sp.Expr]:
@@ -49,12 +70,12 @@ def _candidates(system: System) -> list[sp.Expr]:
         g = sp.expand(g)
         if not g.free_symbols & set(system.state):
             return
-        if any(_same_up_to_time(g, h, system) for h in out):
-            return
         try:
             if sp.Poly(g, *system.state).total_degree() > 2:
                 return
         except sp.PolynomialError:
+            return
+        if any(_same_up_to_time(g, h, system) for h in out):
             return
         out.append(g)
 
@@ -63,9 +84,20 @@ def _candidates(system: System) -> list[sp.Expr]:
     exprs = list(system.rhs) + list(system.velocities.values()) + [system.divergence]
     for e in exprs:
         num = sp.numer(sp.together(e))
-        for g, _e in sp.factor_list(num)[1]:
-            add(g)
+        for f in sp.Mul.make_args(num):
+            f = f.base if f.is_Pow and f.exp.is_Integer and f.exp > 0 else f
+            if sp.count_ops(f) > FACTOR_SIZE_LIMIT:
+                add(f)   # too large to factor in reasonable time: a candidate as it is
+                continue
+            for g, _e in sp.factor_list(f)[1]:
+                add(g)
     return out
+
+
+#: factors of the numerators (as sympy writes the product) larger than this many operations
+#: are taken as candidates whole instead of being factored further (factoring a polynomial
+#: in a dozen parameters can take minutes)
+FACTOR_SIZE_LIMIT = 150
 
 
 def _cofactor(ring: _Ring, g):
@@ -173,9 +205,21 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
 
 def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
     """Parameter substitutions under which the polynomial ``rem`` (in state, S, C) vanishes."""
-    coeffs = list(ring.coeffs(rem).values())
+    coeffs = []
+    seen = set()
+    for c in ring.coeffs(rem).values():
+        c = sp.sympify(c)
+        if c == 0:
+            continue
+        if c.is_number:
+            return []
+        key = sp.srepr(sp.Poly(c).monic().as_expr()) if c.is_polynomial() else sp.srepr(c)
+        if key not in seen:
+            seen.add(key)
+            coeffs.append(c)
     if not coeffs:
         return [{}]
+    coeffs.sort(key=sp.count_ops)
     params = [p for p in ring.params if any(c.has(p) for c in coeffs)]
     if not params:
         return []
