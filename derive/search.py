@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from . import search_common, search_darboux
 from .errors import SearchError
 from .model import Model
 from .search_common import (  # noqa: F401  (the public names of derive.search)
@@ -81,6 +82,8 @@ def _search_form(rep: SearchReport, system, *, degree, trig_order, depth, flips,
     form = system.form
     PROGRESS.say(f"{form}: preparing the search")
     fl = tuple(p for p in system.parameters if str(p) in set(map(str, flips)))
+    search_darboux.SKIPPED.clear()
+    search_common.UNEXPLORED.clear()
     pruned: set = set()
     ints = first_integrals(system, degree=degree, trig_order=trig_order, depth=depth,
                            max_terms=max_terms, pruned=pruned)
@@ -89,6 +92,13 @@ def _search_form(rep: SearchReport, system, *, degree, trig_order, depth, flips,
                                      integrals=ints, max_terms=max_terms, pruned=pruned)
     rep.findings += [r for r in rels if not _implied(r, rels, system)] + dens
     rep.findings += symmetries(system, flips=fl)
+    if search_common.UNEXPLORED:
+        rep.notes.append(f"{form}: {len(search_common.UNEXPLORED)} linear system(s) too large "
+                         "to eliminate exactly for parameter conditions: searched for generic "
+                         "parameters only there (EXACT_TERMS)")
+    if search_darboux.SKIPPED:
+        rep.notes.append(f"{form}: {len(search_darboux.SKIPPED)} Darboux candidate(s) too large "
+                         "to test were left out (REMAINDER_BUDGET)")
     if pruned:
         rep.notes.append(f"{form}: {len(pruned)} parameter condition(s) g = 0 with more "
                          f"than {max_terms} terms in g were not explored (max_terms)")

@@ -566,3 +566,92 @@ def _compatible(cond, sub) -> bool:
 def _same_sub(a, b) -> bool:
     return set(map(str, a)) == set(map(str, b)) and all(
         sp.cancel(sp.sympify(a[k]) - b[k]) == 0 for k in a)
+
+
+#: linear systems whose entries hold more terms than this in all are solved with the modular
+#: screening (solve_screened); smaller ones, the shipped laws' densities among them, by
+#: elimination of every row
+SCREEN_TERMS = 20000
+
+#: above this many terms in all, a linear system is not eliminated exactly just to find the
+#: conditions to branch on (a 15-parameter law at the root of the search): the branch is
+#: searched for generic parameters only and counted in UNEXPLORED, which the search notes
+EXACT_TERMS = 30000
+UNEXPLORED: list = []
+
+#: with more parameters than this, the exact elimination for conditions is limited to
+#: EXACT_TERMS_MANY terms (rational functions in many parameters swell fast)
+MANY_PARAMS = 8
+EXACT_TERMS_MANY = 2000
+
+
+def too_large(total: int, fld: _Field) -> bool:
+    """Whether a system of ``total`` terms is too large to eliminate exactly for conditions."""
+    return total > (EXACT_TERMS if len(fld.params) <= MANY_PARAMS else EXACT_TERMS_MANY)
+
+
+def _entry_size(x, fld) -> int:
+    if not fld.params:
+        return 1
+    return len(x.numer) + len(x.denom)
+
+
+def solve_screened(rows, ncols: int, fld: _Field, rhs, *, need_pivots: bool):
+    """Like _nullspace(rows, ncols, fld, rhs) for large systems: the augmented system at a
+    random point modulo a prime selects the rows to eliminate exactly. When A has full
+    column rank there and [A | b] a larger one, the system has no solution for generic
+    parameters (exactly: ranks at a point are lower bounds), which is all a leaf needs. The
+    exact elimination runs on the rows independent at that point; an inconsistent subsystem
+    is an inconsistent system, and a solution of it is checked against every row."""
+    total = sum(_entry_size(v, fld) for r in rows for v in r.values())
+    if total <= SCREEN_TERMS and len(fld.params) <= MANY_PARAMS:
+        return _nullspace(rows, ncols, fld, rhs)
+    mod = _Modular(fld.params)
+    mA, mAb = [], []
+    for r, b in zip(rows, rhs, strict=True):
+        m = {}
+        for c, v in r.items():
+            x = mod.of_field(v, fld)
+            if x is None:
+                return _nullspace(rows, ncols, fld, rhs)
+            if x:
+                m[c] = x
+        xb = mod.of_field(b, fld) if b else 0
+        if xb is None:
+            return _nullspace(rows, ncols, fld, rhs)
+        mA.append(m)
+        mAb.append({**m, ncols: xb} if xb else dict(m))
+    order = sorted(range(len(rows)),
+                   key=lambda i: sum(_entry_size(v, fld) for v in rows[i].values()))
+    rA, _ = modular_rank(mA, order)
+    rAb, chosen = modular_rank(mAb, order)
+    if need_pivots and too_large(total, fld):
+        UNEXPLORED.append(total)
+        need_pivots = False
+    if rA == ncols and rAb > rA and not need_pivots:
+        return None, [], []
+    idx = sorted(chosen)
+    part, basis, used = _nullspace([rows[i] for i in idx], ncols, fld, [rhs[i] for i in idx])
+    if part is None:
+        return None, basis, used
+    K = fld.K
+    chosen_set = set(idx)
+    for i, r in enumerate(rows):
+        if i in chosen_set:
+            continue
+        tot = K.zero
+        for c, v in r.items():
+            if part[c]:
+                tot += v * part[c]
+        ok = tot == rhs[i]
+        for vec in basis:
+            if not ok:
+                break
+            t2 = K.zero
+            for c, v in r.items():
+                if vec[c]:
+                    t2 += v * vec[c]
+            ok = not t2
+        if not ok:
+            return _nullspace(rows, ncols, fld, rhs)
+    return part, basis, used

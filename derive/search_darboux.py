@@ -14,21 +14,24 @@ from __future__ import annotations
 import random
 
 import sympy as sp
+from sympy.polys.rings import PolyElement
 
 from .errors import SearchError
 from .model import System
 from .search_common import (
     _TRIG_DEFAULT,
     MAX_CONDITION_TERMS,
+    PRIME,
     PROGRESS,
     Finding,
     _candidate_conditions,
     _compatible,
     _feasibility,
     _Field,
-    _nullspace,
     _Ring,
     _same_sub,
+    _solve_condition,
+    solve_screened,
 )
 
 
@@ -87,16 +90,15 @@ def _candidates(system: System) -> list[sp.Expr]:
         for f in sp.Mul.make_args(num):
             f = f.base if f.is_Pow and f.exp.is_Integer and f.exp > 0 else f
             if sp.count_ops(f) > FACTOR_SIZE_LIMIT:
-                add(f)   # too large to factor in reasonable time: a candidate as it is
-                continue
+                continue   # too large to factor or to test in reasonable time
             for g, _e in sp.factor_list(f)[1]:
                 add(g)
     return out
 
 
 #: factors of the numerators (as sympy writes the product) larger than this many operations
-#: are taken as candidates whole instead of being factored further (factoring a polynomial
-#: in a dozen parameters can take minutes)
+#: are not candidates (factoring a polynomial in a dozen parameters, or testing it, can take
+#: minutes); the shipped laws' factors have at most 120
 FACTOR_SIZE_LIMIT = 150
 
 
@@ -134,6 +136,14 @@ def _pw(x, k, R):
     return R.one if k == 0 else x**k
 
 
+#: a Darboux candidate whose remainder would be larger than this many terms (estimated from
+#: the sizes of dg/dt and of the candidate) is not tested, and said so in the search notes
+REMAINDER_BUDGET = 5 * 10**6
+
+#: the candidates left untested by the last search (see REMAINDER_BUDGET)
+SKIPPED: set = set()
+
+
 def _cofactor_poly(ring: _Ring, gsc, gp, dtp):
     """_cofactor in sympy's sparse ring: the remainder on g = a*z + b = 0 is the numerator
     sum_k c_k (-b)**k a**(d - k) of dg at z = -b/a."""
@@ -155,6 +165,9 @@ def _cofactor_poly(ring: _Ring, gsc, gp, dtp):
         return None, None
     a, b = gp.coeff_wrt(var, 1), gp.coeff_wrt(var, 0)
     deg = max(dg.degree(var), 0)
+    if len(dg) * max(len(b), 1) ** deg * max(len(a), 1) ** deg > REMAINDER_BUDGET:
+        SKIPPED.add(sp.sstr(ring.from_sc(gsc)))
+        return None, None
     rem = R.zero
     for k in range(deg + 1):
         c = dg.coeff_wrt(var, k)
@@ -162,7 +175,7 @@ def _cofactor_poly(ring: _Ring, gsc, gp, dtp):
             rem += c * _pw(-b, k, R) * _pw(a, deg - k, R)
     rem = ring.reduce_p(rem)
     if rem:
-        return None, rem.as_expr()
+        return None, rem
     q, r = dg.div(gp)
     if isinstance(q, list | tuple):
         q = q[0]
@@ -205,6 +218,21 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
 
 def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
     """Parameter substitutions under which the polynomial ``rem`` (in state, S, C) vanishes."""
+    if isinstance(rem, PolyElement):
+        uniq: dict = {}
+        for terms in ring.coeffs_p(rem).values():
+            lc = terms[max(terms)]
+            key = tuple(sorted((m, c / lc) for m, c in terms.items()))
+            uniq.setdefault(key, terms)
+        dicts = list(uniq.values())
+        if sum(len(d) for d in dicts) > SOLVE_TERMS_LIMIT:
+            sols = _conditions_by_factors(dicts, ring.params)
+            return _feasible_sorted(sols, feasible)
+        rem = sp.Add(*(_expr(d, ring.params) for d in dicts))
+        coeffs = [_expr(d, ring.params) for d in dicts]
+        if any(c.is_number for c in coeffs):
+            return []
+        return _solve_coeffs(coeffs, ring, feasible)
     coeffs = []
     seen = set()
     for c in ring.coeffs(rem).values():
@@ -219,6 +247,26 @@ def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
             coeffs.append(c)
     if not coeffs:
         return [{}]
+    return _solve_coeffs(coeffs, ring, feasible)
+
+
+def _expr(terms: dict, params) -> sp.Expr:
+    return sp.Add(*(sp.Rational(int(c.numerator), int(c.denominator)) *
+                    sp.Mul(*(p**k for p, k in zip(params, m, strict=True)))
+                    for m, c in terms.items()))
+
+
+def _feasible_sorted(sols, feasible) -> list[dict]:
+    out = []
+    for s in sols:
+        s = {k: sp.cancel(v) for k, v in s.items() if k != v}
+        if s and feasible(s):
+            out.append(s)
+    out.sort(key=lambda d: sp.default_sort_key(tuple(d.items())))
+    return out
+
+
+def _solve_coeffs(coeffs, ring: _Ring, feasible) -> list[dict]:
     coeffs.sort(key=sp.count_ops)
     params = [p for p in ring.params if any(c.has(p) for c in coeffs)]
     if not params:
@@ -227,13 +275,104 @@ def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:
         sols = sp.solve(coeffs, params, dict=True)
     except NotImplementedError:
         return []
-    out = []
-    for s in sols:
-        s = {k: sp.cancel(v) for k, v in s.items() if k != v}
-        if s and feasible(s):
-            out.append(s)
-    out.sort(key=lambda d: sp.default_sort_key(tuple(d.items())))
+    return _feasible_sorted(sols, feasible)
+
+
+#: coefficient systems with more terms than this are not handed to sympy's solve (a
+#: Groebner basis in a dozen parameters takes minutes); their conditions are looked for
+#: among the short factors of the smallest coefficient instead (see _conditions_by_factors)
+SOLVE_TERMS_LIMIT = 2000
+
+
+def _conditions_by_factors(dicts, params, depth: int = 2) -> list[dict]:
+    """Substitutions (up to ``depth`` conditions) under which every coefficient (a dict
+    {parameter monomial: rational}) vanishes, each condition a factor of the smallest
+    remaining coefficient, of at most MAX_CONDITION_TERMS terms and linear in one
+    parameter: at a common zero the smallest coefficient vanishes, so one of its factors
+    does. Whether a coefficient vanishes under a substitution is screened modulo a prime
+    at random points and then decided exactly."""
+    out: list[dict] = []
+    rng = random.Random(23)
+
+    def value_mod(d, vals):
+        tot = 0
+        for m, c in d.items():
+            v = int(c.numerator) % PRIME * pow(int(c.denominator) % PRIME, PRIME - 2, PRIME)
+            for x, k in zip(vals, m, strict=True):
+                if k:
+                    v = v * pow(x, k, PRIME) % PRIME
+            tot += v
+        return tot % PRIME
+
+    def point(sub):
+        free = {p: rng.randrange(2, PRIME - 1) for p in params if p not in sub}
+        vals = []
+        for p in params:
+            if p in free:
+                vals.append(free[p])
+                continue
+            num, den = sp.fraction(sp.together(sp.sympify(sub[p])))
+            n = _mod_expr(num, free)
+            d = _mod_expr(den, free)
+            if d == 0:
+                return None
+            vals.append(n * pow(d, PRIME - 2, PRIME) % PRIME)
+        return vals
+
+    def vanishes(d, sub) -> bool:
+        if not sub:
+            return False
+        for _ in range(2):
+            vals = point(sub)
+            if vals is not None and value_mod(d, vals):
+                return False
+        e = sp.expand(sp.numer(sp.together(_expr(d, params).xreplace(sub))))
+        return e == 0
+
+    def rec(ds, sub, level):
+        rest = [d for d in ds if not vanishes(d, sub)]
+        if not rest:
+            if sub and not any(_same_sub(sub, o) for o in out):
+                out.append(sub)
+            return
+        if level == 0:
+            return
+        c0 = min(rest, key=len)
+        e0 = _expr(c0, params)
+        if sub:
+            e0 = sp.numer(sp.together(e0.xreplace(sub)))
+        if sp.sympify(e0).is_number:
+            return
+        free = [p for p in params if p not in sub]
+        for g, _e in sp.factor_list(sp.expand(e0))[1]:
+            if not g.free_symbols or len(sp.Add.make_args(sp.expand(g))) > MAX_CONDITION_TERMS:
+                continue
+            cond = _solve_condition(g, free)
+            if cond is None:
+                continue
+            new = {k: sp.sympify(v).xreplace(cond) for k, v in sub.items()}
+            new.update(cond)
+            rec(rest, new, level - 1)
+
+    rec(dicts, {}, depth)
     return out
+
+
+def _mod_expr(e, vals: dict) -> int:
+    """A polynomial expression with rational coefficients at integer values mod PRIME."""
+    e = sp.expand(e)
+    if e.is_number:
+        q = sp.Rational(e)
+        return int(q.p) % PRIME * pow(int(q.q) % PRIME, PRIME - 2, PRIME) % PRIME
+    syms = sorted(e.free_symbols, key=str)
+    tot = 0
+    for m, c in sp.Poly(e, *syms).terms():
+        q = sp.Rational(c)
+        v = int(q.p) % PRIME * pow(int(q.q) % PRIME, PRIME - 2, PRIME)
+        for s, k in zip(syms, m, strict=True):
+            v = v * pow(vals[s], k, PRIME) % PRIME
+        tot += v
+    return tot % PRIME
 
 
 def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, depth: int = 1,
@@ -297,7 +436,7 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
             for k, v in c.items():
                 rows[index[k]][j] = fld.of(v)
         rhs = [fld.of(target.get(k, 0)) for k in keys]
-        part, nbasis, used = _nullspace(rows, len(cols), fld, rhs)
+        part, nbasis, used = solve_screened(rows, len(cols), fld, rhs, need_pivots=level > 0)
         if part is not None:
             rho, free = _density_expr(part, nbasis, labels, fld, ring)
             free = list(dict.fromkeys(free))

@@ -17,6 +17,7 @@ from .search_common import (
     _TRIG_DEFAULT,
     MAX_CONDITION_TERMS,
     PROGRESS,
+    UNEXPLORED,
     Finding,
     _candidate_conditions,
     _debug,
@@ -26,6 +27,7 @@ from .search_common import (
     _nullspace,
     _Ring,
     modular_rank,
+    too_large,
 )
 from .simplify import is_zero
 
@@ -169,6 +171,10 @@ def _solve_screened(rows, ncols, fld: _Field, *, need_pivots: bool):
         return basis, used
     order = sorted(range(len(rows)), key=lambda i: sum(_size(v, fld) for v in rows[i].values()))
     rank, chosen = modular_rank(mrows, order)
+    total = sum(_size(v, fld) for r in rows for v in r.values())
+    if need_pivots and too_large(total, fld):
+        UNEXPLORED.append(total)
+        need_pivots = False
     if rank == ncols and not need_pivots:
         return [], []
     sub_rows = [rows[i] for i in sorted(chosen)]
