@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2b22c4d55b92e43ed9eab725ec888d5cb504f1432eabfbe637d1b2a3f7d0d2d4",
+        "sha256": "dcf452bb75c7cb23e42dbe54c7eec352c38741395558e83a37061055eeff6c12",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "115ea5139d84bbdd60999f3031d12cdaf5f5c17e9d10a4e3cd149a5e6aa7bf76",
+        "sha256": "cae9a19ccc6c21ca7eb9688b774fc2bee88c5b7722887a784e11d0cb69f49f09",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "bf276dd725b977ea5c0e63e9bb90b7ca28a1f1432b671867e394abbfe2325999",
+        "sha256": "2dc9d3cbd65d543930428e02d3ad84d589d7cc233e7053a0e9639023e0ba98da",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,8 +217,115 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "6ada47dca2f8884c1458906983942340a255c430dbc2cbf7013c5b2b65378018",
+        "sha256": "5d5f903527da1ccb86c48b30d579897559bd96890ede4fe88472995be6889ee2",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "swinging_rotor": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "search-half-period": "proved",
+            "search-integral-Z1": "proved",
+            "search-integral-Z2": "proved",
+            "search-no-integral-Z2": "refuted",
+            "search-time-reversal": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "swinging_rotor/dimensional_casadi.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "swinging_rotor/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "r",
+                    "A",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "swinging_rotor/dimensionless_casadi.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "swinging_rotor/dimensionless_numpy.py",
+                "parameters": [
+                    "delta",
+                    "mu",
+                    "J",
+                    "theta0"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/swinging_rotor.toml",
+        "report": "swinging_rotor/REPORT.md",
+        "sha256": "57159f04de42e67d49522bf0fa011f6bc9c17a4037752645b682f10abd66f279",
+        "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
+    },
+    "three_points": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "three_points/dimensional_casadi.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "three_points/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_1",
+                    "a_1",
+                    "b_1",
+                    "m_2",
+                    "a_2",
+                    "h_2",
+                    "b_2",
+                    "m_3",
+                    "e1",
+                    "e2",
+                    "r",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            }
+        },
+        "law_file": "derive/laws/three_points.toml",
+        "report": "three_points/REPORT.md",
+        "sha256": "88459513c6f97480234d51e44dcf0ba8724bda8140335deb427cf6b61830131a",
+        "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
         "claims": {
@@ -319,7 +426,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "312915f914c24fb57e6e57786ea518850b9a1cd6a56b885c53b2d297f859a73b",
+        "sha256": "fbdc080eec5a79b024376d6482cb19866bfc6a3ed1002d44a4137c26eb13e3aa",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -361,7 +468,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8c05784fe96a4eadad2a42bede6e57af64d4b7f6ab3d2191a712e9c91e4be3c9",
+        "sha256": "baba2e96a52cd3aad8e8985e473bc368d4fc535783990f98a506361693565a69",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
