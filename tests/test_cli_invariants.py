@@ -82,3 +82,24 @@ def test_cli_module_imports_derive_lazily():
     mods = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     mods |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
     assert not any(m.startswith(("derive", "sympy")) for m in mods)
+
+
+def test_invariants_failure_inside_the_search_is_one_line_exit_2(capsys, monkeypatch):
+    """Whatever goes wrong inside the search reaches the user as one line naming the law,
+    never as a traceback."""
+    from derive import search
+
+    def broken(*a, **k):
+        raise ValueError("several angles")
+
+    monkeypatch.setattr(search, "first_integrals", broken)
+    rc, out, err = run(["invariants", "classic", "--degree", "1"], capsys)
+    assert rc == 2
+    assert err.count("\n") == 1 and "classic" in err and "Traceback" not in err
+
+
+def test_invariants_on_a_law_with_a_compound_angle(capsys):
+    rc, out, _ = run(["invariants", "swinging_rotor", "--degree", "1", "--json"], capsys)
+    assert rc == 0
+    found = {(f["kind"], f["expression"], tuple(f["conditions"])) for f in json.loads(out)}
+    assert ("first_integral", "Z2", ("Eq(delta, 0)",)) in found

@@ -1,5 +1,7 @@
 """The search rediscovers the paper's invariants from the laws alone."""
 
+import itertools
+
 import pytest
 import sympy as sp
 
@@ -94,3 +96,99 @@ def test_cli_default_max_terms_is_the_search_default():
     from sleigh import cli, cli_invariants  # noqa: F401  (cli first: it registers the commands)
 
     assert cli_invariants.search_max_terms() == search.MAX_CONDITION_TERMS
+
+
+# ---------------------------------------------------------------- laws with several angles
+def test_swinging_rotor_compound_angle_is_searched():
+    """cos(A*sin(Omega*t)) in the positions: a pair (sin, cos) for the compound angle next
+    to the law's own; Z1 and Z2 are integrals exactly when delta = 0."""
+    model = derive.derive(derive.load_law("swinging_rotor"))
+    system = model.dimensionless
+    n = names(system)
+    found = search.first_integrals(system, degree=1)
+    assert {(f.expr, f.conditions) for f in found} == {
+        (n["Z1"], ((n["delta"], 0),)), (n["Z2"], ((n["delta"], 0),))}
+    sym = {f.detail for f in search.symmetries(system)}
+    assert "Z2 -> -Z2, tau -> tau + pi" in sym and "Z1 -> -Z1, tau -> -tau" in sym
+
+
+def test_time_generators_of_compound_and_commensurate_angles():
+    from derive.timegens import TimeGens
+
+    tau, A = sp.symbols("tau A")
+    exprs = [sp.cos(A * sp.sin(tau)) ** 2 * sp.sin(2 * tau), sp.sin(3 * tau) * sp.cos(tau / 2),
+             sp.exp(sp.sin(tau))]
+    g = TimeGens(exprs, tau)
+    linear = [p for p in g.pairs if p.linear]
+    assert len(linear) == 1 and linear[0].angle == tau / 2      # the common base angle
+    compound = [p for p in g.pairs if not p.linear]
+    assert [p.angle for p in compound] == [A * sp.sin(tau)]
+    assert sp.simplify(g.from_gens(compound[0].rate) - A * sp.cos(tau)) == 0
+    assert [o.func for o in g.opaque] == [sp.exp(sp.sin(tau))]
+    for e in exprs:   # written in the generators and back: the same function
+        assert sp.simplify(g.from_gens(g.to_gens(e)) - e) == 0
+
+
+def test_search_refuses_non_periodic_time_in_one_line():
+    from derive.errors import SearchError
+    from derive.timegens import TimeGens
+
+    tau = sp.Symbol("tau")
+    with pytest.raises(SearchError) as exc:
+        TimeGens([tau * sp.sin(tau)], tau).to_gens(tau * sp.sin(tau))
+    assert "\n" not in str(exc.value) and "periodic" in str(exc.value)
+
+
+def test_three_point_law_degree_1_ends_and_says_what_it_left_out():
+    model = derive.derive(derive.load_law("three_points"))
+    rep = search.search(model, degree=1)
+    assert not [f for f in rep.findings if f.kind == "first_integral" and not f.conditions]
+    assert rep.notes and all("\n" not in n for n in rep.notes)
+
+
+# ---------------------------------------------------------------- Darboux duplicates
+def test_darboux_polynomial_times_a_function_of_time_is_not_new(transverse):
+    from derive.search_darboux import _same_up_to_time
+
+    n = names(transverse)
+    tau = transverse.time
+    Z2 = n["Z2"]
+    assert _same_up_to_time(Z2 * (sp.sin(tau) + 2) ** 2, Z2, transverse)
+    assert _same_up_to_time(3 * n["mu"] * Z2, Z2, transverse)
+    assert not _same_up_to_time(Z2 * n["Z1"], Z2, transverse)
+    assert not _same_up_to_time(Z2 + sp.sin(tau), Z2, transverse)
+    rels = [r for r in search.invariant_densities(transverse)[1]]
+    for a, b in itertools.combinations(rels, 2):
+        assert not (a.conditions == b.conditions and _same_up_to_time(a.expr, b.expr, transverse))
+
+
+# ---------------------------------------------------------------- findings unchanged
+#: the findings of the search before the ring of several angles and the modular screening
+#: (sleigh invariants LAW --degree 1 --json), as (kind, expression, conditions)
+BEFORE = {
+    "transverse": {
+        ("first_integral", "Z2", ("Eq(delta, 0)",)),
+        ("darboux_polynomial", "Z2", ("Eq(alpha, 0)",)),
+        ("invariant_density", "1/Z2", ("Eq(alpha, 0)",)),
+        ("invariant_density", "1", ("Eq(delta, 0)",)),
+        ("symmetry", None, ()),
+    },
+}
+
+
+def test_findings_unchanged_on_a_shipped_law():
+    model = derive.derive(derive.load_law("transverse"))
+    rep = search.search(model, degree=1)
+    got = {(f.kind, f.as_dict()["expression"], tuple(f.conditions_text())) for f in rep.findings}
+    assert got == BEFORE["transverse"]
+    assert sorted(f.detail for f in rep.findings if f.kind == "symmetry") == [
+        "Z1 -> -Z1, Z2 -> -Z2, tau -> pi - tau", "Z1 -> -Z1, tau -> -tau",
+        "Z2 -> -Z2, tau -> tau + pi"]
+
+
+def test_modular_rank_is_a_lower_bound_and_full_rank_proves_no_solution():
+    from derive.search_common import PRIME, modular_rank
+
+    rows = [{0: 1, 1: 2}, {0: 2, 1: 4}, {1: 1}]
+    assert modular_rank(rows)[0] == 2
+    assert modular_rank([{0: PRIME}])[0] == 0
