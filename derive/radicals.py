@@ -85,9 +85,27 @@ def rational_zero(expr: sp.Expr) -> bool | None:
     return sp.expand(num) == 0
 
 
-def is_zero(expr: sp.Expr, charts: Charts | None = None) -> tuple[bool | None, str]:
-    """(True, how) when ``expr`` vanishes identically, (False, how) when it does not, and
-    (None, why) when neither could be shown; ``how`` is "exact" or "numeric"."""
+def is_zero(expr: sp.Expr, charts: Charts | None = None):
+    """The zero test with square roots: derive.simplify.zero_test with ``charts`` (a
+    Verdict, which unpacks as (value, how): (True, how) when ``expr`` vanishes identically,
+    (False, how) when it does not, and (None, why) when neither could be shown)."""
+    from .simplify import zero_test
+
+    return zero_test(expr, charts=charts if charts is not None else _NO_CHARTS)
+
+
+class _NoCharts:
+    """No parameter charts: the expression as it is."""
+
+    @staticmethod
+    def apply(e):
+        return e
+
+
+_NO_CHARTS = _NoCharts()
+
+
+def _decide(expr: sp.Expr, charts) -> tuple[bool | None, str]:
     expr = sp.sympify(expr)
     if charts is not None:
         expr = charts.apply(expr)

@@ -48,33 +48,83 @@ def trig_normal(expr: sp.Expr) -> sp.Expr:
 EXPANSION_BUDGET = 400
 
 
-def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
-    """True when ``expr`` is identically zero (for every value of its free symbols).
+class Verdict:
+    """The answer of the zero test: ``value`` True (zero identically), False (not zero) or
+    None (undecided), and ``how`` it was decided ("exact", "exact evaluation", "numeric") or
+    why not. It is truthy exactly when the expression was shown zero, and it unpacks as
+    ``value, how``, so both ``if zero_test(e)`` and ``ok, how = zero_test(e)`` read."""
 
-    Small rational-trigonometric expressions are decided by the reduced normal form
-    (:func:`trig_normal`). Large ones, whose expanded numerators would be huge, are decided
-    by :func:`rational_zero`: exact rational arithmetic at random points of the variety
-    sin^2 + cos^2 = 1 (a nonzero expression vanishes there only with probability below
-    1e-30)."""
+    __slots__ = ("value", "how")
+
+    def __init__(self, value: bool | None, how: str):
+        self.value, self.how = value, how
+
+    def __bool__(self) -> bool:
+        return self.value is True
+
+    def __iter__(self):
+        return iter((self.value, self.how))
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, Verdict):
+            return (self.value, self.how) == (other.value, other.how)
+        if isinstance(other, tuple):
+            return (self.value, self.how) == other
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash((self.value, self.how))
+
+    def __repr__(self) -> str:
+        return f"Verdict({self.value!r}, {self.how!r})"
+
+
+def zero_test(expr: sp.Expr, *, charts=None, numeric_fallback: bool = True) -> Verdict:
+    """The one zero test of derive: whether ``expr`` vanishes identically (for every value
+    of its free symbols).
+
+    * Rational-trigonometric expressions (any number of angles, sin and cos of each one a
+      pair of symbols with S**2 + C**2 = 1) are decided exactly: small ones by the reduced
+      normal form (:func:`trig_normal`), large ones by exact rational evaluation at random
+      points of the variety (:func:`rational_zero`, "exact evaluation").
+    * With ``charts`` (derive.signs), or with square roots and other functions, through
+      derive.radicals: square roots become symbols reduced by their squares; what is not
+      shown exactly is settled numerically ("numeric") or left undecided (None).
+    * Without either, a high-precision numeric test is the last resort when
+      ``numeric_fallback`` is set; otherwise the verdict is False."""
     expr = sp.sympify(expr)
     if expr == 0:
-        return True
+        return Verdict(True, "exact")
+    irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
+                          sp.atan, sp.sign) or any(not p.exp.is_Integer
+                                                   for p in expr.atoms(sp.Pow))
+    if charts is not None:
+        from . import radicals
+
+        return Verdict(*radicals._decide(expr, charts))
     e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
     if e == 0:
-        return True
-    rational = not (e.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh)
-                    or any(not p.exp.is_Integer for p in e.atoms(sp.Pow)))
+        return Verdict(True, "exact")
+    rational = not irrational
     if rational and sp.count_ops(e) > EXPANSION_BUDGET:
-        return rational_zero(e)
+        return Verdict(rational_zero(e), "exact evaluation")
     try:
         if trig_normal(e) == 0:
-            return True
+            return Verdict(True, "exact")
         exact = rational
     except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
         exact = False
-    if exact or not numeric_fallback:
-        return False
-    return numerically_zero(e)
+    if exact:
+        return Verdict(False, "exact")
+    if not numeric_fallback:
+        return Verdict(False, "not shown exactly")
+    return Verdict(numerically_zero(e), "numeric")
+
+
+def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
+    """True when ``expr`` is identically zero: ``bool(zero_test(expr))`` (see
+    :func:`zero_test`, the one zero test; this is its yes/no view)."""
+    return zero_test(expr, numeric_fallback=numeric_fallback).value is True
 
 
 def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:

@@ -192,3 +192,21 @@ def test_modular_rank_is_a_lower_bound_and_full_rank_proves_no_solution():
     rows = [{0: 1, 1: 2}, {0: 2, 1: 4}, {1: 1}]
     assert modular_rank(rows)[0] == 2
     assert modular_rank([{0: PRIME}])[0] == 0
+
+
+def test_one_zero_test_for_both_families():
+    """simplify.is_zero (yes/no) and radicals.is_zero ((value, how)) are views of one
+    function, simplify.zero_test, whose Verdict reads both ways."""
+    from derive import radicals, simplify
+
+    x, a = sp.symbols("x a", positive=True)
+    tau = sp.Symbol("tau")
+    zero = sp.sin(a * sp.sin(tau)) ** 2 + sp.cos(a * sp.sin(tau)) ** 2 - 1   # compound angle
+    v = simplify.zero_test(zero)
+    assert v and tuple(v) == (True, "exact")
+    assert simplify.is_zero(zero) is True
+    assert not simplify.zero_test(zero + x)
+    ok, how = radicals.is_zero(sp.sqrt(x) ** 2 - x)
+    assert ok is True and how == "exact"
+    ok, how = radicals.is_zero(sp.sqrt(x) - x)
+    assert ok is False
