@@ -56,7 +56,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "dcf452bb75c7cb23e42dbe54c7eec352c38741395558e83a37061055eeff6c12",
+        "sha256": "6c3dc82d3dd49d4875357f5545b4f76a1c9e04a984c07e77a1bace592ee2a0ce",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -90,7 +90,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "cae9a19ccc6c21ca7eb9688b774fc2bee88c5b7722887a784e11d0cb69f49f09",
+        "sha256": "171b29a7a41a651e564efeac27aea22fccb5e552d10252cbe0b79da7798470aa",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -158,7 +158,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "2dc9d3cbd65d543930428e02d3ad84d589d7cc233e7053a0e9639023e0ba98da",
+        "sha256": "415d4ee30b00180b6545757aea8c7559addda7281129ea47f69df21b84bb7f44",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -217,7 +217,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "5d5f903527da1ccb86c48b30d579897559bd96890ede4fe88472995be6889ee2",
+        "sha256": "ff01f646673cfd2f5135d367647b51fbec36ae337bd32e589d42fa2566d00ec8",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "swinging_rotor": {
@@ -279,7 +279,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "57159f04de42e67d49522bf0fa011f6bc9c17a4037752645b682f10abd66f279",
+        "sha256": "018ab3e4db12577453a487ec4686d233caf2945c83f7fb58dc679ea82e66a8c4",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -324,7 +324,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "88459513c6f97480234d51e44dcf0ba8724bda8140335deb427cf6b61830131a",
+        "sha256": "0fe50d29dc497d6a9161399d9dfb9a09b1db941ce3ee9c7610796a1f9698dec7",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -426,7 +426,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "fbdc080eec5a79b024376d6482cb19866bfc6a3ed1002d44a4137c26eb13e3aa",
+        "sha256": "7d1bb5d96a44944546a8055bdad988355f1e1c8d6c35f9fbbd7e65ac5af8e9f7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -468,7 +468,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "baba2e96a52cd3aad8e8985e473bc368d4fc535783990f98a506361693565a69",
+        "sha256": "4251c9f3c16cca9eeb3af5229c113ec741612f88afb864c120fdfcffd074070f",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
