@@ -22,7 +22,7 @@ CASES = [
      None, 4.9),
     ("sleigh invariants transverse --degree 3", ["invariants", "transverse", "--degree", "3"],
      3.0, 6.7),
-    ("sleigh invariants rotor --degree 1", ["invariants", "rotor", "--degree", "1"], None, 87.0),
+    ("sleigh invariants rotor --degree 1", ["invariants", "rotor", "--degree", "1"], None, 66.7),
     ("sleigh invariants rotor --degree 2", ["invariants", "rotor", "--degree", "2"], 60.0, None),
     ("sleigh invariants swinging_rotor --degree 2",
      ["invariants", "swinging_rotor", "--degree", "2"], None, None),
