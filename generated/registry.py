@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2fad5fbffe8a34e977a57a7bf35d7e75e62f87379439d2dcde2e7c0b15168664",
+        "sha256": "a7bf3cbc17166a68ccb27d3263ece8dd3c26d13a3aa20750d3953adeaca1730d",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "dad0d1cf48151705f76db4a3eb88ee55eb852c0a61ff288150776b9d76e25b9b",
+        "sha256": "b32d577f0a4e5992524f432560ac2a6f236ba8e8baa6fc6d666365e8292c9340",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "4faa19896051357c5a0f00be5e39552aa4be5522b1d62ca45d778f8c8a1ca442",
+        "sha256": "cc05411d9b6b75a2cd2b1fb2fb1c434e97dd07f3bd2d403aba1b0021609b2053",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,8 +231,121 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "96c91f24af9b56c52c48df2215bc2697d6bccce0313ee3741a1d4ba4fcbc51f7",
+        "sha256": "68e69e6d664db44cd4ce90ac3e6f34f7b178a6450058e17be1511f2d71901f8d",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "swinging_rotor": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "search-half-period": "proved",
+            "search-integral-Z1": "proved",
+            "search-integral-Z2": "proved",
+            "search-no-integral-Z2": "refuted",
+            "search-time-reversal": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "swinging_rotor/dimensional_casadi.py",
+                "claims_casadi": "swinging_rotor/dimensional_claims_casadi.py",
+                "claims_numpy": "swinging_rotor/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "swinging_rotor/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "r",
+                    "A",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "swinging_rotor/dimensionless_casadi.py",
+                "claims_casadi": "swinging_rotor/dimensionless_claims_casadi.py",
+                "claims_numpy": "swinging_rotor/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "swinging_rotor/dimensionless_numpy.py",
+                "parameters": [
+                    "delta",
+                    "mu",
+                    "J",
+                    "theta0"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/swinging_rotor.toml",
+        "report": "swinging_rotor/REPORT.md",
+        "sha256": "eab0b4100f5444e09dd77a67986a08edbe10aaefaa42c7e1f0f4c041f4f3d23f",
+        "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
+    },
+    "three_points": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "three_points/dimensional_casadi.py",
+                "claims_casadi": "three_points/dimensional_claims_casadi.py",
+                "claims_numpy": "three_points/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "three_points/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_1",
+                    "a_1",
+                    "b_1",
+                    "m_2",
+                    "a_2",
+                    "h_2",
+                    "b_2",
+                    "m_3",
+                    "e1",
+                    "e2",
+                    "r",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            }
+        },
+        "law_file": "derive/laws/three_points.toml",
+        "report": "three_points/REPORT.md",
+        "sha256": "d65f500c592a6e08c63e639905e19ae81c9089c0aa8260d0c3871323f4da371b",
+        "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
         "claims": {
@@ -337,7 +450,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "7cb1c5362171723fe9227dc5db182f8150bd0739be89c9043e6247d78ff01d6f",
+        "sha256": "e9ea7794b789c36c407351e22591a585442e67876e8d13dd737d69f78e7d573d",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -381,7 +494,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "6e080578db885827ce1d6866770a1bb65f2a739165b58fccbf827f0ade9b5878",
+        "sha256": "2ed8fb5a705ba859686e0bb02ed8f91bb3ff1b490eb6263f1381772101315e94",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

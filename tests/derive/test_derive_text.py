@@ -12,7 +12,7 @@ import sympy as sp
 
 import derive
 from derive.present import collect, format_system, pythagoras, readable, tex_text
-from tests.cli import run
+from ..runner import run
 from tests.conftest import SHIPPED
 
 THREE = Path(__file__).resolve().parent / "laws" / "three_points.toml"

@@ -40,7 +40,7 @@ import derive
 import sleigh
 from derive import codegen, invariants, search
 from derive.errors import LawError
-from sleigh.errors import SleighError
+from sleigh.core.errors import SleighError
 
 SECTION1 = ("eq001", "eq02", "eq03", "eq004")
 #: seconds for the search at degree 1 (beyond it the search counts as a refusal)
@@ -56,9 +56,9 @@ _COUNTER = itertools.count()
 #: failures of today's code that are known and worked on, as (stage, exception type, start
 #: of the message): recorded as "known: ..." instead of failing the run, and each pinned by
 #: a strict xfail test below, which starts to pass (and so fails) once the limit is gone.
-#: The search handles one angle only; laws with nested angles (sin(A*sin(Omega*t))) raise
-#: a ValueError there.
-KNOWN = [("invariants --degree 1", ValueError, "several angles")]
+#: None today: the search treats nested angles (sin(A*sin(Omega*t))) with one generator
+#: pair per independent angle.
+KNOWN: list[tuple[str, type, str]] = []
 
 
 def _claims_text() -> str:
@@ -315,7 +315,6 @@ def test_many_random_laws_go_through_the_pipeline(spec):
     check(spec)
 
 
-@pytest.mark.xfail(strict=True, reason="derive.search handles one angle only (KNOWN)")
 def test_nested_angles_are_searched(tmp_path):
     spec = LawSpec(points=[("m_1", ["a0", "b1*sin(A*sin(Omega*t))"])],
                    symbols={"m_1": "positive", "a0": "real", "b1": "positive", "A": "positive"},
