@@ -15,9 +15,18 @@ import sympy as sp
 
 
 def _trig_to_symbols(expr: sp.Expr):
-    """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C."""
+    """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C.
+
+    Only angles free of trigonometric functions are expanded (sin(3*Omega*t) in powers of
+    sin(Omega*t), cos(Omega*t)). A compound angle such as 2*sin(3*Omega*t) is kept whole, so
+    that sin and cos of it are one pair of symbols with its own relation: expanding it
+    (sin(6*s - 8*s**3) with s = sin(Omega*t)) would turn it into several angles that depend
+    on each other (s, s**3, 6*s - 8*s**3), and a normal form that treats those as
+    independent would call a zero expression nonzero."""
     expr = expr.rewrite(sp.tan, sp.sin) if expr.has(sp.tan) else expr
-    expr = sp.expand_trig(expr)
+    expr = expr.replace(
+        lambda f: isinstance(f, (sp.sin, sp.cos)) and not f.args[0].has(sp.sin, sp.cos),
+        sp.expand_trig)
     subs = {}
     relations = []
     args = sorted(

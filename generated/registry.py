@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "a7bf3cbc17166a68ccb27d3263ece8dd3c26d13a3aa20750d3953adeaca1730d",
+        "sha256": "18e22a703cacd4b0c52d8c2f1fb8a0e4209f02045f14b0575ba0fc0f794f5f91",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "b32d577f0a4e5992524f432560ac2a6f236ba8e8baa6fc6d666365e8292c9340",
+        "sha256": "3510bf6dca19a956a17fb81bcac113c5e4c4bc316c78fca374d4a6a2b83e0ebe",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "cc05411d9b6b75a2cd2b1fb2fb1c434e97dd07f3bd2d403aba1b0021609b2053",
+        "sha256": "da72620f00e5ba5fc120d088292efa392139e78d48ebb5ab03a6ab083e0b4efd",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "68e69e6d664db44cd4ce90ac3e6f34f7b178a6450058e17be1511f2d71901f8d",
+        "sha256": "392e1021e0d23b1400d03242387745c2f5b7dc78a93ad428518b2b2f081fd4c0",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "swinging_rotor": {
@@ -297,7 +297,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "eab0b4100f5444e09dd77a67986a08edbe10aaefaa42c7e1f0f4c041f4f3d23f",
+        "sha256": "afdb4951ebfd14e64962ef455676148d83c5d86d3fe8f3e7415120d1b7b227ed",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +344,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d65f500c592a6e08c63e639905e19ae81c9089c0aa8260d0c3871323f4da371b",
+        "sha256": "8dce02181c1257645c3c3f1e195d2c04706f752bfdc28a6891569f102fd98c62",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +450,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "e9ea7794b789c36c407351e22591a585442e67876e8d13dd737d69f78e7d573d",
+        "sha256": "0563dcbb158ac2f0ad1941719cade1c93de98e6b77e1b834e9794a6f3267587c",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +494,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "2ed8fb5a705ba859686e0bb02ed8f91bb3ff1b490eb6263f1381772101315e94",
+        "sha256": "356d88ed031b72e90baeb28633a4b65fc755475f5784c997e5bc9ccf7e08f76c",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

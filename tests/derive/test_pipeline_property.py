@@ -343,13 +343,12 @@ def test_the_budget_makes_an_overrun_a_refusal(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="verify refutes eq001 for this law although the "
-                   "derived T agrees with eq001 (1.4) at random points (the zero test)")
 def test_section1_claims_of_a_four_point_law_with_a_nested_angle():
     """Found by the slow property test: four points (two circles, a product, sin(2*sin(3*
-    Omega*t)), 1/(3 + cos(Omega*t))). The derivation is right -- the velocity gradient of
-    T minus the printed eq001 is 0 to 160 digits at random points, checked here too -- but
-    verify calls eq001 refuted."""
+    Omega*t)), 1/(3 + cos(Omega*t))). The velocity gradient of T minus the printed eq001 is
+    0 to 160 digits at random points (checked here too), yet verify called eq001 refuted:
+    the zero test expanded the compound angle 2*sin(3*Omega*t) into angles that depend on
+    each other and treated them as independent (derive/simplify.py, _trig_to_symbols)."""
     import random
 
     import sympy as sp
