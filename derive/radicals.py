@@ -15,7 +15,7 @@ import random
 import sympy as sp
 
 from .signs import Charts
-from .simplify import numerically_zero, trig_normal
+from .simplify import Verdict, numerically_zero, trig_normal
 
 #: functions that the exact test does not handle (besides square roots)
 _OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
@@ -86,12 +86,14 @@ def rational_zero(expr: sp.Expr) -> bool | None:
 
 
 def is_zero(expr: sp.Expr, charts: Charts | None = None):
-    """The zero test with square roots: derive.simplify.zero_test with ``charts`` (a
-    Verdict, which unpacks as (value, how): (True, how) when ``expr`` vanishes identically,
-    (False, how) when it does not, and (None, why) when neither could be shown)."""
-    from .simplify import zero_test
-
-    return zero_test(expr, charts=charts if charts is not None else _NO_CHARTS)
+    """The zero test with square roots and parameter charts: a
+    :class:`derive.simplify.Verdict` like derive.simplify.zero_test's, which unpacks as
+    (value, how): (True, how) when ``expr`` vanishes identically, (False, how) when it does
+    not, and (None, why) when neither could be shown."""
+    expr = sp.sympify(expr)
+    if expr == 0:
+        return Verdict(True, "exact")
+    return Verdict(*_decide(expr, charts if charts is not None else _NO_CHARTS))
 
 
 class _NoCharts:

@@ -88,7 +88,7 @@ class Verdict:
         return f"Verdict({self.value!r}, {self.how!r})"
 
 
-def zero_test(expr: sp.Expr, *, charts=None, numeric_fallback: bool = True) -> Verdict:
+def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True) -> Verdict:
     """The one zero test of derive: whether ``expr`` vanishes identically (for every value
     of its free symbols).
 
@@ -96,21 +96,19 @@ def zero_test(expr: sp.Expr, *, charts=None, numeric_fallback: bool = True) -> V
       pair of symbols with S**2 + C**2 = 1) are decided exactly: small ones by the reduced
       normal form (:func:`trig_normal`), large ones by exact rational evaluation at random
       points of the variety (:func:`rational_zero`, "exact evaluation").
-    * With ``charts`` (derive.signs), or with square roots and other functions, through
-      derive.radicals: square roots become symbols reduced by their squares; what is not
-      shown exactly is settled numerically ("numeric") or left undecided (None).
-    * Without either, a high-precision numeric test is the last resort when
-      ``numeric_fallback`` is set; otherwise the verdict is False."""
+    * With parameter charts (derive.signs) and square roots: :func:`derive.radicals.is_zero`,
+      the same test on top of this one, with the same :class:`Verdict` (square roots become
+      symbols reduced by their squares; what is not shown exactly is settled numerically,
+      "numeric", or left undecided, None). It lives there so that this module does not
+      import derive.radicals, which imports it.
+    * Otherwise a high-precision numeric test is the last resort when ``numeric_fallback``
+      is set; else the verdict is False."""
     expr = sp.sympify(expr)
     if expr == 0:
         return Verdict(True, "exact")
     irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
                           sp.atan, sp.sign) or any(not p.exp.is_Integer
                                                    for p in expr.atoms(sp.Pow))
-    if charts is not None:
-        from . import radicals
-
-        return Verdict(*radicals._decide(expr, charts))
     e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
     if e == 0:
         return Verdict(True, "exact")

@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "18e22a703cacd4b0c52d8c2f1fb8a0e4209f02045f14b0575ba0fc0f794f5f91",
+        "sha256": "2a887ba97f435fd473ec33c4ca0cdd999e1372b1f2be513b4e6dacac2652226e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "3510bf6dca19a956a17fb81bcac113c5e4c4bc316c78fca374d4a6a2b83e0ebe",
+        "sha256": "8bd9cf0354e0c892b6f0f11edea4a0bd477d520449248d2c5f7ae4b5ef7f1f95",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "da72620f00e5ba5fc120d088292efa392139e78d48ebb5ab03a6ab083e0b4efd",
+        "sha256": "953722aedeb7e31f8228a3d86b2169730cd45ebd2c45ff3832a3768ff43565ed",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "392e1021e0d23b1400d03242387745c2f5b7dc78a93ad428518b2b2f081fd4c0",
+        "sha256": "252a69999173916f196110cf134504f9b0365cfbc85d1d840181fe8a6e222f3c",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "swinging_rotor": {
@@ -297,7 +297,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "afdb4951ebfd14e64962ef455676148d83c5d86d3fe8f3e7415120d1b7b227ed",
+        "sha256": "eda354ec755e757a898e61bd14964fc6e28b91cb4dd2951d2b985764a1f88a36",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +344,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "8dce02181c1257645c3c3f1e195d2c04706f752bfdc28a6891569f102fd98c62",
+        "sha256": "a517818be34794897ca362aa81a677a3ce1ea61c52092b77c207ee1d91e896e2",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +450,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "0563dcbb158ac2f0ad1941719cade1c93de98e6b77e1b834e9794a6f3267587c",
+        "sha256": "7ea4d673c4137bfbc42758281a8ab0bda53307c85144e86857cbc80bb9a08d19",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +494,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "356d88ed031b72e90baeb28633a4b65fc755475f5784c997e5bc9ccf7e08f76c",
+        "sha256": "e60e47252da409400dacbc8f1c2532631276aa60c9997717e19831f022414f9a",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -12,8 +12,9 @@ import sympy as sp
 
 import derive
 from derive.present import collect, format_system, pythagoras, readable, tex_text
-from ..runner import run
 from tests.conftest import SHIPPED
+
+from ..runner import run
 
 THREE = Path(__file__).resolve().parent / "laws" / "three_points.toml"
 LAWS = [*SHIPPED, str(THREE)]

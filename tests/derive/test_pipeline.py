@@ -16,7 +16,7 @@ from derive import codegen, report, search, search_store
 
 from ..runner import run
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture

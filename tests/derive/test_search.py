@@ -93,7 +93,8 @@ def test_conditions_with_long_factors_are_pruned_and_said(transverse):
 
 
 def test_cli_default_max_terms_is_the_search_default():
-    from sleigh import cli, cli_invariants  # noqa: F401  (cli first: it registers the commands)
+    from sleigh import cli  # noqa: F401  (cli first: it registers the commands)
+    from sleigh.cli import invariants as cli_invariants
 
     assert cli_invariants.search_max_terms() == search.MAX_CONDITION_TERMS
 
@@ -195,8 +196,9 @@ def test_modular_rank_is_a_lower_bound_and_full_rank_proves_no_solution():
 
 
 def test_one_zero_test_for_both_families():
-    """simplify.is_zero (yes/no) and radicals.is_zero ((value, how)) are views of one
-    function, simplify.zero_test, whose Verdict reads both ways."""
+    """simplify.is_zero (yes/no) is a view of simplify.zero_test, and radicals.is_zero (the
+    same test with square roots and parameter charts) returns the same Verdict, which reads
+    both ways."""
     from derive import radicals, simplify
 
     x, a = sp.symbols("x a", positive=True)

@@ -123,7 +123,7 @@ def test_lyapunov_title_wraps_a_long_description(captured):
 
     d = sleigh.load("transverse", form="dimensional", **DIMENSIONAL)
     r = SimpleNamespace(blocks=np.zeros((4, 3)), exponents=np.zeros(3), stderr=np.ones(3),
-                        periods=40)
+                        periods=40, converged=True)
     analyses.plot_lyapunov("x.png", d, r)
     (fig,) = captured
     _assert_titles_fit(fig, str(d))
@@ -143,7 +143,8 @@ def test_simulation_and_orbit_titles_fit(captured, system):
     orbits = SimpleNamespace(points=y[:, None, :])
     analyses.plot_orbits("x.png", s, orbits, {})
     growth = SimpleNamespace(tau=np.arange(1.0, 21.0), y=y, component=s.state[0],
-                             exponent=1.0, fit_from=10.0, prefactor=0.1)
+                             exponent=1.0, fit_from=10.0, prefactor=0.1, interval=(0.9, 1.1),
+                             converged=True)
     analyses.plot_growth("x.png", s, growth)
     assert len(captured) == 3
     for fig in captured:
