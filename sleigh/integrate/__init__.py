@@ -28,6 +28,7 @@ from sleigh.integrate.base import (
     RTOL,
     STATUS_NAMES,
     Solution,
+    Status,
     batch_of,
     check_finite,
     check_method,
@@ -38,7 +39,7 @@ from sleigh.integrate.base import (
 from sleigh.integrate.ensemble import solve_ensemble
 
 __all__ = ["ATOL", "BLOWUP", "DEFAULT_BLOWUP", "EXPLICIT", "FAILED", "IMPLICIT", "METHOD", "NAN",
-           "OK", "RTOL", "STATUS_NAMES", "Solution", "batch_of", "check_finite", "check_method",
+           "OK", "RTOL", "STATUS_NAMES", "Solution", "Status", "batch_of", "check_finite", "check_method",
            "extended_casadi", "extended_jacobian", "extended_rhs", "module_of", "period_of",
            "solve", "solve_casadi", "solve_ensemble", "solve_raw", "time_derivative",
            "whole_number"]

@@ -8,13 +8,29 @@ docs/architecture.md.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from sleigh.core.errors import SleighError
 
-OK, BLOWUP, NAN, FAILED = 0, 1, 2, 3
+class Status(enum.IntEnum):
+    """The outcome of one trajectory, one vocabulary for every integrator and every result
+    object. Arrays of statuses hold these values as integers (``Solution.status``);
+    :data:`STATUS_NAMES` and :attr:`label` give the names, :func:`_message` the messages."""
+
+    OK = 0
+    BLOWUP = 1
+    NAN = 2
+    FAILED = 3
+
+    @property
+    def label(self) -> str:
+        return STATUS_NAMES[self]
+
+
+OK, BLOWUP, NAN, FAILED = Status.OK, Status.BLOWUP, Status.NAN, Status.FAILED
 STATUS_NAMES = {OK: "ok", BLOWUP: "blowup", NAN: "nan", FAILED: "failed"}
 #: scipy methods: the implicit ones take the generated Jacobian and integrate the state alone
 IMPLICIT = ("Radau", "BDF", "LSODA")

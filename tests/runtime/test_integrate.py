@@ -158,3 +158,14 @@ def test_configuration_alongside():
     B2 = 0.3 * 0.7 / 0.25
     mean_rate = 0.3 / (0.25 * np.sqrt(1 + B2))
     assert a.q[-1, 0] == pytest.approx(mean_rate * grid[-1], rel=1e-9)
+
+
+def test_one_status_vocabulary():
+    """One enumeration of outcomes with names, shared by integrators and results; arrays of
+    statuses compare with its members."""
+    from sleigh.integrate import BLOWUP, NAN, OK, STATUS_NAMES, Status, check_finite
+
+    assert [s.label for s in Status] == ["ok", "blowup", "nan", "failed"]
+    assert OK is Status.OK and set(STATUS_NAMES) == set(Status)
+    st = check_finite(np.array([[0.0, 1.0], [np.nan, 0.0], [1e9, 0.0]]), 1e8)
+    assert list(st) == [OK, NAN, BLOWUP] and st.dtype.kind == "i"
