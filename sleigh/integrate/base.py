@@ -15,6 +15,7 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 
+
 class Status(enum.IntEnum):
     """The outcome of one trajectory, one vocabulary for every integrator and every result
     object. Arrays of statuses hold these values as integers (``Solution.status``);
