@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2a887ba97f435fd473ec33c4ca0cdd999e1372b1f2be513b4e6dacac2652226e",
+        "sha256": "6e143e0808c521ae175e1b9cf630e4ae8493d029bea201cb80b2867528b08c1e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "8bd9cf0354e0c892b6f0f11edea4a0bd477d520449248d2c5f7ae4b5ef7f1f95",
+        "sha256": "37c96c8bfa1a2f62726ba1fdbea97b72105b757cf41f958841e92319ba3e4388",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "953722aedeb7e31f8228a3d86b2169730cd45ebd2c45ff3832a3768ff43565ed",
+        "sha256": "ee343c6fc4925d2ad2576c917bdff3727c57794608e8e5555c7808c53991745e",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "252a69999173916f196110cf134504f9b0365cfbc85d1d840181fe8a6e222f3c",
+        "sha256": "b3f9b51be3e073936cc321f408334115d2517c95534e87a97a579b25b08a42cb",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "swinging_rotor": {
@@ -297,7 +297,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "eda354ec755e757a898e61bd14964fc6e28b91cb4dd2951d2b985764a1f88a36",
+        "sha256": "21b16fdc5155aa2fd8ea5d39ddac2e570078033065482b273816d08c45157ba6",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +344,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "a517818be34794897ca362aa81a677a3ce1ea61c52092b77c207ee1d91e896e2",
+        "sha256": "d164d468f831c93a7b95e963d489c6674f1a0514cddb752524cf1cfd4056ac44",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +450,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "7ea4d673c4137bfbc42758281a8ab0bda53307c85144e86857cbc80bb9a08d19",
+        "sha256": "4c628274cf9502375567443455c3881c8779d8bb66934733fd917490c76289ab",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +494,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "e60e47252da409400dacbc8f1c2532631276aa60c9997717e19831f022414f9a",
+        "sha256": "106e4f4ab93f3e19e4e9900c09429b79b72f49acc14d2e167451b81654978fde",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
