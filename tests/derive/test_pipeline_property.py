@@ -189,6 +189,47 @@ def budget(seconds: float):
         signal.signal(signal.SIGALRM, old)
 
 
+class ChildFailed(Exception):
+    """An exception of the child process of :func:`_in_child` that is not a refusal: its
+    traceback, as text."""
+
+
+def _in_child(fn, seconds: float):
+    """Run ``fn()`` in a forked child and wait at most ``seconds``: a child still running then
+    is killed and the stage is over its budget (OverBudget). A timer signal alone cannot
+    stop a search caught in one long operation on huge integers inside sympy, and the
+    search is the stage whose budget is part of the test, so it runs here. A one-line
+    refusal in the child is raised again as a LawError with its message, anything else as
+    ChildFailed with the child's traceback."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+
+    def target():
+        try:
+            fn()
+            send.send(("ok", ""))
+        except BaseException as exc:  # noqa: BLE001 -- reported to the parent
+            send.send(("refused" if _refusal(exc) else "failed",
+                       str(exc) if _refusal(exc) else traceback.format_exc()))
+
+    child = ctx.Process(target=target, daemon=True)
+    child.start()
+    try:
+        if not recv.poll(seconds):
+            raise OverBudget(f"over the budget of {seconds} s")
+        kind, text = recv.recv()
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+    if kind == "refused":
+        raise LawError(text)
+    if kind == "failed":
+        raise ChildFailed(text)
+
+
 def _refusal(exc: BaseException) -> bool:
     return isinstance(exc, (LawError, SleighError)) and "\n" not in str(exc) and str(exc)
 
@@ -270,7 +311,7 @@ def run_pipeline(spec: LawSpec, folder: Path) -> list[tuple[str, str]]:
             raise SleighError(f"section-1 claims not checkable: {', '.join(bad)}")
 
     def do_search():
-        search.search(state["model"], degree=1)
+        _in_child(lambda: search.search(state["model"], degree=1), SEARCH_BUDGET_S)
 
     for label, fn, kw in (("derive", do_derive, {}), ("generate", do_generate, {}),
                           ("load", do_load, {}), ("simulate", do_simulate, {}),
