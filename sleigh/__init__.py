@@ -17,8 +17,9 @@ def laws(path=None) -> dict[str, str]:
     return {name: e.summary for name, e in sorted(_entries(path).items())}
 
 
-_LAZY = {"lyapunov_spectrum": "sleigh.analysis.lyapunov", "solve": "sleigh.integrate.adaptive",
-         "solve_casadi": "sleigh.integrate.adaptive", "solve_ensemble": "sleigh.integrate.ensemble"}
+_LAZY = {"chart": "sleigh.charts", "lyapunov_spectrum": "sleigh.analysis.lyapunov",
+         "solve": "sleigh.integrate.adaptive", "solve_casadi": "sleigh.integrate.adaptive",
+         "solve_ensemble": "sleigh.integrate.ensemble"}
 
 
 def __getattr__(name):

@@ -133,7 +133,8 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
                       blocks: int | None = None,
                       t0: float = 0.0, period=None, time_direction: str = "exact",
                       backend: str = "auto", blowup: float = DEFAULT_BLOWUP, seed: int = 0,
-                      threads: int | None = None, progress=None) -> LyapunovResult:
+                      threads: int | None = None, progress=None,
+                      record_states: bool = False) -> LyapunovResult:
     """Lyapunov spectrum of the extended system (state and time) along trajectories.
 
     ``y0``: shape ``(n,)`` or ``(..., n)``, broadcasting with batched parameters.
@@ -145,6 +146,11 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     autonomous law). ``backend``: ``"auto"`` (compiled when a C compiler is there, else
     numpy), ``"compiled"`` or ``"numpy"``; ``threads``: threads of the compiled backend
     (default: all cores). ``progress(done, total)``: called after each block.
+    ``record_states``: one call of the period map per block, and the state at the end of
+    each block kept in ``extra["block_states"]`` (``batch + (blocks, n)``; the parameter
+    chart's growth test reads them). ``extra["state_exponents"]`` / ``extra["state_stderr"]``
+    always hold the ``n`` exponents of the state alone (the time direction's zero left out,
+    sorted descending) and ``extra["state_blocks"]`` their block estimates.
     """
     periods, transient = int(periods), int(transient)
     if periods < 1:
@@ -201,30 +207,48 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         if progress is not None:
             progress(done, total)
     block_logs = np.zeros((N, blocks, m))
+    block_states = np.full((N, blocks, n), np.nan) if record_states else None
     divint = np.zeros(N)
+    block_div = np.full((N, blocks), np.nan)  # per block where a call is one block
     b = 0
     while b < blocks:
         # consecutive blocks of equal length share one call, of at least MIN_CALL periods
         # where the blocks are short (the time/parameter table is built once per call)
         size = sizes[b]
         group = 1
-        while (b + group < blocks and sizes[b + group] == size and group < MAX_GROUP
-               and group * size < MIN_CALL):
+        while (not record_states and b + group < blocks and sizes[b + group] == size
+               and group < MAX_GROUP and group * size < MIN_CALL):
             group += 1
         y, Q, logsum, dint, fail = pm.advance(y, Q, t0v, p, h, size * group, blowup,
                                               block=size)
         check(y, fail, done)
         block_logs[:, b:b + group] = logsum
+        if record_states:
+            block_states[:, b] = y
         divint += dint
+        if group == 1:
+            block_div[:, b] = dint
         done += size * group
         b += group
         if progress is not None:
             progress(done, total)
 
     T_blocks = np.asarray(sizes, dtype=float)[None, :] * per[:, None]  # (N, K)
-    est = block_logs / T_blocks[..., None]  # (N, K, m)
     T = periods * per
+    floored = np.zeros(N, dtype=bool)
+    if time_direction == "exact" and m >= 2:
+        floored = _liouville_last(block_logs, block_div, divint, per, T)
+    est = block_logs / T_blocks[..., None]  # (N, K, m)
     lam = block_logs.sum(axis=1) / T[:, None]
+    if np.any(floored & np.any(np.isnan(block_div), axis=-1)):
+        lam[floored] = np.where(np.isnan(lam[floored]),
+                                (divint[floored] - np.nansum(block_logs[floored], axis=(1, 2)))
+                                / T[floored], lam[floored])
+    state_only = None
+    if time_direction == "exact":
+        so = np.argsort(-lam, axis=-1, kind="stable")
+        s_est = np.take_along_axis(est, so[:, None, :], axis=-1)
+        state_only = (np.take_along_axis(lam, so, axis=-1), block_stderr(s_est, axis=1), s_est)
     if time_direction == "exact":
         lam = np.concatenate([lam, np.zeros((N, 1))], axis=-1)
         est = np.concatenate([est, np.zeros((N, blocks, 1))], axis=-1)
@@ -245,11 +269,24 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
                        f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
         elif not converged[i]:
             msgs[i] = _drift_message(drift, i, transient)
+        elif floored[i]:
+            msgs[i] = ("ok; the smallest exponent is the mean divergence minus the others "
+                       "(Liouville): the contraction over one period is below double precision")
         elif not drift["tested"]:
             msgs[i] = "ok (drift not tested: fewer than 4 blocks)"
         else:
             msgs[i] = "ok"
     k1 = m + (1 if time_direction == "exact" else 0)
+    extra = {"fail_period": fail_period.reshape(shape), "drift_threshold": drift["threshold"],
+             "liouville_last": floored.reshape(shape)}
+    if state_only is not None:
+        s_lam, s_err, s_est = state_only
+        s_lam[bad], s_err[bad], s_est[bad] = np.nan, np.nan, np.nan
+        extra.update(state_exponents=s_lam.reshape(shape + (m,)),
+                     state_stderr=s_err.reshape(shape + (m,)),
+                     state_blocks=s_est.reshape(shape + (blocks, m)))
+    if record_states:
+        extra["block_states"] = block_states.reshape(shape + (blocks, n))
     return LyapunovResult(
         exponents=lam.reshape(shape + (k1,)), stderr=err.reshape(shape + (k1,)),
         divergence_mean=divm.reshape(shape), blocks=est.reshape(shape + (blocks, k1)),
@@ -259,8 +296,36 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         period=float(per[0]) if np.all(per == per[0]) else per.reshape(shape),
         time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
         backend=pm.name, time_direction=time_direction,
-        extra={"fail_period": fail_period.reshape(shape), "drift_threshold": drift["threshold"]},
+        extra=extra,
         converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)))
+
+
+#: log of the contraction ratio over one period, between the largest and the smallest state
+#: exponent, below which the smallest is taken from Liouville's formula: re-orthonormalising
+#: once a period resolves a ratio down to about the double precision (exp(-36)), and at
+#: exp(-25) only about five digits are left
+FLOOR_LOG = -25.0
+
+
+def _liouville_last(block_logs, block_div, divint, per, T) -> np.ndarray:
+    """Where the smallest state exponent is below the resolution of a once-a-period
+    re-orthonormalisation (its contraction relative to the largest over one period below
+    ``exp(FLOOR_LOG)``), replace its block sums in place by the divergence integral minus the
+    other sums (Liouville: ``sum(log R_ii) = int div``), block by block where each block had
+    its own call, else its total only (its block sums NaN, so it has no standard error).
+    Returns the rows replaced."""
+    lam = block_logs.sum(axis=1) / T[:, None]
+    jmin = np.argmin(lam, axis=-1)
+    spread = (lam.min(axis=-1) - lam.max(axis=-1)) * per
+    floored = np.isfinite(spread) & (spread < FLOOR_LOG)
+    for i in np.flatnonzero(floored):
+        j = jmin[i]
+        others = np.delete(block_logs[i], j, axis=-1).sum(axis=-1)
+        if np.all(np.isfinite(block_div[i])):
+            block_logs[i, :, j] = block_div[i] - others
+        else:
+            block_logs[i, :, j] = np.nan
+    return floored
 
 
 def _drift_message(drift, i: int, transient: int) -> str:

@@ -453,7 +453,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             kind[i], reason[i] = "escape", f"|y| > {threshold:g} after {esc_at[i]} periods"
             continue
         orbit = pts[:, i]
-        q = _return_period(orbit, tol, max_period)
+        q = return_period(orbit, tol, max_period)
         if q:
             kind[i], per[i] = "periodic", q
             reason[i] = f"returns within {tol:g} after {q} period(s)"
@@ -475,29 +475,9 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
                              f"(interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} "
                              "over the windows)")
                 continue
-        est = f"largest exponent {lam[i]:.3g} +- {lse[i]:.2g}"
-        ratio = lam[i] / lse[i] if lse[i] > 0 else (0.0 if lam[i] == 0 else np.inf * lam[i])
-        if drift["drifting"]:
-            kind[i] = "unresolved"
-            reason[i] = (f"{est}, but its block means drift from {drift['first']:.3g} to "
-                         f"{drift['last']:.3g} (t = {drift['t']:.3g}, |t| > "
-                         f"{drift['threshold']:.3g}): not converged, run longer")
-        elif ratio > tq and lam[i] > min_exponent:
-            kind[i] = "chaotic"
-            reason[i] = f"{est} > {tq:.3g} standard errors"
-        elif ratio < -tq:
-            kind[i] = "periodic"
-            reason[i] = (f"{est} < -{tq:.3g} standard errors: attracted to a periodic orbit "
-                         f"of period > {max_period} or not yet reached")
-        elif abs(ratio) <= t0q:
-            kind[i] = "quasi-periodic"
-            reason[i] = (f"bounded, not periodic, {est}: compatible with 0 "
-                         f"(within {t0q:.3g} standard errors)")
-        else:
-            kind[i] = "unresolved"
-            reason[i] = (f"{est} ({ratio:.3g} standard errors): neither compatible with 0 "
-                         f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, "
-                         "run longer")
+        kind[i], reason[i] = exponent_verdict(lam[i], lse[i], drift, tq=tq, t0q=t0q,
+                                              min_exponent=min_exponent,
+                                              max_period=max_period)
 
     found = {}
     # a slow approach to a weakly stable periodic point (multiplier close to 1) looks like an
@@ -543,7 +523,50 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
                           drift_t=dt.reshape(shape))
 
 
-def _return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:
+
+def exponent_verdict(lam: float, se: float, drift: dict, *, tq: float, t0q: float,
+                     min_exponent: float = 0.0, max_period: int = 16,
+                     resolution: float = 0.0) -> tuple[str, str]:
+    """The class of a bounded orbit that does not return to a point, from its largest
+    exponent ``lam``, its standard error ``se`` and the drift test of its block means
+    (:func:`sleigh.analysis.stats.drift_test` of one series): ``(kind, reason)``, kind one of
+    ``"unresolved"`` (drifting, or between the two thresholds), ``"chaotic"`` (``lam > tq
+    se`` and above ``min_exponent``), ``"periodic"`` (``lam < -tq se``: attracted to a
+    periodic orbit of period above ``max_period`` or not reached yet) and
+    ``"quasi-periodic"`` (``|lam| <= t0q se``). The rules of the module docstring; the
+    classification and the parameter chart both use them. ``resolution`` (default 0): the
+    chart sets it to ``log(T)/T`` for a run of length ``T``. A tangent vector growing
+    linearly in time, the shear along a family of invariant curves, gives a finite-time
+    exponent of that size, which tends to 0 and drifts, with block means so smooth that the
+    drift test fires. So an exponent of at most ``resolution`` whose block means move by at
+    most ``resolution`` is ``"quasi-periodic"`` even where the drift test fires; a larger
+    drift (an orbit creeping onto a weakly attracting point) stays ``"unresolved"``.
+    """
+    est = f"largest exponent {lam:.3g} +- {se:.2g}"
+    ratio = lam / se if se > 0 else (0.0 if lam == 0 else np.inf * lam)
+    small = abs(lam) <= resolution
+    if drift["drifting"]:
+        if small and abs(drift["last"] - drift["first"]) <= resolution:
+            return "quasi-periodic", (f"bounded, not periodic, {est}: within the resolution "
+                                      f"{resolution:.2g} of the run (log T / T)")
+        return "unresolved", (f"{est}, but its block means drift from {drift['first']:.3g} "
+                              f"to {drift['last']:.3g} (t = {drift['t']:.3g}, |t| > "
+                              f"{drift['threshold']:.3g}): not converged, run longer")
+    if ratio > tq and lam > min_exponent:
+        return "chaotic", f"{est} > {tq:.3g} standard errors"
+    if ratio < -tq:
+        return "periodic", (f"{est} < -{tq:.3g} standard errors: attracted to a periodic "
+                            f"orbit of period > {max_period} or not yet reached")
+    if abs(ratio) <= t0q or small:
+        within = (f"within {t0q:.3g} standard errors" if abs(ratio) <= t0q
+                  else f"within the resolution {resolution:.2g} of the run (log T / T)")
+        return "quasi-periodic", f"bounded, not periodic, {est}: compatible with 0 ({within})"
+    return "unresolved", (f"{est} ({ratio:.3g} standard errors): neither compatible with 0 "
+                          f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, "
+                          "run longer")
+
+
+def return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:
     """Smallest p <= max_period with |y_{j+p} - y_j| <= tol (1 + |y_j|) over the last
     quarter of the orbit (at least 2p + 1 points), else 0."""
     K = orbit.shape[0]

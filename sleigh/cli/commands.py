@@ -3,8 +3,11 @@
 status. Imported only when the parser is built."""
 
 from sleigh.cli import analysis as cli_analysis
+from sleigh.cli import chart as cli_chart
 from sleigh.cli import dynamics as cli_dynamics
 from sleigh.cli import invariants as cli_invariants
 
-#: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify, invariants)
-REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register]
+#: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify,
+#: invariants), (chart)
+REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register,
+            cli_chart.register]

@@ -1,0 +1,246 @@
+"""The chart's store: an xarray Dataset written block by block, so that a run can be
+resumed (docs/architecture.md, "The parameter chart").
+
+The working store is always Zarr (each chunk file is written under a temporary name and
+renamed, so a killed run leaves whole chunks only). For ``out.zarr`` it is the output itself;
+for ``out.nc`` it is ``out.nc.partial.zarr`` beside it, turned into the NetCDF file (written
+under a temporary name and renamed) when every cell is done and then removed. A block's
+results are written first and its cells marked in the ``done`` variable after, so a kill
+between the two only recomputes the block, which gives the same bits. The arguments
+(:meth:`sleigh.charts.grid.ChartSpec.arguments`) are recorded in the attributes; a store
+made with other arguments is refused, naming the first argument that differs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from sleigh.core.errors import SleighError
+
+from .cells import CODE, REGIMES, empty
+from .grid import ChartSpec, differing_argument
+
+SUFFIXES = (".nc", ".zarr")
+ARGUMENTS = "chart_arguments"
+
+
+def check_out(out) -> Path | None:
+    """The output path, checked before any work: a ``.nc`` or ``.zarr`` name in an existing,
+    writable folder."""
+    if out is None:
+        return None
+    path = Path(out).expanduser()
+    if path.suffix not in SUFFIXES:
+        raise SleighError(f"out: {out}: expected a path ending in .nc (NetCDF) or .zarr (Zarr)")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise SleighError(f"out: {out}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise SleighError(f"out: {out}: folder {parent} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise SleighError(f"out: {out}: not writable")
+    return path
+
+
+def template(spec: ChartSpec, attrs: dict):
+    """The Dataset of a chart with every cell missing, and the ``done`` mask."""
+    import xarray as xr
+
+    nx, ny = spec.shape
+    dims = (spec.x.name, spec.y.name)
+    blank = empty(spec, nx * ny)
+    data = {}
+    for key, v in blank.items():
+        tail = {2: ("exponent",), 1: ()}.get(v.ndim, ())
+        if key == "final_state":
+            tail = ("state",)
+        data[key] = (dims + tail, v.reshape((nx, ny) + v.shape[1:]), _var_attrs(key))
+    data["done"] = (dims, np.zeros((nx, ny), dtype=bool),
+                    {"description": "the cell is computed (resume skips it)"})
+    n = len(spec.state)
+    coords = {spec.x.name: spec.x.values, spec.y.name: spec.y.values,
+              "exponent": np.arange(1, n + 2), "state": list(spec.state)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _var_attrs(key: str) -> dict:
+    texts = {
+        "lyapunov": "Lyapunov spectrum of the extended system (state and time, the time "
+                    "direction's exact zero included), sorted descending, per unit time",
+        "lyapunov_stderr": "standard error of each exponent (batch means)",
+        "lambda1": "largest Lyapunov exponent of the map (time direction left out)",
+        "lambda1_stderr": "standard error of lambda1 (batch means)",
+        "divergence_mean": "time average of the divergence (Liouville: the sum of the exponents)",
+        "sum_error": "sum of the exponents minus divergence_mean (0 up to integration error)",
+        "period": "period k of the periodic point of the map the orbit sits on (0: none)",
+        "growth_exponent": "exponent k of |y| ~ time^k where accelerating",
+        "final_state": "state at the end of the run",
+        "physical": "inside the derived physical region of the law",
+        "converged": "the block estimates of the spectrum do not drift",
+        "reason": "why this regime (or why the cell failed)",
+    }
+    out = {"description": texts.get(key, key)}
+    if key == "regime":
+        out = {"description": "regime of the orbit", "flag_values": list(range(len(REGIMES))),
+               "flag_meanings": " ".join(REGIMES)}
+    return out
+
+
+class Store:
+    """Where the blocks of one chart go (``out=None``: memory only)."""
+
+    def __init__(self, out: Path | None, spec: ChartSpec, attrs: dict):
+        self.out, self.spec, self.attrs = out, spec, attrs
+        self.mem = None
+        self.work = None
+        if out is not None:
+            self.work = out if out.suffix == ".zarr" else out.with_name(out.name + ".partial.zarr")
+
+    # ------------------------------------------------------------------ opening
+    def open(self, overwrite: bool) -> np.ndarray:
+        """The ``done`` mask (flat) after creating or reopening the store; refuses a store
+        made with other arguments unless ``overwrite``."""
+        wanted = self.spec.arguments()
+        if self.out is None:
+            self.mem = empty(self.spec, self.spec.cells)
+            self.mem_done = np.zeros(self.spec.cells, dtype=bool)
+            return self.mem_done
+        if overwrite:
+            self._remove_existing()
+        elif self.out.suffix == ".nc" and self.out.exists() and not self.work.exists():
+            recorded = _recorded_nc(self.out)
+            why = differing_argument(recorded, wanted)
+            if why:
+                raise SleighError(f"out: {self.out} holds a chart made with a different "
+                                  f"{why}; use the same arguments or --overwrite")
+            return np.ones(self.spec.cells, dtype=bool)
+        if self.work.exists():
+            recorded = _recorded_zarr(self.work)
+            if recorded is None:
+                raise SleighError(f"out: {self.work} exists and is not a sleigh chart store; "
+                                  "choose another path")
+            why = differing_argument(recorded, wanted)
+            if why:
+                raise SleighError(f"out: {self.work} holds a chart made with a different "
+                                  f"{why}; use the same arguments or --overwrite")
+            import zarr
+
+            return np.asarray(zarr.open_group(str(self.work), mode="r")["done"][...]).reshape(-1)
+        self._create()
+        return np.zeros(self.spec.cells, dtype=bool)
+
+    def _remove_existing(self):
+        for p in (self.work, self.out):
+            if p is None or not p.exists():
+                continue
+            if p.is_dir():
+                if _recorded_zarr(p) is None:
+                    raise SleighError(f"out: {p} exists and is not a sleigh chart store; "
+                                      "--overwrite replaces only charts")
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+
+    def _create(self):
+        ds = template(self.spec, dict(self.attrs, **{ARGUMENTS: json.dumps(self.spec.arguments())}))
+        nx, ny = self.spec.shape
+        enc = {k: {"chunks": _chunks(ds[k].shape, ny)} for k in ds.data_vars}
+        tmp = self.work.with_name(self.work.name + f".{os.getpid()}.tmp")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds.to_zarr(str(tmp), mode="w", encoding=enc, zarr_format=2, consolidated=False)
+        os.replace(tmp, self.work)
+
+    # ------------------------------------------------------------------ writing
+    def write(self, start: int, stop: int, res: dict) -> None:
+        """The results of the flat cells ``start..stop-1``; then their ``done`` marks."""
+        if self.mem is not None:
+            for k, v in res.items():
+                self.mem[k][start:stop] = v
+            self.mem_done[start:stop] = True
+            return
+        import zarr
+
+        g = zarr.open_group(str(self.work), mode="r+")
+        segments = list(_row_segments(start, stop, self.spec.y.n))
+        for key, v in res.items():
+            arr = g[key]
+            for i, j0, j1, a, b in segments:
+                arr[i, j0:j1] = v[a - start:b - start]
+        for i, j0, j1, _a, _b in segments:
+            g["done"][i, j0:j1] = True
+
+    # ------------------------------------------------------------------ finishing
+    def finish(self):
+        """The whole Dataset (without ``done``); writes the NetCDF file for ``.nc``."""
+        import xarray as xr
+
+        if self.mem is not None:
+            ds = template(self.spec, self.attrs).drop_vars("done")
+            nx, ny = self.spec.shape
+            for k, v in self.mem.items():
+                ds[k].values[...] = v.reshape((nx, ny) + v.shape[1:])
+            ds.attrs[ARGUMENTS] = json.dumps(self.spec.arguments())
+            return ds
+        if self.out.suffix == ".nc" and not self.work.exists():
+            return xr.load_dataset(self.out)
+        ds = xr.open_zarr(str(self.work), consolidated=False).load().drop_vars("done")
+        if self.out.suffix == ".zarr":
+            return ds
+        fd, tmp = tempfile.mkstemp(dir=self.out.parent, prefix=f".{self.out.name}.", suffix=".tmp")
+        os.close(fd)
+        try:
+            ds.to_netcdf(tmp, engine="netcdf4")
+            os.replace(tmp, self.out)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        shutil.rmtree(self.work)
+        return xr.load_dataset(self.out)
+
+
+def _chunks(shape, ny):
+    """Chunks of about 4096 cells: whole rows of y."""
+    rows = max(1, 4096 // max(ny, 1))
+    return (min(rows, shape[0]),) + tuple(shape[1:])
+
+
+def _row_segments(start, stop, ny):
+    """``(row, j0, j1, flat start, flat stop)`` pieces of the flat range on the (x, y) grid."""
+    a = start
+    while a < stop:
+        i, j0 = divmod(a, ny)
+        j1 = min(ny, j0 + (stop - a))
+        yield i, j0, j1, a, a + (j1 - j0)
+        a += j1 - j0
+
+
+def _recorded_zarr(path: Path) -> dict | None:
+    try:
+        import zarr
+
+        attrs = dict(zarr.open_group(str(path), mode="r").attrs)
+        return json.loads(attrs[ARGUMENTS])
+    except Exception:  # not a chart store (or not Zarr at all)
+        return None
+
+
+def _recorded_nc(path: Path) -> dict:
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path) as ds:
+            return json.loads(ds.attrs[ARGUMENTS])
+    except Exception:
+        raise SleighError(f"out: {path} exists and is not a sleigh chart; choose another path "
+                          "or --overwrite") from None
+
+
+__all__ = ["CODE", "REGIMES", "Store", "check_out", "template"]

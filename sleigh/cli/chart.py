@@ -1,0 +1,183 @@
+"""CLI command ``sleigh chart``: the Lyapunov and regime chart over two parameters of a law
+(docs/architecture.md, "The parameter chart"; the API is :func:`sleigh.chart`).
+
+    sleigh chart transverse --x mu:0.01:0.99:200 --y alpha:0:2:200 -p delta=0.3 -p J=0.25 \\
+        --y0 5,0 --periods 1000 --transient 200 --out chart.nc --plot chart.png
+
+Every argument is checked before any work; rerunning the same command resumes from the
+store, and with the store complete only redraws the picture.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from sleigh.cli import options
+from sleigh.core.errors import SleighError
+
+_number = options.number_option
+PAPER_Y0 = (5.0, 0.0)  # the chart figure of the paper: Z1 = 5, Z2 = 0, tau = 0
+
+
+def parse_cell(text: str, names: tuple[str, str]) -> dict[str, float]:
+    """``"mu=0.25,alpha=0.5"`` -> ``{"mu": 0.25, "alpha": 0.5}`` for the charted ``names``."""
+    out = {}
+    for item in str(text).split(","):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        try:
+            v = float(value) if sep else None
+        except ValueError:
+            v = None
+        if name not in names or v is None:
+            raise SleighError(f"--panels {text!r}: expected {names[0]}=VALUE,{names[1]}=VALUE "
+                              "(the charted parameters)")
+        out[name] = v
+    if set(out) != set(names):
+        raise SleighError(f"--panels {text!r}: give both {names[0]} and {names[1]}")
+    return out
+
+
+def cmd_chart(args) -> int:
+    import numpy as np
+
+    from sleigh.charts import REGIMES, chart, make_spec, parse_axis, scheduler_of
+    from sleigh.charts.store import check_out
+
+    options.check_plot_path(args.plot)
+    x, y = parse_axis(args.x, "--x"), parse_axis(args.y, "--y")
+    fixed = options.parse_params(args.param)
+    from sleigh.core import registry
+
+    entry = registry.find(args.law, args.path)
+    form = args.form or ("dimensionless" if "dimensionless" in entry.forms else "dimensional")
+    if form not in entry.forms:
+        raise SleighError(f"--form: law {args.law!r} has no {form} form "
+                          f"(it has: {', '.join(entry.forms)})")
+    n = len(entry.module(form).STATE)
+    y0 = options.parse_vector(args.y0, n)
+    if y0 is None:
+        if n != 2:
+            raise SleighError(f"--y0: give the initial state ({n} numbers) for {args.law}")
+        y0 = np.array(PAPER_Y0)
+    spec = make_spec(args.law, x=x, y=y, fixed=fixed, y0=y0, periods=args.periods,
+                     transient=args.transient, steps=args.steps, form=form, path=args.path)
+    check_out(args.out)
+    scheduler_of(args.scheduler)
+    curves, panels = _plot_inputs(args, spec)
+    t0 = time.perf_counter()
+    ds = chart(args.law, x=x, y=y, fixed=fixed, y0=y0, periods=args.periods,
+               transient=args.transient, steps=args.steps, out=args.out,
+               overwrite=args.overwrite, scheduler=args.scheduler, workers=args.workers,
+               threads_per_worker=args.threads_per_worker, block_cells=args.block_cells,
+               progress=True, announce=lambda text: print(text, file=sys.stderr),
+               form=form, path=args.path)
+    wall = time.perf_counter() - t0
+    if args.plot:
+        from sleigh.plotting.chart import chart_figure
+
+        chart_figure(ds, curves=curves, panels=panels, path=args.plot)
+    summary = _summary(ds, REGIMES, wall, args)
+    if args.json:
+        options.print_json(summary)
+    else:
+        _print(summary)
+    return 0
+
+
+def _plot_inputs(args, spec):
+    """The curves and the panel cells, checked before any work (the curves by the
+    whitelisting parser of law files)."""
+    curves = list(args.curve or [])
+    if curves and not args.plot:
+        raise SleighError("--curve: draws on the picture; give --plot FILE.png too")
+    if args.panels and not args.plot:
+        raise SleighError("--panels: draws on the picture; give --plot FILE.png too")
+    if curves:
+        from sleigh.plotting.chart import check_curves
+
+        check_curves(curves, spec)
+    panels = [parse_cell(t, (spec.x.name, spec.y.name)) for t in (args.panels or [])]
+    return curves, panels
+
+
+def _summary(ds, regimes, wall, args) -> dict:
+    import numpy as np
+
+    codes = ds.regime.values.reshape(-1)
+    counts = {name: int(np.sum(codes == i)) for i, name in enumerate(regimes)}
+    lam = ds.lambda1.values
+    phys = ds.physical.values
+    return {"law": ds.attrs["law"], "form": ds.attrs["form"],
+            "x": [ds.attrs["x"], float(ds[ds.attrs["x"]].min()), float(ds[ds.attrs["x"]].max()),
+                  int(ds.sizes[ds.attrs["x"]])],
+            "y": [ds.attrs["y"], float(ds[ds.attrs["y"]].min()), float(ds[ds.attrs["y"]].max()),
+                  int(ds.sizes[ds.attrs["y"]])],
+            "fixed": ds.attrs["fixed"], "y0": [float(v) for v in np.ravel(ds.attrs["y0"])],
+            "periods": int(ds.attrs["periods"]), "transient": int(ds.attrs["transient"]),
+            "cells": int(codes.size), "physical_cells": int(phys.sum()), "regimes": counts,
+            "lambda1_min": float(np.nanmin(lam)) if np.isfinite(lam).any() else None,
+            "lambda1_max": float(np.nanmax(lam)) if np.isfinite(lam).any() else None,
+            "out": args.out, "plot": args.plot, "wall_s": round(wall, 3)}
+
+
+def _print(s: dict) -> None:
+    x, y = s["x"], s["y"]
+    print(f"chart of {s['law']} ({s['form']}): {x[0]} {x[1]:g}..{x[2]:g} ({x[3]}) x "
+          f"{y[0]} {y[1]:g}..{y[2]:g} ({y[3]}), fixed {s['fixed']}, y0 {s['y0']}")
+    print(f"  {s['cells']} cells ({s['physical_cells']} inside the physical region), "
+          f"{s['periods']} periods after {s['transient']}, {s['wall_s']:.1f} s")
+    print("  regimes: " + ", ".join(f"{k} {v}" for k, v in s["regimes"].items() if v))
+    if s["lambda1_min"] is not None:
+        print(f"  lambda1 from {s['lambda1_min']:.3g} to {s['lambda1_max']:.3g}")
+    for key, what in (("out", "store"), ("plot", "picture")):
+        if s[key]:
+            print(f"  {what}: {s[key]}")
+
+
+def register(sub) -> None:
+    """Add ``chart`` to the ``sleigh`` parser."""
+    p = sub.add_parser("chart", help="Lyapunov exponent and regime chart over two parameters "
+                                     "(on dask, resumable)")
+    p.add_argument("law", help="law name")
+    p.add_argument("--x", required=True, metavar="NAME:LO:HI:N",
+                   help="the parameter along the horizontal axis, e.g. mu:0.01:0.99:200")
+    p.add_argument("--y", required=True, metavar="NAME:LO:HI:N",
+                   help="the parameter along the vertical axis, e.g. alpha:0:2:200")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a fixed parameter (repeatable)")
+    p.add_argument("--form", choices=("dimensional", "dimensionless"))
+    p.add_argument("--path", action="append", help="extra folder written by sleigh generate --out")
+    p.add_argument("--y0", help="initial state of every cell, comma-separated "
+                               "(default 5,0: the paper's chart)")
+    p.add_argument("--periods", type=_number("--periods", positive=True, whole=True),
+                   default=1000, help="measured periods per cell (default 1000)")
+    p.add_argument("--transient", type=_number("--transient", positive=True, whole=True,
+                                               zero=True), default=200,
+                   help="periods discarded first (default 200)")
+    p.add_argument("--steps", type=_number("--steps", positive=True, whole=True), default=48,
+                   help="RK8 steps per period (default 48)")
+    p.add_argument("--out", metavar="FILE", help="the store: FILE.nc (NetCDF) or FILE.zarr; "
+                   "blocks are written as they finish and a rerun resumes")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a store made with other arguments")
+    p.add_argument("--plot", metavar="FILE", help="the picture: lambda1 map and regimes, FILE.png")
+    p.add_argument("--curve", action="append", metavar="EXPR",
+                   help="a derived curve on the picture: y as an expression of x and the "
+                        "fixed parameters, e.g. '(J + mu*(1 - mu))/delta', or 'LHS = RHS' "
+                        "(repeatable)")
+    p.add_argument("--panels", action="append", metavar="X=V,Y=V",
+                   help="a cell whose period-map iterations are drawn in a panel, e.g. "
+                        "mu=0.64,alpha=0.5 (repeatable)")
+    p.add_argument("--scheduler", help="local (a LocalCluster, default), serial, or "
+                   "tcp://HOST:PORT (default: $DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--workers", type=_number("--workers", positive=True, whole=True),
+                   help="workers of the local cluster (default: one per core)")
+    p.add_argument("--threads-per-worker", type=_number("--threads-per-worker", positive=True,
+                                                        whole=True),
+                   help="threads per worker (default 1; serial: all cores)")
+    p.add_argument("--block-cells", type=_number("--block-cells", positive=True, whole=True),
+                   help="cells per task (default: about 4 tasks per worker, at most 1024)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    p.set_defaults(func=cmd_chart)
