@@ -2,9 +2,11 @@
 
 - derive -> generated -> sleigh, one way: derive uses sympy and the standard library only,
   generated numpy / casadi / math only, sleigh never sympy or derive outside the CLI's
-  derive commands (and there only inside functions);
-- inside sleigh the layers import only downwards, cli -> plotting -> analysis -> tangent ->
-  integrate -> core, and the package root imports the core only;
+  derive commands (and there only inside functions), with one exception: the chart's
+  picture parses its curves with the law files' parser, importing ``derive.expr`` (and
+  ``derive.errors``) inside functions of ``sleigh.plotting.chart`` (``LAZY_DERIVE``);
+- inside sleigh the layers import only downwards, cli -> plotting -> chart -> analysis ->
+  tangent -> integrate -> core, and the package root imports the core only;
 - only plotting imports matplotlib;
 - no import cycle anywhere in derive/ or sleigh/ (imports inside functions count too).
 
@@ -23,7 +25,11 @@ REPO = Path(__file__).resolve().parents[2]
 STDLIB = set(sys.stdlib_module_names)
 PACKAGES = ("derive", "sleigh")
 #: the layers of sleigh, lowest first: a module may import its own layer and those below
-LAYERS = ("core", "integrate", "tangent", "analysis", "plotting", "cli")
+LAYERS = ("core", "integrate", "tangent", "analysis", "chart", "plotting", "cli")
+#: the one use of derive by the runtime outside the CLI: module -> the derive modules it may
+#: import, inside its functions only (the curves of a chart are parsed by the whitelisting
+#: parser of law files, docs/architecture.md)
+LAZY_DERIVE = {"sleigh.plotting.chart": ("derive.expr", "derive.errors")}
 
 
 # ------------------------------------------------------------------ reading the imports
@@ -147,11 +153,15 @@ def matplotlib_violations(graph) -> list[str]:
 
 
 def symbolic_violations(graph) -> list[str]:
-    """sleigh importing sympy or derive outside functions of the CLI."""
+    """sleigh importing sympy or derive outside functions of the CLI (and of the modules of
+    ``LAZY_DERIVE``, those derive modules only)."""
+    def allowed(mod, dep, in_function):
+        return in_function and (_layer(mod) == "cli" or dep in LAZY_DERIVE.get(mod, ()))
+
     return [f"{mod} imports {dep}" + (" at module level" if not in_function else "")
             for mod, edges in sorted(graph.items()) if _layer(mod) is not None
             for dep, in_function in edges
-            if dep.split(".")[0] in ("sympy", "derive") and not (_layer(mod) == "cli" and in_function)]
+            if dep.split(".")[0] in ("sympy", "derive") and not allowed(mod, dep, in_function)]
 
 
 # ------------------------------------------------------------------ the repository
@@ -204,11 +214,20 @@ def test_sleigh_never_imports_sympy_or_derive_outside_lazy_cli_code():
     assert symbolic_violations(import_graph()) == []
 
 
+def test_the_one_exception_is_used_as_documented():
+    graph = import_graph()
+    for mod, allowed in LAZY_DERIVE.items():
+        uses = {d for d, inside in graph[mod] if d.split(".")[0] == "derive"}
+        assert uses and uses <= set(allowed), (mod, uses)
+    text = (REPO / "docs" / "architecture.md").read_text()
+    assert all(f"`{m}`" in text for m in LAZY_DERIVE)
+
+
 def test_runtime_starts_without_sympy():
     code = ("import sys, sleigh\n"
             "s = sleigh.load('transverse', alpha=0.5, delta=0.3, mu=0.64, J=0.25)\n"
             "s.rhs(0.0, [0.0, 0.3]); s.casadi.rhs()\n"
-            "import sleigh.cli, sleigh.cli.commands\n"
+            "import sleigh.cli, sleigh.cli.commands, sleigh.chart.panels, sleigh.plotting.chart\n"
             "assert 'sympy' not in sys.modules and 'derive' not in sys.modules, "
             "sorted(m for m in sys.modules if m.startswith(('sympy', 'derive')))\n"
             "assert 'matplotlib' not in sys.modules\n")
@@ -251,7 +270,15 @@ def test_matplotlib_and_sympy_outside_their_places_are_reported():
              "sleigh.plotting.base": [("matplotlib", True)],
              "sleigh.cli.app": [("derive", True), ("sympy", False)],
              "sleigh.integrate.flow": [("sympy", True)],
+             "sleigh.plotting.chart": [("derive.expr", True), ("derive.errors", True),
+                                       ("derive.model", True), ("sympy", True),
+                                       ("derive.expr", False)],
+             "sleigh.plotting.analyses": [("derive.expr", True)],
              "derive.model": [("sympy", False)]}
     assert matplotlib_violations(graph) == ["sleigh.analysis.diffusion imports matplotlib"]
     assert symbolic_violations(graph) == ["sleigh.cli.app imports sympy at module level",
-                                          "sleigh.integrate.flow imports sympy"]
+                                          "sleigh.integrate.flow imports sympy",
+                                          "sleigh.plotting.analyses imports derive.expr",
+                                          "sleigh.plotting.chart imports derive.model",
+                                          "sleigh.plotting.chart imports sympy",
+                                          "sleigh.plotting.chart imports derive.expr at module level"]
