@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "6e143e0808c521ae175e1b9cf630e4ae8493d029bea201cb80b2867528b08c1e",
+        "sha256": "1f0bc2866a15bc78085c528bc2cdf45a4dd2c830470e414e2c79dbe458166a2e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "37c96c8bfa1a2f62726ba1fdbea97b72105b757cf41f958841e92319ba3e4388",
+        "sha256": "e914bee9119712c51011001aff92eaa0d618db776c864ac43e6cf37abab0ddff",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "longitudinal": {
@@ -168,7 +168,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "ee343c6fc4925d2ad2576c917bdff3727c57794608e8e5555c7808c53991745e",
+        "sha256": "df676e7ecc62f634b878fc0ad435af54a8237474b1afa6cc8982aef33e3a7632",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "rotor": {
@@ -231,7 +231,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "b3f9b51be3e073936cc321f408334115d2517c95534e87a97a579b25b08a42cb",
+        "sha256": "e224c2d8552f24125e8b3c5dac1800a6e82155a57cf737285b924777963849c0",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "swinging_rotor": {
@@ -297,7 +297,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "21b16fdc5155aa2fd8ea5d39ddac2e570078033065482b273816d08c45157ba6",
+        "sha256": "928b5a49fec0fb66e5d491777aed27b976372dcd571ecf6a35b6dd2b2849c8ec",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +344,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d164d468f831c93a7b95e963d489c6674f1a0514cddb752524cf1cfd4056ac44",
+        "sha256": "902a081edc13c60321f531b28d321b61c477907b13be30bcd9658ca7d331c567",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +450,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "4c628274cf9502375567443455c3881c8779d8bb66934733fd917490c76289ab",
+        "sha256": "5b91b6e27530d058adfaf8defba0675a78f721ec110f845fe98251b2fdb61b96",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +494,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "106e4f4ab93f3e19e4e9900c09429b79b72f49acc14d2e167451b81654978fde",
+        "sha256": "dbe98da1dcfc49c346ac65004ff4cc943e827f46051f8c43e3a044af0732ba81",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
