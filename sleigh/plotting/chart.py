@@ -18,7 +18,6 @@ CLI's derive commands); nothing is ever evaluated as Python.
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,10 +65,26 @@ class ChartAxes:
         return np.linspace(*self.limits(self.x), n), np.linspace(*self.limits(self.y), n)
 
 
+def plane(law: str, x, y, fixed: dict, *, form: str | None = None, path=None) -> ChartAxes:
+    """The :class:`ChartAxes` of a chart before it is computed, so that curves can be
+    checked before any work (:func:`parse_curve`): ``x`` and ``y`` are ``(name, low, high,
+    n)`` (or ``(name, values)``), ``fixed`` the other parameters; the law (found by name,
+    in ``path`` too) gives its parameters in its own order, and an unknown or missing
+    parameter is one :class:`ParameterError` line."""
+    (xn, *xv), (yn, *yv) = x, y
+    xs, ys = (np.asarray(v[0] if len(v) == 1 else np.linspace(float(v[0]), float(v[1]), int(v[2])),
+                         dtype=float).reshape(-1) for v in (xv, yv))
+    fixed = {str(k): float(v) for k, v in fixed.items()}
+    system = load(law, form=form, path=path, allow_unphysical=True,
+                  **{**fixed, xn: xs[0], yn: ys[0]})
+    return ChartAxes(law=system.law, form=system.form, x=str(xn), y=str(yn), xs=xs, ys=ys,
+                     fixed=fixed, parameters=system.parameters)
+
+
 def chart_axes(ds, *, path=None) -> ChartAxes:
-    """The :class:`ChartAxes` of a chart Dataset (its attrs ``law``, ``form``, ``x``, ``y``,
-    ``fixed`` as JSON text, and the coordinates named after the parameters); the law's
-    parameters in its own order come from the law (found by name, in ``path`` too)."""
+    """The :class:`ChartAxes` of a chart Dataset: its attrs ``law``, ``form``, ``x``, ``y``,
+    ``fixed`` (JSON text) and the coordinates named after the two parameters (see
+    :func:`plane`)."""
     attrs = ds.attrs
     try:
         law, x, y = str(attrs["law"]), str(attrs["x"]), str(attrs["y"])
@@ -77,12 +92,8 @@ def chart_axes(ds, *, path=None) -> ChartAxes:
         raise SleighError(f"chart Dataset: no attribute {exc.args[0]!r} (not a chart?)") from None
     fixed = attrs.get("fixed") or {}
     fixed = json.loads(fixed) if isinstance(fixed, str) else dict(fixed)
-    xs, ys = np.asarray(ds[x].values, dtype=float), np.asarray(ds[y].values, dtype=float)
-    fixed = {k: float(v) for k, v in fixed.items()}
-    system = load(law, form=attrs.get("form") or None, path=path, allow_unphysical=True,
-                  **{**fixed, x: xs[0], y: ys[0]})
-    return ChartAxes(law=law, form=system.form, x=x, y=y, xs=xs, ys=ys, fixed=fixed,
-                     parameters=system.parameters)
+    return plane(law, (x, ds[x].values), (y, ds[y].values), fixed,
+                 form=attrs.get("form") or None, path=path)
 
 
 # ---------------------------------------------------------------------- the physical region
@@ -144,27 +155,21 @@ def parse_curve(text: str, axes: ChartAxes) -> Curve:
         raise ParameterError(f"{where}: expected an expression or one equation LHS = RHS, "
                              f"got {len(sides) - 1} '='")
     names = axes.parameters
-    allowed = [n for n in names if n != axes.y] if len(sides) == 1 else list(names)
-
     unknown = ("unknown name {name}: not a parameter of " + axes.law + " (its parameters: "
                + ", ".join(names) + ")")
 
     def parse(side: str):
         try:
-            return numeric_expr(side, allowed, where=where, functions=_NUMPY_FUNCTIONS,
+            return numeric_expr(side, names, where=where, functions=_NUMPY_FUNCTIONS,
                                 unknown=unknown, show_text=False)
         except LawError as exc:
             raise ParameterError(str(exc)) from None
 
     if len(sides) == 1:
-        try:
-            f = parse(text)
-        except ParameterError:
-            if _mentions(text, axes.y):
-                raise ParameterError(
-                    f"{where}: an expression gives {axes.y} as a function of {axes.x}; "
-                    f"to use {axes.y} in it write an implicit curve LHS = RHS") from None
-            raise
+        f = parse(text)
+        if axes.y in f.names:
+            raise ParameterError(f"{where}: an expression gives {axes.y} as a function of "
+                                 f"{axes.x}; to use {axes.y} in it write an implicit curve LHS = RHS")
         return Curve(text=text, explicit=True, f=f)
     lhs, rhs = (parse(s) for s in sides)
     return Curve(text=text, explicit=False, f=lhs, rhs=rhs)
@@ -174,10 +179,6 @@ def _shown(text, limit: int = 60) -> str:
     """``text`` quoted, cut to ``limit`` characters (a message stays one short line)."""
     s = repr(text)
     return s if len(s) <= limit else s[: limit - 4] + "...'"
-
-
-def _mentions(text: str, name: str) -> bool:
-    return re.search(rf"(?<!\w){re.escape(name)}(?!\w)", text) is not None
 
 
 # ---------------------------------------------------------------------- drawing
@@ -232,26 +233,35 @@ def _draw_region(ax, axes: ChartAxes, margin, inside, fx, fy):
         coll.set_edgecolor("#666666")
         coll.set_linewidth(0.0)
     m = np.ma.masked_invalid(np.where(np.isfinite(margin), margin, np.nan).T)
-    if np.nanmin(m) < 0 < np.nanmax(m):
+    finite = m.compressed()
+    if finite.size and finite.min() < 0 < finite.max():
         ax.contour(fx, fy, m, levels=[0.0], colors="k", linewidths=1.6, zorder=4).set_gid("region boundary")
     return True
 
 
 def _draw_curves(ax, axes: ChartAxes, curves, fx, fy):
+    """The curves on ``ax``; legend handles, the label saying so where a curve does not
+    cross the plotted range."""
+    from matplotlib.lines import Line2D
+
     handles = []
-    lines = pyplot().Line2D
+    ylo, yhi = axes.limits(axes.y)
     for i, curve in enumerate(curves):
         colour, style = _CURVE_STYLES[i % len(_CURVE_STYLES)]
         if curve.explicit:
             v = curve.values(axes, fx)
+            seen = bool(np.any((v >= ylo) & (v <= yhi)))
             ax.plot(fx, v, color=colour, ls=style, lw=1.4, zorder=5)
         else:
             FX, FY = np.meshgrid(fx, fy)
             v = curve.values(axes, FX, FY)
-            if np.nanmin(v) < 0 < np.nanmax(v):
+            finite = v[np.isfinite(v)]
+            seen = bool(finite.size) and finite.min() < 0 < finite.max()
+            if seen:
                 ax.contour(fx, fy, v, levels=[0.0], colors=[colour], linestyles=[style],
                            linewidths=1.4, zorder=5)
-        handles.append(lines([], [], color=colour, ls=style, lw=1.4, label=curve.text))
+        label = curve.text if seen else f"{curve.text} (not in the plotted range)"
+        handles.append(Line2D([], [], color=colour, ls=style, lw=1.4, label=label))
     return handles
 
 
@@ -266,8 +276,8 @@ def chart_figure(ds, *, curves=(), panels=None, path=None, region: bool = True,
     found by name, in ``law_path`` too) and hatches its unphysical side; ``panels`` (a list
     of :class:`sleigh.chart.panels.Panel`) adds one small axes of map iterations per cell
     under the maps, and marks the cells on the lambda1 map. Saved atomically into ``path``
-    when given. Returns the matplotlib Figure; its axes are labelled ``"lambda1"``,
-    ``"regime"`` and ``"panel (a)"``, ... (``Axes.get_label``).
+    when given. Returns the matplotlib Figure (the caller closes it); its axes are labelled
+    ``"lambda1"``, ``"regime"`` and ``"panel (a)"``, ... (``Axes.get_label``).
     """
     plt = pyplot()
     from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm

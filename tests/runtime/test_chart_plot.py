@@ -23,7 +23,7 @@ from sleigh.core.system import load
 xr = pytest.importorskip("xarray")
 pytest.importorskip("matplotlib")
 
-from sleigh.plotting.chart import chart_axes, chart_figure, parse_curve, region_grid  # noqa: E402
+from sleigh.plotting.chart import chart_axes, chart_figure, parse_curve, plane, region_grid  # noqa: E402
 
 DELTA, J = 0.3, 0.25
 REGIMES = ("accelerating", "periodic", "quasi-periodic", "chaotic", "unresolved", "failed")
@@ -71,6 +71,14 @@ def _ax(fig, label):
     return ax
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
 def test_the_chart_is_drawn_into_a_png(tmp_path):
     ds = _dataset()
     out = tmp_path / "chart.png"
@@ -91,9 +99,23 @@ def test_the_chart_is_drawn_into_a_png(tmp_path):
     assert sorted(t.get_text() for t in reg_ax.get_legend().get_texts()) == present
 
 
-def test_without_the_region_nothing_is_hatched():
+def test_without_the_region_nothing_is_hatched_and_curves_out_of_range_are_said_so():
     fig = chart_figure(_dataset(), region=False)
     assert _ax(fig, "lambda1").get_legend() is None
+    assert not [c for c in _ax(fig, "regime").collections if c.get_gid()]
+    fig = chart_figure(_dataset(), region=False, curves=["3 + mu", "mu = 2"])
+    labels = [t.get_text() for t in _ax(fig, "lambda1").get_legend().get_texts()]
+    assert labels == ["3 + mu (not in the plotted range)", "mu = 2 (not in the plotted range)"]
+
+
+def test_curves_can_be_checked_before_the_chart_is_computed():
+    axes = plane("transverse", ("mu", 0.01, 0.99, 50), ("alpha", 0.0, 2.0, 40), {"delta": 0.3, "J": 0.25})
+    assert axes.parameters == ("alpha", "delta", "mu", "J") and len(axes.xs) == 50
+    assert parse_curve("J/delta", axes).values(axes, 0.5) == pytest.approx(0.25 / 0.3)
+    with pytest.raises(ParameterError, match="unknown name 'Jx'"):
+        parse_curve("Jx/delta", axes)
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        plane("transverse", ("mu", 0.1, 0.9, 5), ("alpha", 0.0, 2.0, 4), {"delta": 0.3, "K": 1.0})
 
 
 # ---------------------------------------------------------------------- the physical region
