@@ -150,9 +150,11 @@ def _source(source, fixed, form, path, y0, steps):
 
 def panel_orbits(source, cells, *, fixed: dict | None = None, y0=None, starts=None,
                  periods: int = 400, transient: int = 100, steps: int | None = None,
-                 threshold: float = 1e3, form: str | None = None, path=None) -> list[Panel]:
+                 threshold: float = 1e3, letters: str | None = None, form: str | None = None,
+                 path=None) -> list[Panel]:
     """The stroboscopic map's iterates at each of ``cells`` (dicts of parameter values, or
-    texts ``"alpha=0.5,mu=0.25"``), lettered (a), (b), ... in order.
+    texts ``"alpha=0.5,mu=0.25"``), lettered (a), (b), ... in order, or by ``letters`` (one
+    letter a cell, e.g. ``"abd"``).
 
     ``source`` is a chart Dataset (its attrs give the law, form, fixed parameters, y0 and
     steps per period, and each cell must give both charted parameters), a :class:`System`
@@ -167,13 +169,17 @@ def panel_orbits(source, cells, *, fixed: dict | None = None, y0=None, starts=No
     cells = [parse_cell(c) if isinstance(c, str) else dict(c) for c in cells]
     if not cells:
         raise SleighError("panels: expected at least one cell")
+    letters = LETTERS[:len(cells)] if letters is None else str(letters)
     if len(cells) > len(LETTERS):
         raise SleighError(f"panels: at most {len(LETTERS)} cells, got {len(cells)}")
+    if len(letters) != len(cells) or len(set(letters)) != len(letters):
+        raise SleighError(f"panels: letters: expected {len(cells)} different letters, one a cell, "
+                          f"got {letters!r}")
     values = []
     for i, cell in enumerate(cells):
         missing = [n for n in charted if n not in cell]
         if missing:
-            raise ParameterError(f"panel ({LETTERS[i]}) {_cell_text(cell)}: give the charted "
+            raise ParameterError(f"panel ({letters[i]}) {_cell_text(cell)}: give the charted "
                                  f"parameter(s) {', '.join(missing)} too")
         values.append({**base, **{k: float(v) for k, v in cell.items()}})
     names = sorted(set().union(*values))
@@ -204,7 +210,7 @@ def panel_orbits(source, cells, *, fixed: dict | None = None, y0=None, starts=No
         with np.errstate(invalid="ignore"):
             violated = [t for j, (t, strict, _) in enumerate(system.functions.REGION)
                         if not (vals[i, j] > 0 if strict else vals[i, j] >= 0)]
-        out.append(Panel(letter=LETTERS[i], cell=dict(cell), values=dict(one.values),
+        out.append(Panel(letter=letters[i], cell=dict(cell), values=dict(one.values),
                          description=one.description, physical=bool(inside[i]),
                          violated=violated, state=system.state,
                          starts=starts.copy(), points=orbits.points[:, i],

@@ -232,9 +232,9 @@ def test_panels_give_orbits_and_tell_chaos_from_convergence():
     ds = _dataset()
     cells = [{"alpha": 0.5, "mu": 0.64}, {"alpha": 0.95, "mu": 0.1}]
     starts = np.array([[0.0, 0.3], [0.0, 1.0], [0.5, 0.0]])
-    b, d = panel_orbits(ds, cells, starts=starts, periods=120, transient=200)
+    b, d = panel_orbits(ds, cells, starts=starts, periods=120, transient=200, letters="bd")
     assert b.points.shape == d.points.shape == (121, 3, 2)
-    assert (b.letter, d.letter) == ("a", "b")
+    assert (b.label, d.label) == ("(b)", "(d)")
     assert b.physical and d.physical and b.values["delta"] == DELTA and b.values["J"] == J
     assert np.all(np.isfinite(b.points)) and np.all(np.isfinite(d.points))
     # the strange attractor (paper: lambda1 ~ 0.11) keeps its iterates spread; at (d) every
@@ -245,6 +245,7 @@ def test_panels_give_orbits_and_tell_chaos_from_convergence():
     # the default starts come from the Dataset's y0
     (a,) = panel_orbits(ds, ["alpha=0.5,mu=0.25"], periods=10, transient=0)
     assert a.points.shape == (11, 11, 2) and np.array_equal(a.starts[-1], [5.0, 0.0])
+    assert a.letter == "a"
 
 
 def test_a_cell_outside_the_physical_region_is_computed_and_titled_so():
