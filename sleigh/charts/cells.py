@@ -54,6 +54,7 @@ from sleigh.tangent import period_map
 from sleigh.tangent.base import KMAX
 
 from .grid import ChartSpec, load_system
+from .panels import inside_region
 
 #: the regimes, in the order of their codes in a chart's ``regime`` variable
 REGIMES = ("accelerating", "periodic", "quasi-periodic", "chaotic", "unresolved", "failed")
@@ -198,13 +199,6 @@ def _late_exceed_early(mag) -> bool:
 
 
 def physical(system) -> np.ndarray:
-    """True where every condition of the law's derived physical region holds (the generated
-    ``region()``: > 0, or >= 0 where not strict), per row of the parameters."""
-    module = system.functions
-    with np.errstate(invalid="ignore", divide="ignore"):
-        vals = np.asarray(module.region(system.p), dtype=float)
-    ok = np.ones(vals.shape[:-1], dtype=bool)
-    with np.errstate(invalid="ignore"):
-        for j, (_text, strict, _origin) in enumerate(module.REGION):
-            ok &= (vals[..., j] > 0) if strict else (vals[..., j] >= 0)
-    return ok
+    """True where every condition of the law's derived physical region holds
+    (:func:`sleigh.charts.panels.inside_region`), per row of the parameters."""
+    return inside_region(system)

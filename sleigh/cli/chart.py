@@ -20,25 +20,6 @@ _number = options.number_option
 PAPER_Y0 = (5.0, 0.0)  # the chart figure of the paper: Z1 = 5, Z2 = 0, tau = 0
 
 
-def parse_cell(text: str, names: tuple[str, str]) -> dict[str, float]:
-    """``"mu=0.25,alpha=0.5"`` -> ``{"mu": 0.25, "alpha": 0.5}`` for the charted ``names``."""
-    out = {}
-    for item in str(text).split(","):
-        name, sep, value = item.partition("=")
-        name = name.strip()
-        try:
-            v = float(value) if sep else None
-        except ValueError:
-            v = None
-        if name not in names or v is None:
-            raise SleighError(f"--panels {text!r}: expected {names[0]}=VALUE,{names[1]}=VALUE "
-                              "(the charted parameters)")
-        out[name] = v
-    if set(out) != set(names):
-        raise SleighError(f"--panels {text!r}: give both {names[0]} and {names[1]}")
-    return out
-
-
 def cmd_chart(args) -> int:
     import numpy as np
 
@@ -75,9 +56,15 @@ def cmd_chart(args) -> int:
                form=form, path=args.path)
     wall = time.perf_counter() - t0
     if args.plot:
+        from sleigh.charts.panels import panel_orbits
+        from sleigh.plotting.base import pyplot
         from sleigh.plotting.chart import chart_figure
 
-        chart_figure(ds, curves=curves, panels=panels, path=args.plot)
+        cells, letters = panels
+        drawn = panel_orbits(ds, cells, letters=letters, path=args.path) if cells else None
+        fig = chart_figure(ds, curves=curves, panels=drawn, path=args.plot,
+                           law_path=args.path)
+        pyplot().close(fig)
     summary = _summary(ds, REGIMES, wall, args)
     if args.json:
         options.print_json(summary)
@@ -95,11 +82,25 @@ def _plot_inputs(args, spec):
     if args.panels and not args.plot:
         raise SleighError("--panels: draws on the picture; give --plot FILE.png too")
     if curves:
-        from sleigh.plotting.chart import check_curves
+        from sleigh.plotting.chart import parse_curve, plane
 
-        check_curves(curves, spec)
-    panels = [parse_cell(t, (spec.x.name, spec.y.name)) for t in (args.panels or [])]
-    return curves, panels
+        axes = plane(spec.law, spec.x.as_list(), spec.y.as_list(), dict(spec.fixed),
+                     form=spec.form, path=args.path)
+        for text in curves:
+            parse_curve(text, axes)
+    from sleigh.charts.panels import parse_cell
+
+    texts = list(args.panels or [])
+    letters = [t.partition(":")[0].strip() if ":" in t else "" for t in texts]
+    if any(letters) and not all(len(a) == 1 and a.isalpha() and a.islower() for a in letters):
+        raise SleighError("--panels: prefix every cell with one letter (d:mu=0.1,alpha=0.95) "
+                          "or none")
+    panels = [parse_cell(t.partition(":")[2] if ":" in t else t) for t in texts]
+    for text, cell in zip(texts, panels, strict=True):
+        if set(cell) != {spec.x.name, spec.y.name}:
+            raise SleighError(f"--panels {text!r}: expected {spec.x.name}=VALUE,"
+                              f"{spec.y.name}=VALUE (the charted parameters)")
+    return curves, (panels, "".join(letters) or None)
 
 
 def _summary(ds, regimes, wall, args) -> dict:
@@ -167,9 +168,10 @@ def register(sub) -> None:
                    help="a derived curve on the picture: y as an expression of x and the "
                         "fixed parameters, e.g. '(J + mu*(1 - mu))/delta', or 'LHS = RHS' "
                         "(repeatable)")
-    p.add_argument("--panels", action="append", metavar="X=V,Y=V",
+    p.add_argument("--panels", action="append", metavar="[L:]X=V,Y=V",
                    help="a cell whose period-map iterations are drawn in a panel, e.g. "
-                        "mu=0.64,alpha=0.5 (repeatable)")
+                        "mu=0.64,alpha=0.5, lettered in order or by its prefix "
+                        "(d:mu=0.1,alpha=0.95) (repeatable)")
     p.add_argument("--scheduler", help="local (a LocalCluster, default), serial, or "
                    "tcp://HOST:PORT (default: $DASK_SCHEDULER_ADDRESS)")
     p.add_argument("--workers", type=_number("--workers", positive=True, whole=True),
