@@ -18,7 +18,8 @@ def laws(path=None) -> dict[str, str]:
 
 
 _LAZY = {"lyapunov_spectrum": "sleigh.analysis.lyapunov", "solve": "sleigh.integrate.adaptive",
-         "solve_casadi": "sleigh.integrate.adaptive", "solve_ensemble": "sleigh.integrate.ensemble"}
+         "solve_casadi": "sleigh.integrate.adaptive", "solve_ensemble": "sleigh.integrate.ensemble",
+         "reproduce": "sleigh.paper"}
 
 
 def __getattr__(name):

@@ -452,8 +452,8 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_scattering)
 
     p = sub.add_parser("figure", help="redraw one of the paper's figures",
-                       description="Draw fig20, fig07, fig25, fig50, fig22, fig55, fig16 or "
-                       "Scatt from the caption's parameters and initial conditions.")
+                       description="Draw fig20, fig07, fig25, fig50, fig22, fig55, fig16, Scatt, fig27, "
+                       "Scatt02 or fig42 from the caption's parameters and initial conditions.")
     p.add_argument("name", nargs="?", help="figure label (see --list)")
     p.add_argument("--list", action="store_true", help="list the figures")
     p.add_argument("-p", "--param", action="append", default=[], metavar="NAME=VALUE",

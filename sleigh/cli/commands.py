@@ -5,6 +5,9 @@ status. Imported only when the parser is built."""
 from sleigh.cli import analysis as cli_analysis
 from sleigh.cli import dynamics as cli_dynamics
 from sleigh.cli import invariants as cli_invariants
+from sleigh.cli import reproduce as cli_reproduce
 
-#: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify, invariants)
-REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register]
+#: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify, invariants),
+#: (reproduce)
+REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register,
+            cli_reproduce.register]

@@ -19,6 +19,7 @@ from sleigh.analysis.scattering import scattering_map
 from sleigh.core.errors import SleighError
 from sleigh.core.system import load
 from sleigh.plotting.base import pyplot
+from sleigh.tangent.sampled import sample_flow
 
 # ------------------------------------------------------------------ contact-point figures
 FIG20 = {"alpha": 0.0, "delta": 0.0, "J": 1 / 16, "mu": 1 / 4}
@@ -271,6 +272,160 @@ def fig_scatt(*, points: int = 240, z1_min: float = -3.0, z1_max: float = -0.05,
     return fig
 
 
+# ------------------------------------------------------------------ level lines and phase plane
+#: fig27's caption gives no parameters: those of the section's other figures (Scatt02,
+#: fig16), and k+ = k- = 1.5 (any k > 1 will do; the claims eq2312-F+ / eq2412-F- use 1.5)
+FIG27 = {"alpha": 0.0, "delta": 0.3, "mu": 0.6, "J": 0.7}
+FIG42 = {"delta": 0.3, "mu": 0.3, "J": 0.25}
+#: fig42's three panels: label and alpha
+FIG42_CASES = (("a", -0.5), ("b", 0.3), ("c", 2.0))
+
+
+def _claims(system):
+    """The generated claims module of a system's law and form."""
+    return system.entry.module(system.form, "claims_numpy")
+
+
+def outside_region(system) -> bool:
+    """True where the parameters violate the derived physical region (eqN (3.4))."""
+    vals = np.asarray(system.functions.region(system.p), dtype=float)
+    strict = [s for _t, s, _o in system.functions.REGION]
+    ok = [(v > 0) if s else (v >= 0) for v, s in zip(np.moveaxis(vals, -1, 0), strict,
+                                                      strict=True)]
+    return not bool(np.all(ok))
+
+
+def _region_note(system) -> str:
+    return " [OUTSIDE the physical region eqN (3.4)]" if outside_region(system) else ""
+
+
+def _level_lines(ax, system, F, dF, Z1, Z2, levels, *, colour="0.55", arrows=11, **kw):
+    """Level lines of ``F(tau, y, p)`` on the grid ``Z1 x Z2`` with arrows normal to them
+    pointing where the flow carries them: along ``sign(dF/dtau) grad F``, the sign taken
+    where it is the same at every tau of a period (no arrow where it changes)."""
+    G1, G2 = np.meshgrid(Z1, Z2)
+    Y = np.stack([G1, G2], -1)
+    Fv = F(0.0, Y, system.p, **kw)
+    ax.contour(G1, G2, Fv, levels=levels, colors=colour, linewidths=0.6)
+    a1 = np.linspace(Z1[0], Z1[-1], arrows + 2)[1:-1]
+    a2 = np.linspace(Z2[0], Z2[-1], arrows + 2)[1:-1]
+    A1, A2 = np.meshgrid(a1, a2)
+    YA = np.stack([A1, A2], -1)
+    taus = np.linspace(0.0, 2 * np.pi, 33)
+    d = np.stack([dF(t, YA, system.p, **kw) for t in taus])
+    sign = np.where(np.all(d > 0, 0), 1.0, np.where(np.all(d < 0, 0), -1.0, 0.0))
+    h1, h2 = 1e-6 * (1 + abs(A1)), 1e-6 * (1 + abs(A2))
+    g1 = (F(0.0, np.stack([A1 + h1, A2], -1), system.p, **kw)
+          - F(0.0, np.stack([A1 - h1, A2], -1), system.p, **kw)) / (2 * h1)
+    g2 = (F(0.0, np.stack([A1, A2 + h2], -1), system.p, **kw)
+          - F(0.0, np.stack([A1, A2 - h2], -1), system.p, **kw)) / (2 * h2)
+    norm = np.hypot(g1, g2)
+    norm[norm == 0] = 1.0
+    ax.quiver(A1, A2, sign * g1 / norm, sign * g2 / norm, color=colour, width=0.003,
+              scale=30, alpha=0.9)
+
+
+def _trajectories(ax, system, y0s, periods, *, spp=64, colour=None, lw=0.8):
+    """Trajectories of the reduced system from ``y0s`` with an arrow for their direction."""
+    smp = sample_flow(system, np.asarray(y0s, float), periods=periods, T=2 * np.pi,
+                      samples_per_period=spp)
+    for j in range(smp.y.shape[1]):
+        z = smp.y[:, j]
+        z = z[np.all(np.isfinite(z), -1)]
+        if len(z) < 3:
+            continue
+        (line,) = ax.plot(z[:, 0], z[:, 1], lw=lw, color=colour)
+        k = max(1, len(z) // 3)
+        ax.annotate("", xy=z[k + 1], xytext=z[k], arrowprops={"arrowstyle": "->",
+                    "color": line.get_color(), "lw": 1.2})
+        ax.plot(*z[0], "o", ms=2.5, color=line.get_color())
+    return smp
+
+
+def fig27(*, periods: int = 12, params=None, progress=None):
+    """Level lines of F+ and F- of eq2312 (3.12) (k+ = k- = 1.5) on Z2 > 0 with arrows
+    showing where the system ZZ1 (3.11) carries them, and a few trajectories: for Z1 > 0
+    F+ decreases and F- increases (eq2412 (3.13)), the set between them shrinks towards
+    Sigma_s = {Z2 = 0}; for Z1 < 0 the reverse."""
+    p = _merge(FIG27, params)
+    s = load("transverse", allow_unphysical=True, **p)
+    cl = _claims(s)
+    Z1 = np.linspace(-3, 3, 241)
+    Z2 = np.linspace(0.0, 4.0, 161)
+    fig, axes = _new_figure(2, size=4.6)
+    for ax, (F, dF, kw, name, colour) in zip(axes, (
+            (cl.claim_eq2312_F_plus, cl.claim_eq2312_F_plus_derivative, {"k_plus": 1.5},
+             "$F_+$", "tab:blue"),
+            (cl.claim_eq2412_F_minus, cl.claim_eq2412_F_minus_derivative,
+             {"k_minus": 1.5}, "$F_-$", "tab:red")), strict=True):
+        G1, G2 = np.meshgrid(Z1, Z2)
+        Fv = F(0.0, np.stack([G1, G2], -1), s.p, **kw)
+        levels = np.quantile(Fv, np.linspace(0.05, 0.95, 12))
+        _level_lines(ax, s, F, dF, Z1, Z2, levels, colour=colour, **kw)
+        _trajectories(ax, s, [[z, 0.02] for z in (-2.5, -1.5, -0.7)], periods, colour="k",
+                      lw=0.6)
+        ax.set_xlim(Z1[0], Z1[-1])
+        ax.set_ylim(Z2[0], Z2[-1])
+        ax.set_xlabel("$Z_1$")
+        ax.set_ylabel("$Z_2$")
+        ax.set_title(f"level lines of {name} (k = 1.5); arrows: motion by ZZ1", fontsize=8)
+    fig.suptitle(f"fig27: {_fmt(p)}{_region_note(s)}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fig_zz1(*, periods: int = 30, params=None, progress=None):
+    """Trajectories of ZZ1 (3.11) (alpha = 0) for delta = 0.3, mu = 0.6, J = 0.7 from near
+    the line of fixed points Sigma_s at Z1^- < 0: each leaves it and lands on it again at
+    some Z1^+ > 0 (figure Scatt02)."""
+    p = _merge(SCATT, params)
+    s = load("transverse", allow_unphysical=True, **p)
+    fig, axes = _new_figure(1, size=5.0)
+    ax = axes[0]
+    z1 = np.linspace(-3.0, -0.3, 8)
+    smp = _trajectories(ax, s, [[z, 1e-3] for z in z1], periods, lw=0.7)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("$Z_1$")
+    ax.set_ylabel("$Z_2$")
+    end = smp.y[-1, :, 0]
+    ax.set_title(f"from (Z1^-, 1e-3) at tau = 0, {periods} periods; "
+                 f"Z1^+ in [{np.nanmin(end):.3g}, {np.nanmax(end):.3g}]", fontsize=8)
+    fig.suptitle(f"Scatt02 (trajectories of ZZ1): {_fmt(p)}{_region_note(s)}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fig42(*, periods: int = 20, params=None, progress=None):
+    """Level lines of F0 = Z1^2 + Z2^2 / (alpha delta) (eq30 (4.2)) with arrows from the
+    sign of its derivative eq31 (4.3), and trajectories, for delta = 0.3, mu = 0.3,
+    J = 0.25 and a) alpha = -0.5 (hyperbolas; accelerating), b) alpha = 0.3 (ellipses,
+    0 < alpha < J/delta), c) alpha = 2 (ellipses, alpha > (J + mu(1 - mu))/delta;
+    accelerating). a) and c) lie outside the physical region eqN (3.4)."""
+    base = _merge(FIG42, params)
+    fig, axes = _new_figure(3, size=4.2)
+    Z1 = np.linspace(-2, 2, 161)
+    Z2 = np.linspace(-0.6, 0.6, 121)
+    for ax, (label, alpha) in zip(axes, FIG42_CASES, strict=True):
+        p = dict(base, alpha=alpha)
+        s = load("transverse", allow_unphysical=True, **p)
+        cl = _claims(s)
+        G1, G2 = np.meshgrid(Z1, Z2)
+        Fv = cl.claim_eq31(0.0, np.stack([G1, G2], -1), s.p)
+        levels = np.unique(np.quantile(Fv, np.linspace(0.05, 0.95, 10)))
+        _level_lines(ax, s, cl.claim_eq31, cl.claim_eq31_derivative, Z1, Z2, levels)
+        _trajectories(ax, s, [[-1.5, 0.1], [-0.5, -0.3], [0.0, 0.4], [0.5, 0.05]], periods,
+                      lw=0.7)
+        ax.set_xlim(Z1[0], Z1[-1])
+        ax.set_ylim(Z2[0], Z2[-1])
+        ax.set_xlabel("$Z_1$")
+        ax.set_ylabel("$Z_2$")
+        note = "\nOUTSIDE the physical region eqN (3.4)" if outside_region(s) else ""
+        ax.set_title(f"{label}) alpha = {alpha:g}{note}", fontsize=8)
+    fig.suptitle(f"fig42: level lines of F0 and trajectories, {_fmt(base)}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 #: name -> (function, what it shows, caption parameters, size argument)
 FIGURES = {
     "fig20": (fig20, "contact-point paths for alpha = delta = 0: Omega_0 irrational, "
@@ -289,6 +444,12 @@ FIGURES = {
               SCATT, "points"),
     "Scatt": (fig_scatt, "deviation Delta Z(Z1^-) of the scattering map",
               SCATT, "points"),
+    "fig27": (fig27, "level lines of F+ and F- (eq2312) with the flow arrows of ZZ1",
+              FIG27, "periods"),
+    "Scatt02": (fig_zz1, "trajectories of ZZ1 (alpha = 0) from near Sigma_s",
+                SCATT, "periods"),
+    "fig42": (fig42, "level lines of F0 with trajectories for alpha = -0.5, 0.3, 2",
+              FIG42, "periods"),
 }
 
 

@@ -1,0 +1,209 @@
+"""Run the catalogue: each item cached by the digest of its inputs, in parallel processes
+where asked, one failure never stopping the others (docs/reproduce.md).
+
+The digest of an item is the sha256 of its label, version, the source of its compute
+function, its parameters and settings, and the generated code (and reports) of the laws it
+uses. ``DIR/.cache/LABEL.json`` keeps the outcome of the last run with its digest; a run
+with the same digest and its figures still on disk reuses it.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import inspect
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from sleigh.core.errors import SleighError
+from sleigh.paper.catalogue import BY_LABEL, ITEMS
+
+CACHE = ".cache"
+STATUSES = ("agrees", "differs", "none", "failed")
+
+
+def law_folder(entry) -> Path:
+    """The folder of a law's generated modules and REPORT.md."""
+    first = next(iter(entry.data["forms"].values()))
+    return (entry.folder / first["numpy"]).parent
+
+
+def _law_files(law: str) -> list[tuple[str, str]]:
+    from sleigh.core import registry
+
+    out = []
+    for path in sorted(law_folder(registry.find(law)).iterdir()):
+        if path.is_file() and path.suffix in (".py", ".md", ".json"):
+            out.append((path.name, hashlib.sha256(path.read_bytes()).hexdigest()))
+    return out
+
+
+def digest(item, settings: dict) -> str:
+    """sha256 of everything an item's outcome depends on."""
+    try:
+        source = inspect.getsource(item.compute)
+    except (OSError, TypeError):
+        source = repr(item.compute)
+    payload = {"label": item.label, "version": item.version, "source": source,
+               "params": item.params, "initial": item.initial, "settings": settings,
+               "laws": {law: _law_files(law) for law in item.laws}}
+    text = json.dumps(payload, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _clean(value):
+    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _clean(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def item_status(outcome: dict) -> str:
+    """failed if it raised; differs if any number differs; agrees if any agrees; else none."""
+    if outcome.get("error"):
+        return "failed"
+    statuses = {n["status"] for n in outcome.get("numbers", [])}
+    for s in ("differs", "agrees"):
+        if s in statuses:
+            return s
+    return "none"
+
+
+def run_item(label: str, settings: dict, out: str) -> dict:
+    """Compute one item (in this process); never raises: an error is the outcome."""
+    item = BY_LABEL[label]
+    start = time.perf_counter()
+    try:
+        outcome = item.compute(settings, Path(out))
+        outcome = dict(outcome)
+    except Exception as exc:  # one failing item must not stop the report
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        outcome = {"error": f"{type(exc).__name__}: {text}{where}", "figures": [],
+                   "numbers": []}
+    outcome["seconds"] = time.perf_counter() - start
+    outcome["status"] = item_status(outcome)
+    return _clean(outcome)
+
+
+def _load_cached(out: Path, label: str, key: str):
+    path = out / CACHE / f"{label}.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if data.get("digest") != key or data.get("outcome", {}).get("status") == "failed":
+        return None
+    if not all((out / f["file"]).is_file() for f in data["outcome"].get("figures", [])):
+        return None
+    return data["outcome"]
+
+
+def _store(out: Path, label: str, key: str, outcome: dict) -> None:
+    folder = out / CACHE
+    folder.mkdir(exist_ok=True)
+    tmp = folder / f".{label}.json.tmp"
+    tmp.write_text(json.dumps({"digest": key, "outcome": outcome}, indent=1))
+    os.replace(tmp, folder / f"{label}.json")
+
+
+def select(only) -> list:
+    """The items named in ``only`` (labels, in catalogue order), or all."""
+    if not only:
+        return list(ITEMS)
+    names = [n.strip() for n in (only.split(",") if isinstance(only, str) else only)]
+    unknown = [n for n in names if n not in BY_LABEL]
+    if unknown or not names:
+        raise SleighError(f"--only {','.join(names)}: unknown label(s) "
+                          f"{', '.join(unknown) or '(none given)'}; expected some of "
+                          f"{', '.join(BY_LABEL)}")
+    return [item for item in ITEMS if item.label in names]
+
+
+def _stderr_progress(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
+        progress=_stderr_progress) -> list[dict]:
+    """Run ``items`` into the folder ``out``; the list of records (item metadata and
+    outcome) in catalogue order."""
+    overrides = overrides or {}
+    plan = []
+    for item in items:
+        settings = item.settings_for(quick, overrides.get(item.label))
+        plan.append((item, settings, digest(item, settings)))
+    records: dict[str, dict] = {}
+    todo = []
+    n = len(plan)
+    for i, (item, settings, key) in enumerate(plan, 1):
+        cached = _load_cached(out, item.label, key)
+        if cached is not None:
+            records[item.label] = dict(cached, cached=True)
+            if progress:
+                progress(f"[{i}/{n}] {item.label}: cached ({cached['status']})")
+        else:
+            todo.append((item, settings, key))
+
+    done = n - len(todo)
+
+    def finish(item, key, outcome):
+        nonlocal done
+        done += 1
+        outcome["cached"] = False
+        records[item.label] = outcome
+        if outcome["status"] != "failed":
+            _store(out, item.label, key, outcome)
+        if progress:
+            extra = f": {outcome['error']}" if outcome.get("error") else ""
+            progress(f"[{done}/{n}] {item.label}: {outcome['status']} in "
+                     f"{outcome['seconds']:.1f} s{extra}")
+
+    if jobs > 1 and len(todo) > 1:
+        ctx = multiprocessing.get_context("fork")
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(run_item, item.label, settings, str(out)): (item, key)
+                       for item, settings, key in todo}
+            for fut in cf.as_completed(futures):
+                item, key = futures[fut]
+                try:
+                    outcome = fut.result()
+                except Exception as exc:  # a worker that died
+                    outcome = {"error": f"{type(exc).__name__}: {exc}", "figures": [],
+                               "numbers": [], "seconds": 0.0, "status": "failed"}
+                finish(item, key, outcome)
+    else:
+        for item, settings, key in todo:
+            if progress:
+                progress(f"[{done + 1}/{n}] {item.label}: running ...")
+            finish(item, key, run_item(item.label, settings, str(out)))
+
+    result = []
+    for item, settings, key in plan:
+        rec = {"label": item.label, "kind": item.kind, "title": item.title,
+               "params": _clean(item.params), "initial": item.initial,
+               "description": item.description, "command": item.command,
+               "settings": _clean(settings), "digest": key}
+        rec.update(records[item.label])
+        result.append(rec)
+    return result
