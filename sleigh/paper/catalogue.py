@@ -99,6 +99,12 @@ def _physical(system) -> bool:
                for v, s in zip(np.moveaxis(vals, -1, 0), strict, strict=True))
 
 
+def law_folder(entry) -> Path:
+    """The folder of a law's generated modules and REPORT.md."""
+    first = next(iter(entry.data["forms"].values()))
+    return (entry.folder / first["numpy"]).parent
+
+
 def _system(**params):
     return load(LAW, allow_unphysical=True, **params)
 
@@ -171,12 +177,14 @@ def compute_fig25(settings, out):
 
 def compute_chart(settings, out):
     """The chart of lambda1 on (mu, alpha) (e) and the point maps (a)-(d), by sleigh.chart."""
-    import sleigh
+    import importlib
 
-    chart = getattr(sleigh, "chart", None)
-    if chart is None or not callable(chart):
-        raise SleighError("sleigh.chart is not available in this build (the parameter chart "
-                          "is not installed)")
+    # the chart layer (sleigh.chart, below plotting) is optional here: where it is missing
+    # the item fails with that error, like any failing item
+    try:
+        chart = importlib.import_module("sleigh.chart").chart
+    except (ImportError, AttributeError) as exc:
+        raise SleighError(f"sleigh.chart is not available in this build: {exc}") from None
     from sleigh.plotting.chart import chart_figure
 
     ds = chart(LAW, x=("mu", 0.01, 0.99, settings["mu_cells"]),
@@ -491,7 +499,6 @@ def compute_errata(settings, out):
     """Every claim the derivation refutes (the generated REPORT.md of each law, written by
     `sleigh generate` from `sleigh verify`'s results)."""
     from sleigh.core import registry
-    from sleigh.paper.runner import law_folder
 
     errata, expected, counts = [], [], {}
     for law in settings["laws"]:
@@ -654,4 +661,4 @@ ITEMS: tuple[Item, ...] = (
 
 BY_LABEL = {item.label: item for item in ITEMS}
 
-__all__ = ["BY_LABEL", "ITEMS", "Item", "number", "parse_errata"]
+__all__ = ["BY_LABEL", "ITEMS", "Item", "law_folder", "number", "parse_errata"]

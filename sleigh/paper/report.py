@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import os
 from pathlib import Path
 
@@ -33,11 +34,19 @@ def _fmt(v, digits: int = 4) -> str:
 
 
 def measured_text(n: dict) -> str:
-    if n.get("measured") is None:
+    """``measured ± uncertainty``, the uncertainty to two significant digits and the value
+    to the same decimal place (at most 10 decimals; small numbers in exponent form)."""
+    v, u = n.get("measured"), n.get("uncertainty")
+    if v is None:
         return "—"
-    if n.get("uncertainty") is None:
-        return _fmt(n["measured"], 5)
-    return f"{_fmt(n['measured'], 5)} ± {_fmt(n['uncertainty'], 2)}"
+    if u is None:
+        return _fmt(v, 5)
+    if u == 0:
+        return f"{_fmt(v, 6)} (exact)"
+    if abs(u) < 1e-6 or abs(v) >= 1e5:
+        return f"{v:.6g} ± {u:.2g}"
+    decimals = min(10, max(0, 1 - math.floor(math.log10(abs(u)))))
+    return f"{v:.{decimals}f} ± {u:.2g}"
 
 
 def _write(path: Path, text: str) -> None:

@@ -24,16 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from sleigh.core.errors import SleighError
-from sleigh.paper.catalogue import BY_LABEL, ITEMS
+from sleigh.paper.catalogue import BY_LABEL, ITEMS, law_folder
 
 CACHE = ".cache"
 STATUSES = ("agrees", "differs", "none", "failed")
-
-
-def law_folder(entry) -> Path:
-    """The folder of a law's generated modules and REPORT.md."""
-    first = next(iter(entry.data["forms"].values()))
-    return (entry.folder / first["numpy"]).parent
 
 
 def _law_files(law: str) -> list[tuple[str, str]]:

@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[2]
 STDLIB = set(sys.stdlib_module_names)
 PACKAGES = ("derive", "sleigh")
 #: the layers of sleigh, lowest first: a module may import its own layer and those below
-LAYERS = ("core", "integrate", "tangent", "analysis", "plotting", "cli")
+LAYERS = ("core", "integrate", "tangent", "analysis", "plotting", "paper", "cli")
 
 
 # ------------------------------------------------------------------ reading the imports
