@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test test-slow lint \
-	bench-derive bench-invariants bench-generate bench bench-analyses clean
+	bench-derive bench-invariants bench-generate bench bench-analyses clean paper
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -23,6 +23,16 @@ all: $(STAMP)
 	$(SLEIGH) verify --summary balanced classic longitudinal rotor two_masses
 	@echo
 	$(SLEIGH) verify transverse
+	@echo
+	@$(SLEIGH) reproduce --quick --out build/paper-quick; rc=$$?; echo; \
+	echo "the paper reproduced (quick): build/paper-quick/index.html (and REPORT.md, results.json)"; \
+	exit $$rc
+
+# the full reproduction of the paper: every figure, number and erratum in one report
+paper: $(STAMP)
+	@$(SLEIGH) reproduce --out build/paper --jobs 2; rc=$$?; echo; \
+	echo "the paper reproduced: build/paper/index.html (and REPORT.md, results.json)"; \
+	exit $$rc
 
 install: $(STAMP)
 
