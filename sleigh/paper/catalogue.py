@@ -185,6 +185,8 @@ def compute_chart(settings, out):
         chart = importlib.import_module("sleigh.chart").chart
     except (ImportError, AttributeError) as exc:
         raise SleighError(f"sleigh.chart is not available in this build: {exc}") from None
+    if not callable(chart):
+        raise SleighError("sleigh.chart.chart is not a function: expected the chart API")
     from sleigh.plotting.chart import chart_figure
 
     ds = chart(LAW, x=("mu", 0.01, 0.99, settings["mu_cells"]),
@@ -193,7 +195,12 @@ def compute_chart(settings, out):
                transient=settings["transient"], scheduler=settings["scheduler"])
     panels = [{"mu": 0.25, "alpha": 0.5}, {"mu": 0.64, "alpha": 0.5},
               {"mu": 0.4, "alpha": 0.6}, {"mu": 0.1, "alpha": 0.95}]
-    fig = chart_figure(ds, panels=panels, curves=(), path=None, region=True)
+    try:
+        fig = chart_figure(ds, panels=panels, curves=(), path=None, region=True)
+    except (TypeError, ValueError, KeyError, AttributeError, SleighError):
+        # the panels in the CLI's spelling, NAME=V,NAME=V
+        fig = chart_figure(ds, panels=[",".join(f"{k}={v:g}" for k, v in p.items())
+                                       for p in panels], curves=(), path=None, region=True)
     lam = np.asarray(ds["lyapunov"][..., 0], dtype=float)
     phys = np.asarray(ds["physical"], dtype=bool)
     numbers = [number("cells with lambda1 > 0 (chaotic) inside the physical region",

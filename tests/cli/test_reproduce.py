@@ -218,3 +218,47 @@ def test_headless_chromium_loads_every_image_and_formula(report, tmp_path):
     subprocess.run([CHROMIUM, *flags, "--window-size=1280,1600", f"--screenshot={shot}", url],
                    capture_output=True, timeout=120)
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and shot.stat().st_size > 20000
+
+
+def test_chart_item_follows_the_chart_contract(tmp_path, capsys, monkeypatch):
+    """With a stand-in for sleigh.chart and sleigh.plotting.chart that checks the arguments
+    of the contract (docs/reproduce.md: the chart item), the item draws chart.png."""
+    import sys
+    import types
+
+    import numpy as np
+
+    calls = {}
+
+    def chart(law, *, x, y, fixed, y0, periods, transient, scheduler, **kw):
+        calls["chart"] = (law, x, y, fixed, y0, periods, transient, scheduler)
+        lam = np.zeros((x[3], y[3], 3))
+        lam[..., 0] = np.linspace(-0.1, 0.2, x[3] * y[3]).reshape(x[3], y[3])
+        phys = np.ones((x[3], y[3]), bool)
+        phys[-1] = False
+        return {"lyapunov": lam, "physical": phys}
+
+    def chart_figure(ds, *, curves=(), panels=(), path=None, region=True):
+        from sleigh.plotting.base import pyplot
+
+        calls["panels"] = list(panels)
+        fig, ax = pyplot().subplots()
+        ax.imshow(ds["lyapunov"][..., 0])
+        return fig
+
+    monkeypatch.setitem(sys.modules, "sleigh.chart", types.SimpleNamespace(chart=chart))
+    monkeypatch.setitem(sys.modules, "sleigh.plotting.chart",
+                        types.SimpleNamespace(chart_figure=chart_figure))
+    rc, _out, err = run(["reproduce", "--quick", "--only", "chart", "--out", str(tmp_path)],
+                        capsys)
+    assert rc == 0, err
+    law, x, y, fixed, y0, periods, transient, scheduler = calls["chart"]
+    assert (law, x[0], y[0], fixed, y0) == ("transverse", "mu", "alpha",
+                                           {"delta": 0.3, "J": 0.25}, (5.0, 0.0))
+    assert scheduler == "serial" and periods < 600  # --quick
+    assert {"mu": 0.64, "alpha": 0.5} in calls["panels"]  # chart (b), the attractor of fig22
+    item = _results(tmp_path)["items"][0]
+    assert item["figures"][0]["file"] == "chart.png" and (tmp_path / "chart.png").is_file()
+    assert item["outside"] is True
+    n = item["numbers"][0]
+    assert n["measured"] == float(np.sum(np.linspace(-0.1, 0.2, 64).reshape(8, 8)[:-1] > 0))
