@@ -65,6 +65,11 @@ def _md_cell(text) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def _md_tex(tex: str) -> str:
+    """Inline math for a table cell: no bare ``|``, which would end the cell."""
+    return "$" + tex.replace("|", r"\vert ") + "$"
+
+
 def markdown(records, meta) -> str:
     out = [f"# {TITLE}", "",
            f"`{meta['command']}` — {meta['mode']} run, {meta['items']} items, "
@@ -82,7 +87,7 @@ def markdown(records, meta) -> str:
             "|---|---|---|---|---|"]
     for r in records:
         for n in r.get("numbers", []):
-            out.append(f"| {r['label']} | ${n['tex']}$: {_md_cell(n['name'])} | "
+            out.append(f"| {r['label']} | {_md_tex(n['tex'])}: {_md_cell(n['name'])} | "
                        f"{_md_cell(n['paper_text'])} | {measured_text(n)} | "
                        f"**{STATUS_TEXT[n['status']]}** |")
     for r in records:
@@ -104,7 +109,7 @@ def markdown(records, meta) -> str:
                     "|---|---|---|---|---|"]
             for n in r["numbers"]:
                 rule = n.get("rule", "") + (f"; {n['note']}" if n.get("note") else "")
-                out.append(f"| ${n['tex']}$ {_md_cell(n['name'])} | {_md_cell(n['paper_text'])}"
+                out.append(f"| {_md_tex(n['tex'])} {_md_cell(n['name'])} | {_md_cell(n['paper_text'])}"
                            f" | {measured_text(n)} | {STATUS_TEXT[n['status']]} | "
                            f"{_md_cell(rule)} |")
             out.append("")

@@ -262,3 +262,16 @@ def test_chart_item_follows_the_chart_contract(tmp_path, capsys, monkeypatch):
     assert item["outside"] is True
     n = item["numbers"][0]
     assert n["measured"] == float(np.sum(np.linspace(-0.1, 0.2, 64).reshape(8, 8)[:-1] > 0))
+
+
+def test_jobs_run_items_in_processes(tmp_path, capsys):
+    rc, out, err = run(["reproduce", "--quick", "--only", "spectrum,averages,diffusion",
+                        "--jobs", "2", "--out", str(tmp_path)], capsys)
+    assert rc == 0, err
+    items = _results(tmp_path)["items"]
+    assert [r["label"] for r in items] == ["spectrum", "averages", "diffusion"]  # in order
+    assert all(not r["cached"] and r["status"] == "agrees" for r in items)
+    assert "--jobs 2" in _results(tmp_path)["meta"]["command"]
+    md = (tmp_path / "REPORT.md").read_text()
+    table = [ln for ln in md.splitlines() if ln.startswith("| diffusion |")]
+    assert table and all(ln.count(" | ") == 4 for ln in table)  # no math breaks a cell
