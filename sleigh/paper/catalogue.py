@@ -175,6 +175,122 @@ def compute_fig25(settings, out):
     return {"figures": files, "numbers": numbers, "outside": False}
 
 
+def compute_fig20(settings, out):
+    """fig20 and the four behaviours of the contact point it shows (section 3.1): a) not
+    closed but bounded, b) 2 pi-periodic, c) closed after 2 pi q = 4 pi, d) the same
+    displacement every period."""
+    from sleigh.analysis.contact import c0_for_rotation, contact_path
+    from sleigh.plotting.figures import FIG20, FIG20_CASES, make_figure
+
+    fig = make_figure("fig20", periods=settings["periods"])
+    files = [{"file": _save(fig, out, "fig20.png"), "caption": "fig20 (a)-(d)"}]
+    s = _system(**FIG20)
+    C0 = np.array([c0_for_rotation(w, FIG20["mu"], FIG20["J"]) for _, w, _ in FIG20_CASES])
+    k = settings["periods"]
+    z = []
+    for spp in (48, 96):  # two step sizes: their difference estimates the integration error
+        path = contact_path(s, np.stack([np.zeros_like(C0), C0], -1), periods=k,
+                            samples_per_period=spp)
+        q = path.q[path.period_index]
+        z.append(q[..., 1] + 1j * q[..., 2])  # (k + 1, 4) at whole periods
+    za, zb = z
+
+    def closure(j, m):  # |z(2 pi m) - z(0)| of case j, and its error
+        va, vb = abs(za[m, j] - za[0, j]), abs(zb[m, j] - zb[0, j])
+        return vb, abs(va - vb) + 1e-12
+
+    numbers = []
+    v, e = closure(1, 1)
+    numbers.append(number("b) Omega_0 = 2: |R(2 pi) - R(0)|", r"|z(2\pi)-z(0)|_b", v, e,
+                          paper=0.0, tol=1e-8 + 3 * e, paper_text="0 (periodic)",
+                          rule="within 1e-8 + 3 x the integration error"))
+    v, e = closure(2, 2)
+    numbers.append(number("c) Omega_0 = 3/2: |R(4 pi) - R(0)|", r"|z(4\pi)-z(0)|_c", v, e,
+                          paper=0.0, tol=1e-8 + 3 * e, paper_text="0 (2 pi q-periodic, q = 2)",
+                          rule="within 1e-8 + 3 x the integration error"))
+    steps = np.abs(np.diff(zb[:, 3]))
+    steps_a = np.abs(np.diff(za[:, 3]))
+    e = float(np.max(np.abs(steps - steps_a))) + 1e-12
+    numbers.append(number("d) Omega_0 = 1: displacement per period", r"|\Delta z|_d",
+                          float(steps.mean()), e))
+    numbers.append(number("d) Omega_0 = 1: spread of the displacement per period",
+                          r"\max|\Delta z|-\min|\Delta z|", float(steps.max() - steps.min()),
+                          e, paper=0.0, tol=1e-8 + 3 * e, paper_text="0 (a fixed value)",
+                          rule="within 1e-8 + 3 x the integration error"))
+    gaps = np.abs(zb[1:, 0] - zb[0, 0])
+    half = max(1, k // 2)
+    r1, r2 = np.abs(zb[: half + 1, 0]).max(), np.abs(zb[half:, 0]).max()
+    numbers.append(number(f"a) Omega_0 = sqrt(2)/2: min over m <= {k} of |R(2 pi m) - R(0)|",
+                          r"\min_m|z(2\pi m)-z(0)|_a", float(gaps.min()), None,
+                          paper_text="> 0 (not closed)",
+                          status="agrees" if gaps.min() > 1e-3 else "differs",
+                          rule="> 1e-3"))
+    numbers.append(number("a) max |R| over the second half / over the first half",
+                          r"\max|z|_{2}/\max|z|_{1}", float(r2 / r1), None,
+                          paper_text="bounded", status="agrees" if r2 <= 1.05 * r1 else "differs",
+                          rule="<= 1.05 (no growth)"))
+    return {"figures": files, "numbers": numbers, "outside": False,
+            "notes": [f"{k} periods; R at whole periods"]}
+
+
+FIG50 = {"alpha": 0.5, "delta": 0.3, "mu": 0.25, "J": 0.25}
+
+
+def compute_fig50(settings, out):
+    """fig50 and the largest Lyapunov exponent of its two orbits: chaotic and quasi-periodic."""
+    from sleigh.analysis.lyapunov import lyapunov_spectrum
+    from sleigh.plotting.figures import make_figure
+
+    fig = make_figure("fig50", periods=settings["periods"])
+    files = [{"file": _save(fig, out, "fig50.png"), "caption": "fig50"}]
+    s = _system(**FIG50)
+    numbers = []
+    for y0, regime in (([0.0, 0.4], "chaotic"), ([0.0, 0.2], "quasi-periodic")):
+        r = lyapunov_spectrum(s, y0, periods=settings["lyapunov_periods"], transient=200)
+        if r.status_name != "ok":
+            raise SleighError(f"lyapunov spectrum from {y0}: {r.status_name}: {r.message}")
+        # the largest exponent other than the exact zero of the time direction
+        i = int(np.argmax(np.where(r.stderr > 0, r.exponents, -np.inf)))
+        lam, err = float(r.exponents[i]), float(r.stderr[i])
+        if regime == "chaotic":
+            st, rule = ("agrees" if lam > 3 * err else "differs"), "lambda1 > 3 standard errors"
+        else:
+            st = "agrees" if abs(lam) <= 3 * err + 1e-4 else "differs"
+            rule = "|lambda1| <= 3 standard errors + 1e-4"
+        numbers.append(number(f"lambda1 of the orbit from (0, {y0[1]:g})", r"\lambda_1", lam, err,
+                              paper_text=f"{regime} ({'> 0' if regime == 'chaotic' else '0'})",
+                              status=st, rule=rule))
+    return {"figures": files, "numbers": numbers, "outside": False,
+            "notes": [f"exponents over {settings['lyapunov_periods']} periods after 200"]}
+
+
+def compute_fig55(settings, out):
+    """fig55 and the stable fixed point of the map the iterates tend to (chart d)."""
+    from sleigh.analysis.poincare import find_periodic_point, stroboscopic_map
+    from sleigh.plotting.figures import FIG55, make_figure
+
+    fig = make_figure("fig55", periods=settings["periods"])
+    files = [{"file": _save(fig, out, "fig55.png"), "caption": "fig55"}]
+    s = _system(**FIG55)
+    fp = find_periodic_point(s, [0.77, 0.038])
+    if not fp.converged:
+        raise SleighError("fig55: Newton's method did not find the fixed point near (0.77, 0.038)")
+    m = float(np.max(np.abs(fp.multipliers)))
+    orb = stroboscopic_map(s, [0.0, 1.0], periods=settings["periods"])
+    pts = np.asarray(orb.points).reshape(-1, 2)
+    d0, d1 = (float(np.hypot(*(pts[i] - fp.point))) for i in (0, -1))
+    numbers = [number("largest |multiplier| of the fixed point", r"\max|m|", m, None,
+                      paper_text="asymptotically stable (< 1)",
+                      status="agrees" if m < 1 else "differs", rule="< 1"),
+               number(f"distance of the iterate from it after {settings['periods']} periods "
+                      "/ at the start", r"d_N/d_0", d1 / d0, None,
+                      paper_text="tends to the fixed point",
+                      status="agrees" if d1 < d0 else "differs", rule="< 1")]
+    return {"figures": files, "numbers": numbers, "outside": False,
+            "notes": [f"fixed point ({fp.point[0]:.6g}, {fp.point[1]:.6g}); multipliers' moduli "
+                      + ", ".join(f"{abs(x):.4g}" for x in fp.multipliers)]}
+
+
 def compute_chart(settings, out):
     """The chart of lambda1 on (mu, alpha) (e) and the point maps (a)-(d), by sleigh.chart."""
     import importlib
@@ -544,7 +660,7 @@ ITEMS: tuple[Item, ...] = (
          "Four paths of R for Omega_0 irrational (a: lobes turning by an incommensurate angle), "
          "an even integer (b: periodic), a rational p/q (c: closed after 2 pi q) and an odd "
          "integer (d: a fixed drift a period). Compare the shapes of the four panels.",
-         _figure_item("fig20"), {"periods": 24}, {"periods": 12}, figure="fig20"),
+         compute_fig20, {"periods": 24}, {"periods": 12}, figure="fig20"),
     Item("fig07", "figure", "Contact-point paths with acceleration, alpha = 1/3, delta = 0",
          {"alpha": "1/3", "delta": 0, "J": "1/16", "mu": "1/4"},
          "Z1 = 0, tau = 0, phi = X = Y = 0; Z2 = C0 for Omega_0 = 1/2 and 1",
@@ -610,7 +726,8 @@ ITEMS: tuple[Item, ...] = (
          "In the (Z1, Z2) plane one orbit fills a chaotic layer while the other stays on an "
          "invariant curve; the contact point wanders or follows a regular path. Compare the "
          "two kinds of orbit.",
-         _figure_item("fig50"), {"periods": 150}, {"periods": 50}, figure="fig50"),
+         compute_fig50, {"periods": 150, "lyapunov_periods": 20000},
+         {"periods": 50, "lyapunov_periods": 2000}, figure="fig50"),
     Item("fig22", "figure", "Trajectory on the strange attractor and the contact point",
          {"alpha": 0.5, "delta": 0.3, "mu": 0.64, "J": 0.25},
          "tau = 0, Z1 = 0, Z2 = 0.3, phi = X = Y = 0",
@@ -622,7 +739,7 @@ ITEMS: tuple[Item, ...] = (
          "tau = 0, Z1 = 0, Z2 = 1, phi = X = Y = 0",
          "The iterates approach the stable fixed point of chart (d) and the sleigh settles into "
          "a steady drift with periodic wiggles. Compare the straightening path.",
-         _figure_item("fig55"), {"periods": 400}, {"periods": 120}, figure="fig55"),
+         compute_fig55, {"periods": 400}, {"periods": 120}, figure="fig55"),
     Item("spectrum", "numbers", "Lyapunov spectrum on the strange attractor (fig22, chart b)",
          dict(FIG22), "tau = 0, Z1 = 0, Z2 = 0.3 (fig22)",
          "The paper quotes lambda1 ≈ 0.11, lambda2 ≈ 0, lambda3 ≈ -0.26 for the attractor of "
