@@ -25,7 +25,7 @@ REPO = Path(__file__).resolve().parents[2]
 STDLIB = set(sys.stdlib_module_names)
 PACKAGES = ("derive", "sleigh")
 #: the layers of sleigh, lowest first: a module may import its own layer and those below
-LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "plotting", "cli")
+LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "plotting", "paper", "cli")
 #: the one use of derive by the runtime outside the CLI: module -> the derive modules it may
 #: import, inside its functions only (the curves of a chart are parsed by the whitelisting
 #: parser of law files, docs/architecture.md)
