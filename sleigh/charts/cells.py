@@ -18,7 +18,9 @@ tested for a return. The regime of a cell, in this order:
 ``accelerating``
     ``|y|`` at the block ends of the second half of the run grows like ``tau^k`` with ``k``
     significantly above 0.1 in every sub-window (:func:`sleigh.analysis.stats.power_law_fit`,
-    the rule of ``sleigh growth``), ``growth_exponent = k``;
+    the rule of ``sleigh growth``), ``growth_exponent = k``, and so it does over the whole
+    measured run (a quasi-periodic orbit whose slow oscillation rises through the second
+    half passes the first test, not both);
 ``chaotic`` / ``quasi-periodic`` / ``unresolved``
     from the largest exponent of the map and its standard error
     (:func:`sleigh.analysis.poincare.exponent_verdict`, the rule of ``sleigh poincare
@@ -172,15 +174,21 @@ def _regime(status, message, orbit, block_states, times, lam, se, blocks, tq, t0
     if q:
         return "periodic", q, np.nan, f"returns within {RETURN_TOL:g} after {q} period(s)"
     late = slice(len(times) // 2, None)
-    norms = np.linalg.norm(block_states[late], axis=1)
-    if len(norms) >= 3 and _late_exceed_early(norms):
-        fit = power_law_fit(times[late], norms, confidence=0.99,
-                            min_exponent=GROWTH_MIN_EXPONENT, time_name=tname)
-        if fit["accelerating"]:
-            lo, hi = fit["interval"]
-            return "accelerating", 0, float(fit["exponent"]), (
-                f"|y| grows like {tname}^{fit['exponent']:.3g} (interval {lo:.3g}..{hi:.3g} "
-                "over the windows)")
+    norms = np.linalg.norm(block_states, axis=1)
+    fits = []
+    for part in (late, slice(None)):
+        if len(norms[part]) < 3 or not _late_exceed_early(norms[part]):
+            break
+        fits.append(power_law_fit(times[part], norms[part], confidence=0.99,
+                                  min_exponent=GROWTH_MIN_EXPONENT, time_name=tname))
+        if not fits[-1]["accelerating"]:
+            break
+    else:
+        fit = fits[0]
+        lo, hi = fit["interval"]
+        return "accelerating", 0, float(fit["exponent"]), (
+            f"|y| grows like {tname}^{fit['exponent']:.3g} (interval {lo:.3g}..{hi:.3g} "
+            "over the windows of the second half, and over the whole run)")
     drift = drift_test(blocks)
     drift = {k: (v.item() if isinstance(v, np.ndarray) else v) for k, v in drift.items()}
     T = float(times[-1] - times[0]) * len(times) / max(len(times) - 1, 1)
