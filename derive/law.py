@@ -41,7 +41,8 @@ CLAIM_KINDS = (
 FORMS = ("dimensional", "dimensionless")
 _ASSUMPTIONS = ("positive", "nonnegative", "negative", "nonzero", "real")
 _PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc"}
-_TOP_TABLES = {"law", "parameters", "platform", "points", "dimensionless", "claims"}
+_TOP_TABLES = {"law", "parameters", "platform", "points", "rotors", "bodies", "dissipation",
+               "dimensionless", "claims"}
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,32 @@ class Point:
     mass: sp.Expr
     rho: tuple[sp.Expr, sp.Expr]
     name: str = ""
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body on the platform: a ``[[rotors]]`` entry (balanced, its centre of mass on
+    its axis) or a ``[[bodies]]`` entry. ``position`` is its centre of mass in the platform
+    frame (a rotor's ``center``), ``angle`` its orientation relative to the platform, both
+    prescribed functions of t; ``inertia`` about its own centre of mass (a rotor's axis)."""
+    mass: sp.Expr
+    inertia: sp.Expr
+    position: tuple[sp.Expr, sp.Expr]
+    angle: sp.Expr
+    name: str = ""
+    kind: str = "body"           # "rotor" or "body"
+
+
+@dataclass(frozen=True)
+class Dissipation:
+    """Viscous resistance, from the Rayleigh function R = (along*v1**2 + turning*omega**2)/2:
+    the force -along*v1 at R along the knife edge and the torque -turning*omega."""
+    along: sp.Expr = sp.Integer(0)
+    turning: sp.Expr = sp.Integer(0)
+
+    @property
+    def active(self) -> bool:
+        return not (self.along == 0 and self.turning == 0)
 
 
 @dataclass(frozen=True)
@@ -86,6 +113,14 @@ class Law:
     dimensionless: Dimensionless | None
     claims: tuple[dict, ...] = field(default_factory=tuple)
     source: bytes = b""
+    rotors: tuple[Body, ...] = ()
+    bodies: tuple[Body, ...] = ()
+    dissipation: Dissipation = field(default_factory=Dissipation)
+
+    @property
+    def rigid_bodies(self) -> tuple[Body, ...]:
+        """Rotors and bodies together (both enter the derivation the same way)."""
+        return self.rotors + self.bodies
 
     @property
     def symbols(self) -> tuple[sp.Symbol, ...]:
@@ -215,6 +250,9 @@ class _Reader:
         pcom = tuple(self.const_expr(c, scope, f"[platform] com[{i}]") for i, c in enumerate(com))
 
         points = self.read_points(scope, scope_t)
+        rotors = self.read_bodies("rotors", scope, scope_t)
+        bodies = self.read_bodies("bodies", scope, scope_t)
+        dissipation = self.read_dissipation(scope)
 
         period = None
         if "period" in head:
@@ -222,6 +260,8 @@ class _Reader:
             if t in period.free_symbols:
                 raise self.err("[law] period", "the period must not depend on t")
             self.check_periodic(points, period)
+            self.check_periodic_bodies(rotors, "rotors", period)
+            self.check_periodic_bodies(bodies, "bodies", period)
 
         dimless = self.read_dimensionless(scope)
         claims = self.read_claims()
@@ -229,6 +269,7 @@ class _Reader:
             path=self.path, name=name, summary=summary, period=period, parameters=params,
             platform_mass=pm, platform_inertia=pI, platform_com=pcom, points=points,
             dimensionless=dimless, claims=claims, source=self.raw,
+            rotors=rotors, bodies=bodies, dissipation=dissipation,
         )
 
     def expr(self, text, scope, where) -> sp.Expr:
@@ -305,6 +346,88 @@ class _Reader:
                 raise self.err(f"{where} name", "expected a string")
             out.append(Point(mass, r, name))
         return tuple(out)
+
+    def read_bodies(self, key: str, scope, scope_t) -> tuple[Body, ...]:
+        """``[[rotors]]`` (inertia, angle; optional mass, default 0, and center, default
+        [0, 0]) or ``[[bodies]]`` (mass, inertia, position, angle; all required)."""
+        if key not in self.data:
+            return ()
+        raw = self.data[key]
+        if not isinstance(raw, list) or not all(isinstance(b, dict) for b in raw):
+            raise self.err(f"[[{key}]]", f"expected an array of tables ([[{key}]] ...)")
+        rotor = key == "rotors"
+        where_pos = "center" if rotor else "position"
+        keys = ({"inertia", "angle", "mass", "center", "name"} if rotor
+                else {"mass", "inertia", "position", "angle", "name"})
+        required = ("inertia", "angle") if rotor else ("mass", "inertia", "position", "angle")
+        out = []
+        for i, b in enumerate(raw):
+            where = f"[[{key}]][{i}]"
+            unknown = set(b) - keys
+            if unknown:
+                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))} "
+                               f"(expected: {', '.join(sorted(keys))})")
+            for r in required:
+                if r not in b:
+                    raise self.err(where, f"missing key {r!r}")
+            mass = self.const_expr(b.get("mass", "0"), scope, f"{where} mass")
+            if rotor:
+                self.check_nonnegative(mass, f"{where} mass", "a rotor's mass")
+            else:
+                self.check_positive(mass, f"{where} mass", "a mass")
+            inertia = self.const_expr(b["inertia"], scope, f"{where} inertia")
+            if rotor:
+                self.check_positive(inertia, f"{where} inertia", "a rotor's moment of inertia")
+            else:
+                self.check_nonnegative(inertia, f"{where} inertia", "a moment of inertia")
+            pos = b.get(where_pos, ["0", "0"])
+            if not isinstance(pos, list) or len(pos) != 2:
+                raise self.err(f"{where} {where_pos}",
+                               "expected a list of two expressions [e1, e2]")
+            r = tuple(self.expr(e, scope_t, f"{where} {where_pos}[{j}]")
+                      for j, e in enumerate(pos))
+            angle = self.expr(b["angle"], scope_t, f"{where} angle")
+            name = b.get("name", f"{'r' if rotor else 'b'}{i + 1}")
+            if not isinstance(name, str):
+                raise self.err(f"{where} name", "expected a string")
+            out.append(Body(mass, inertia, r, angle, name, "rotor" if rotor else "body"))
+        return tuple(out)
+
+    def read_dissipation(self, scope) -> Dissipation:
+        table = self.table("dissipation", required=False)
+        unknown = set(table) - {"along", "turning"}
+        if unknown:
+            raise self.err("[dissipation]", f"unknown key(s) {', '.join(sorted(unknown))} "
+                           "(expected: along, turning)")
+        coeffs = {}
+        for key in ("along", "turning"):
+            if key in table:
+                e = self.const_expr(table[key], scope, f"[dissipation] {key}")
+                self.check_nonnegative(e, f"[dissipation] {key}", "a friction coefficient")
+                coeffs[key] = e
+        return Dissipation(**coeffs)
+
+    def check_nonnegative(self, e: sp.Expr, where: str, what: str) -> None:
+        """Refuse a coefficient that is negative for every value of the parameters."""
+        if e.is_negative:
+            shown = sp.sstr(e)
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise self.err(where, f"{what} must not be negative, but {shown} is negative "
+                           "for the declared parameters")
+
+    def check_periodic_bodies(self, bodies, key, period) -> None:
+        """A body's position and its angular velocity (the angle itself may wind: a rotor
+        spinning at a constant rate) must repeat with the period."""
+        from .simplify import is_zero
+
+        what = "center" if key == "rotors" else "position"
+        for i, b in enumerate(bodies):
+            checks = [(f"{what}[{j}]", r) for j, r in enumerate(b.position)]
+            checks.append(("angle (its rate)", sp.diff(b.angle, t)))
+            for label, e in checks:
+                if not is_zero(sp.expand(e.subs(t, t + period)) - e):
+                    raise self.err(f"[[{key}]][{i}] {label}",
+                                   f"not periodic with the declared period {period} ([law] period)")
 
     def check_positive(self, e: sp.Expr, where: str, what: str) -> None:
         """Refuse a mass or inertia that is not positive for any value of the parameters

@@ -7,6 +7,12 @@ structure constants are computed from the frame vector fields of eq112 (1.2) -> 
 to the knife-edge constraint v2 = 0 -> momenta P, M eq02 (1.6) -> the reduced system in
 (P, M) and the configuration equations. Nothing of eq03 (1.7) or eq004 (1.8) is typed in;
 those printed equations are what the tests compare the result with.
+
+Rigid bodies on the platform (``[[rotors]]``, ``[[bodies]]``, the paper's Remark 1) add
+their mass through the velocity of their centre of mass and their own spin
+``inertia*(omega + dangle/dt)**2/2``; viscous resistance (``[dissipation]``) adds the
+generalised forces -dR/dw of a Rayleigh function R(v1, v2, omega) to the Poincare
+equations (docs/rotors.md).
 """
 
 from __future__ import annotations
@@ -75,6 +81,14 @@ def mass_geometry(law: Law) -> MassGeometry:
         first[1] += p.mass * r2
         inertia += p.mass * (r1**2 + r2**2)
         gyro += p.mass * (r1 * sp.diff(r2, t) - r2 * sp.diff(r1, t))
+    for body in law.rigid_bodies:
+        r1, r2 = body.position
+        m_total += body.mass
+        first[0] += body.mass * r1
+        first[1] += body.mass * r2
+        inertia += body.mass * (r1**2 + r2**2) + body.inertia
+        gyro += (body.mass * (r1 * sp.diff(r2, t) - r2 * sp.diff(r1, t))
+                 + body.inertia * sp.diff(body.angle, t))
     return MassGeometry(m_total, first[0] / m_total, first[1] / m_total, inertia, gyro)
 
 
@@ -94,20 +108,42 @@ def kinetic_energy(law: Law) -> sp.Expr:
     for p in law.points:
         u1, u2 = _velocity(*p.rho)
         T += sp.Rational(1, 2) * p.mass * (u1**2 + u2**2)
+    for body in law.rigid_bodies:
+        # Koenig: the centre of mass moves as a point, and the body spins at the platform's
+        # rate plus its own relative one
+        u1, u2 = _velocity(*body.position)
+        T += sp.Rational(1, 2) * body.mass * (u1**2 + u2**2)
+        T += sp.Rational(1, 2) * body.inertia * (omega + sp.diff(body.angle, t))**2
     return T
 
 
-def poincare_equations(T: sp.Expr, lam: sp.Symbol) -> list[tuple[sp.Expr, sp.Expr]]:
+def rayleigh_function(law: Law) -> sp.Expr:
+    """R(v1, v2, omega) of the law's viscous resistance: the force -along*v1 at the contact
+    point R along the knife edge has the power -along*v1**2 (no moment about R), the torque
+    -turning*omega the power -turning*omega**2; R is half the dissipated power."""
+    d = law.dissipation
+    return sp.Rational(1, 2) * (d.along * v1**2 + d.turning * omega**2)
+
+
+def generalised_forces(R: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """Q_i = -dR/dw_i, the generalised forces of the Rayleigh function in the body-frame
+    velocities (v1, v2, omega)."""
+    return tuple(-sp.diff(R, w) for w in W)
+
+
+def poincare_equations(T: sp.Expr, lam: sp.Symbol,
+                       forces=(0, 0, 0)) -> list[tuple[sp.Expr, sp.Expr]]:
     """The Poincare (Lagrange with multiplier) equations on SE(2), eq01 (1.5), as pairs
     (momentum d T/d w_i, right-hand side of its time derivative), with the multiplier ``lam``
-    of the constraint v2 = 0 in the v2 equation."""
+    of the constraint v2 = 0 in the v2 equation and the generalised ``forces`` Q_i (of a
+    Rayleigh function, :func:`generalised_forces`) added."""
     c = structure_constants()
     grad = [sp.diff(T, w) for w in W]
     constraint = (0, 1, 0)  # the knife edge: (v_R, n) = 0 with n = e2
     eqs = []
     for i in range(3):
         rhs = sum(c[(j, i, kk)] * W[j] * grad[kk] for j in range(3) for kk in range(3))
-        eqs.append((grad[i], rhs + lam * constraint[i]))
+        eqs.append((grad[i], rhs + lam * constraint[i] + forces[i]))
     return eqs
 
 
@@ -120,15 +156,19 @@ class Reduced:
     configuration: tuple[sp.Expr, ...]  # dphi/dt, dx/dt, dy/dt in (P, M, t, phi)
 
 
-def reduce_equations(T: sp.Expr) -> Reduced:
+def reduce_equations(T: sp.Expr, R: sp.Expr = sp.Integer(0)) -> Reduced:
     """Restrict eq01 to v2 = 0, drop the equation carrying the multiplier, pass to the
     momenta (P, M) and solve the linear relation for the velocities (v1, omega).
+
+    ``R`` is the Rayleigh function of the viscous resistance (default none); its
+    generalised forces join the right-hand sides.
 
     The algebra runs on placeholder symbols for the coefficients of T, so that expressions
     stay linear in size in the number of points; the coefficients are put back at the end.
     """
     lam = sp.Dummy("lambda")
-    eqs = poincare_equations(T, lam)
+    forces = generalised_forces(R)
+    eqs = poincare_equations(T, lam, forces)
     # drop the v2 equation (the only one with the multiplier) and restrict to v2 = 0
     kept = [(mom, rhs) for mom, rhs in eqs if not rhs.has(lam)]
     assert len(kept) == 2, "exactly one equation carries the multiplier"
@@ -155,7 +195,7 @@ def reduce_equations(T: sp.Expr) -> Reduced:
     rhs_s = []
     for i in idx:
         r = sum(c[(j, i, kk)] * W[j] * grad_s[kk] for j in range(3) for kk in range(3))
-        rhs_s.append(sp.expand(r.subs(on)))
+        rhs_s.append(sp.expand((r + forces[i]).subs(on)))
     # check against the equations built from T itself
     for (_mom, rhs_T), r in zip(kept, rhs_s, strict=True):
         assert sp.expand(r.xreplace(back) - rhs_T.subs(on)) == 0

@@ -109,7 +109,7 @@ def derive(law: Law) -> Model:
     """Derive every equation of ``law`` (see derive.mechanics for the chain)."""
     geo = mechanics.mass_geometry(law)
     T = mechanics.kinetic_energy(law)
-    red = mechanics.reduce_equations(T)
+    red = mechanics.reduce_equations(T, mechanics.rayleigh_function(law))
     state = (P, M)
     rhs = tuple(_compact(e) for e in red.rhs)
     config = tuple(_compact(e) for e in red.configuration)
@@ -145,6 +145,19 @@ def _dimensional_region(law: Law) -> tuple[Constraint, ...]:
     for i, pt in enumerate(law.points):
         if pt.mass.free_symbols - syms or not pt.mass.is_Symbol:
             out.append(Constraint(pt.mass, True, f"mass of point {i + 1} > 0"))
+    for what, bodies in (("rotor", law.rotors), ("body", law.bodies)):
+        for i, b in enumerate(bodies):
+            for label, e, strict in ((f"mass of {what} {i + 1}", b.mass, what == "body"),
+                                     (f"moment of inertia of {what} {i + 1}", b.inertia,
+                                      what == "rotor")):
+                if e.is_number or (e.is_Symbol and e in syms):
+                    continue     # a number was checked when read; a symbol by its assumption
+                out.append(Constraint(sp.expand(e), strict,
+                                      f"{label} {'>' if strict else '>='} 0"))
+    for key in ("along", "turning"):
+        e = getattr(law.dissipation, key)
+        if not (e.is_number or (e.is_Symbol and e in syms)):
+            out.append(Constraint(sp.expand(e), False, f"[dissipation] {key} >= 0"))
     if not law.platform_mass.is_Symbol:
         out.append(Constraint(law.platform_mass, True, "platform mass > 0"))
     d1, d2 = law.platform_com

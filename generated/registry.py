@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "6e143e0808c521ae175e1b9cf630e4ae8493d029bea201cb80b2867528b08c1e",
+        "sha256": "cca562670b26ee6b2ce39fbb289957bc1df8c3073bcfd7479b770778451f7505",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,8 +96,74 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "37c96c8bfa1a2f62726ba1fdbea97b72105b757cf41f958841e92319ba3e4388",
+        "sha256": "ee5393c806535d58c5217ba62e46af027901cf0dd1fafe2681430b15420249f2",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
+    },
+    "deforming_rod": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "time-reversal": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "deforming_rod/dimensional_casadi.py",
+                "claims_casadi": "deforming_rod/dimensional_claims_casadi.py",
+                "claims_numpy": "deforming_rod/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "deforming_rod/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_r",
+                    "I_r",
+                    "a",
+                    "l",
+                    "A",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "deforming_rod/dimensionless_casadi.py",
+                "claims_casadi": "deforming_rod/dimensionless_claims_casadi.py",
+                "claims_numpy": "deforming_rod/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "deforming_rod/dimensionless_numpy.py",
+                "parameters": [
+                    "alpha",
+                    "delta",
+                    "mu",
+                    "J",
+                    "iota",
+                    "theta0"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/deforming_rod.toml",
+        "report": "deforming_rod/REPORT.md",
+        "sha256": "e9a7701832e7c420263b768236ee2dfd84096c74441b4555fc9e9eb107db0ae1",
+        "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
         "claims": {
@@ -168,8 +234,77 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "ee343c6fc4925d2ad2576c917bdff3727c57794608e8e5555c7808c53991745e",
+        "sha256": "cf596b4374978bdbf24015fb2903e0deb67105c01bd28545f219c51cf7a2761f",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
+    },
+    "reaction_wheel": {
+        "claims": {
+            "divergence": "proved",
+            "energy-conserved-without-friction": "proved",
+            "energy-decays": "proved",
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03-friction": "proved",
+            "eq03-refuted-with-friction": "refuted",
+            "eq03-without-friction": "proved",
+            "ft-model": "proved",
+            "half-period": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "reaction_wheel/dimensional_casadi.py",
+                "claims_casadi": "reaction_wheel/dimensional_claims_casadi.py",
+                "claims_numpy": "reaction_wheel/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "reaction_wheel/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "b",
+                    "I_z",
+                    "J_r",
+                    "A",
+                    "Omega",
+                    "c_s",
+                    "c_w"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "reaction_wheel/dimensionless_casadi.py",
+                "claims_casadi": "reaction_wheel/dimensionless_claims_casadi.py",
+                "claims_numpy": "reaction_wheel/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "reaction_wheel/dimensionless_numpy.py",
+                "parameters": [
+                    "beta",
+                    "gamma_s",
+                    "gamma_w",
+                    "epsilon"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/reaction_wheel.toml",
+        "report": "reaction_wheel/REPORT.md",
+        "sha256": "a5c5a64974bc8d863921953c456b376a7363d794b2785be5de43548dc35f93b9",
+        "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
         "claims": {
@@ -231,8 +366,74 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "b3f9b51be3e073936cc321f408334115d2517c95534e87a97a579b25b08a42cb",
+        "sha256": "0e4e29b3c777059aa5ac0d24a2aeef8f9108a94f32dd688d643b40516f84273b",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "snakeboard_rotor": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "eq04-rotor": "proved",
+            "sec3.1-integral-Z2": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "snakeboard_rotor/dimensional_casadi.py",
+                "claims_casadi": "snakeboard_rotor/dimensional_claims_casadi.py",
+                "claims_numpy": "snakeboard_rotor/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "snakeboard_rotor/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "a",
+                    "b",
+                    "Omega",
+                    "J_r",
+                    "theta0"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "snakeboard_rotor/dimensionless_casadi.py",
+                "claims_casadi": "snakeboard_rotor/dimensionless_claims_casadi.py",
+                "claims_numpy": "snakeboard_rotor/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "snakeboard_rotor/dimensionless_numpy.py",
+                "parameters": [
+                    "alpha",
+                    "delta",
+                    "mu",
+                    "J",
+                    "kappa"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/snakeboard_rotor.toml",
+        "report": "snakeboard_rotor/REPORT.md",
+        "sha256": "2f39374302e5d1b7116e8a1c1e0a2f1a9744b4220f9445cb26c4331b02942481",
+        "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
         "claims": {
@@ -297,7 +498,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "21b16fdc5155aa2fd8ea5d39ddac2e570078033065482b273816d08c45157ba6",
+        "sha256": "a9c62f9dc0513e5a10ce6e1a389b3309aa55d0a659a0803f5a95c122e5bfc241",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +545,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d164d468f831c93a7b95e963d489c6674f1a0514cddb752524cf1cfd4056ac44",
+        "sha256": "82cd460493e58b08dce74d86d41093cf83b7975a8b89f64b6c2098aba4e59610",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +651,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "4c628274cf9502375567443455c3881c8779d8bb66934733fd917490c76289ab",
+        "sha256": "8492ed1f7c940e718a8107473a96ac5bf02c2c3c863edf7a0b98b76a41f9d4ec",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "106e4f4ab93f3e19e4e9900c09429b79b72f49acc14d2e167451b81654978fde",
+        "sha256": "ee451ce0e3d93d2d70be85822ba42c87e99fbe7e071dd2a262f6f92e3c231915",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
