@@ -24,6 +24,14 @@ early ones (the median of the last tenth is above the maximum of the first half)
 orbit fails the last test once the run covers the orbit's recurrences; an orbit converging
 to a periodic one has ``k -> 0``.
 
+A dissipative law (docs/rotors.md) may instead *saturate*: the orbit settles on a limit
+cycle, a periodic point of the period map. When the run is not accelerating and the last
+period samples repeat with some period p <= :data:`MAX_CYCLE` (every state variable within
+:data:`SATURATION_TOL` of its value p periods earlier, relative to 1 + max |y|, over the
+last 2p samples), the result ``saturates``, with ``cycle`` = p and ``mean`` the time mean of
+the component over the cycle (``mean_v1`` that of the forward speed v1 in the form's
+units, where the form defines it), from one more run of p periods sampled 32 times a period.
+
 :func:`average_growth_rate` is the mean slope ``(Z1(t0 + kT) - Z1(t0)) / (kT)`` from the
 integrated flow; for delta = 0 it equals ``<g>``, whose closed form is
 :func:`mean_growth_closed_form`.
@@ -78,6 +86,10 @@ class GrowthResult:
     time_name: str = "tau"
     rate_converged: bool = False
     rate_convergence: str = ""
+    saturates: bool = False
+    cycle: int = 0
+    mean: float = float("nan")
+    mean_v1: float = float("nan")
 
     def summary(self) -> dict:
         return {"exponent": self.exponent, "interval": self.interval, "stderr": self.stderr,
@@ -90,9 +102,36 @@ class GrowthResult:
                 "rate": self.rate, "rate_interval": self.rate_interval,
                 "rate_stderr": self.rate_stderr, "prefactor": self.prefactor,
                 "component": self.component, "confidence": self.confidence,
+                "saturates": bool(self.saturates), "cycle": self.cycle,
+                "mean": self.mean, "mean_v1": self.mean_v1,
                 "fit_from": self.fit_from, "tau_end": float(self.tau[-1]),
                 "final_state": dict(zip(self.state, self.y[-1].tolist(), strict=True)),
                 "samples": int(self.tau.size)}
+
+
+#: relative distance of the period samples to their value p periods earlier below which the
+#: orbit is on a limit cycle (the integration error of the period map is about 1e-10)
+SATURATION_TOL = 1e-7
+#: the longest limit cycle of the period map looked for, in periods
+MAX_CYCLE = 8
+#: samples a period for the time mean over the limit cycle
+CYCLE_SAMPLES = 32
+
+
+def cycle_length(Y, *, tol: float = SATURATION_TOL, max_cycle: int = MAX_CYCLE) -> int:
+    """The least p <= ``max_cycle`` such that the last 2p period samples ``Y`` (K+1, n)
+    each lie within ``tol * (1 + max|y|)`` of the sample p periods earlier; 0 if none."""
+    Y = np.asarray(Y, dtype=float)
+    if not np.all(np.isfinite(Y[-1])):
+        return 0
+    scale = tol * (1.0 + float(np.max(np.abs(Y[-1]))))
+    for p in range(1, max_cycle + 1):
+        if Y.shape[0] < 3 * p + 1:
+            break
+        now, before = Y[-2 * p:], Y[-3 * p:-p]
+        if np.all(np.abs(now - before) <= scale):
+            return p
+    return 0
 
 
 def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction: float = 0.5,
@@ -141,8 +180,23 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
                        min_exponent=min_exponent, windows=windows, time_name=system.time)
     lin = windowed_linear_fit(tau[sel], Y[sel, component], confidence=confidence,
                               windows=windows, what="slope")
+    cycle = 0 if pw["accelerating"] else cycle_length(Y)
+    mean = mean_v1 = float("nan")
+    reason = pw["reason"]
+    if cycle:
+        cyc = sample_flow(system, Y[-1][None, :], periods=cycle, T=T, t0=float(tau[-1]),
+                          samples_per_period=CYCLE_SAMPLES, method=method,
+                          steps_per_period=steps_per_period, rtol=rtol, atol=atol)
+        ys, ts = cyc.y[:-1, 0], cyc.tau[:-1]
+        mean = float(np.mean(ys[:, component]))     # equal spacing over whole periods
+        vel = np.asarray(system.velocities(ts, ys))    # (samples, 2): v1, omega; or omega
+        if vel.ndim == 2 and vel.shape[-1] == 2:
+            mean_v1 = float(np.mean(vel[:, 0]))
+        speed = f", mean v1 = {mean_v1:.6g}" if np.isfinite(mean_v1) else ""
+        reason = (f"saturates: a limit cycle of the period map (period {cycle}), mean "
+                  f"{system.state[component]} = {mean:.6g} over the cycle{speed}")
     return GrowthResult(exponent=pw["exponent"], interval=pw["interval"], stderr=pw["stderr"],
-                        accelerating=pw["accelerating"], reason=pw["reason"],
+                        accelerating=pw["accelerating"], reason=reason,
                         rate=lin["slope"], rate_interval=lin["interval"],
                         rate_stderr=lin["stderr"], prefactor=pw["prefactor"], tau=tau, y=Y,
                         fit_from=float(tau[sel][0]), confidence=confidence,
@@ -150,7 +204,8 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
                         regression_interval=pw["regression_interval"],
                         window_exponents=pw["window_exponents"], converged=pw["converged"],
                         convergence=pw["convergence"], time_name=system.time,
-                        rate_converged=lin["converged"], rate_convergence=lin["convergence"])
+                        rate_converged=lin["converged"], rate_convergence=lin["convergence"],
+                        saturates=bool(cycle), cycle=cycle, mean=mean, mean_v1=mean_v1)
 
 
 def average_growth_rate(system, y0, *, t0: float = 0.0, periods: int = 1, component: int = 0,

@@ -4,8 +4,12 @@ Hypothesis writes random periodic laws as TOML text: 1 to 4 points whose positio
 and products of harmonics at integer multiples of Omega, nested angles sin(A*sin(k*Omega*t)),
 rational functions of sin and cos with positive denominators (1/(2 + cos(k*Omega*t))),
 circles and offsets, each point with its own mass; amplitudes are parameters or small
-rationals. Every law carries the section-1 claims (eq001, eq02, eq03, eq004, as in
-derive/laws/two_masses.toml). Each one goes through
+rationals. A law may also carry balanced rotors (`[[rotors]]`, with or without mass and
+centre, their angle periodic or winding at a whole multiple of Omega), rigid bodies
+(`[[bodies]]`) and viscous resistance (`[dissipation]`, along and turning). Every law
+carries the section-1 claims (eq001, eq02, eq03, eq004, as in
+derive/laws/two_masses.toml; with resistance eq03 gains its Rayleigh forces, as in
+derive/laws/reaction_wheel.toml). Each one goes through
 
     derive -> generate (into a temporary folder) -> sleigh.load -> 2 periods of solve
     -> verify of the section-1 claims -> the search at degree 1 within a time budget
@@ -75,11 +79,24 @@ CLAIMS = _claims_text()
 
 # --- random laws -------------------------------------------------------------------------
 
+def _with_friction(claims: str, along: str | None, turning: str | None) -> str:
+    """The section-1 claims with eq03's momentum equations gaining -along*v1 and
+    -turning*omega (the generalised forces of the Rayleigh function)."""
+    old_p, old_m = '"m*omega*(c1*omega + c2_t)"', '"-m*v1*(c1*omega + c2_t)"'
+    assert old_p in claims and old_m in claims
+    new_p = old_p[:-1] + (f" - ({along})*v1" if along else "") + '"'
+    new_m = old_m[:-1] + (f" - ({turning})*omega" if turning else "") + '"'
+    return claims.replace(old_p, new_p).replace(old_m, new_m)
+
+
 @dataclass
 class LawSpec:
     points: list                  # [(mass, [rho1, rho2])]
     symbols: dict = field(default_factory=dict)   # name -> "positive" | "real"
     constructs: set = field(default_factory=set)
+    rotors: list = field(default_factory=list)    # [{"inertia": .., "angle": .., ...}]
+    bodies: list = field(default_factory=list)    # [{"mass", "inertia", "position", "angle"}]
+    dissipation: dict = field(default_factory=dict)   # {"along": .., "turning": ..}
 
     def toml(self, name: str) -> str:
         lines = ["[law]", f'name = "{name}"', 'summary = "a random periodic law"',
@@ -90,7 +107,22 @@ class LawSpec:
         lines += [f"{s} = {{ {kind} = true }}" for s, kind in self.symbols.items()]
         for mass, (r1, r2) in self.points:
             lines += ["", "[[points]]", f'mass = "{mass}"', f'rho  = ["{r1}", "{r2}"]']
-        return "\n".join(lines) + "\n\n" + CLAIMS
+        for table, entries in (("rotors", self.rotors), ("bodies", self.bodies)):
+            for entry in entries:
+                lines += ["", f"[[{table}]]"]
+                for key, value in entry.items():
+                    if isinstance(value, list):
+                        lines.append(f'{key} = ["{value[0]}", "{value[1]}"]')
+                    else:
+                        lines.append(f'{key} = "{value}"')
+        if self.dissipation:
+            lines += ["", "[dissipation]"]
+            lines += [f'{key} = "{value}"' for key, value in self.dissipation.items()]
+        claims = CLAIMS
+        if self.dissipation:
+            claims = _with_friction(claims, self.dissipation.get("along"),
+                                    self.dissipation.get("turning"))
+        return "\n".join(lines) + "\n\n" + claims
 
 
 @st.composite
@@ -143,7 +175,35 @@ def laws(draw, max_points: int = 4):
         else:
             rho = [draw(component(spec)), draw(component(spec))]
         spec.points.append((mass, rho))
+    draw(extras(spec))
     return spec
+
+
+@st.composite
+def extras(draw, spec: LawSpec):
+    """Rotors, bodies and resistance, each drawn or not."""
+    for i in range(draw(st.integers(0, 1))):
+        rotor = {"inertia": draw(amplitude(spec, "J", "positive")),
+                 "angle": draw(component(spec))}
+        if draw(st.booleans()):      # winding: the angle's rate is periodic, the angle not
+            rotor["angle"] = f"{draw(st.integers(1, 2))}*Omega*t + {rotor['angle']}"
+            spec.constructs.add("winding rotor")
+        if draw(st.booleans()):
+            rotor["mass"] = draw(amplitude(spec, "mr", "positive"))
+            rotor["center"] = [draw(amplitude(spec, "e")), draw(amplitude(spec, "e"))]
+            spec.constructs.add("massive rotor")
+        spec.rotors.append(rotor)
+        spec.constructs.add("rotor")
+    for i in range(draw(st.integers(0, 1))):
+        spec.bodies.append({"mass": draw(amplitude(spec, "mb", "positive")),
+                            "inertia": draw(amplitude(spec, "Ib", "positive")),
+                            "position": [draw(component(spec)), draw(component(spec))],
+                            "angle": draw(component(spec))})
+        spec.constructs.add("body")
+    for key in ("along", "turning"):
+        if draw(st.booleans()):
+            spec.dissipation[key] = draw(amplitude(spec, "gam", "positive"))
+            spec.constructs.add(f"friction {key}")
 
 
 def parameter_values(law) -> dict:
@@ -363,6 +423,42 @@ def test_nested_angles_are_searched(tmp_path):
     log = run_pipeline(spec, tmp_path)
     assert log[-1][0] == "invariants --degree 1"
     assert not log[-1][1].startswith(("known", "FAILED")), log[-1]
+
+
+def test_rotors_bodies_and_friction_go_through_the_pipeline(tmp_path):
+    """Every new key at once (the random laws draw them only sometimes): a winding massive
+    rotor off the contact point, a body whose pose swings, resistance along and turning."""
+    spec = LawSpec(points=[("m_1", ["a0", "b1*sin(Omega*t)"])],
+                   symbols={"m_1": "positive", "a0": "real", "b1": "positive",
+                            "J1": "positive", "mr1": "positive", "e1": "real",
+                            "mb1": "positive", "Ib1": "positive", "c1s": "positive",
+                            "c1w": "positive"},
+                   rotors=[{"inertia": "J1", "angle": "Omega*t + 1/2*sin(Omega*t)",
+                            "mass": "mr1", "center": ["e1", "1/3"]}],
+                   bodies=[{"mass": "mb1", "inertia": "Ib1",
+                            "position": ["1/2 + 1/4*cos(Omega*t)", "0"],
+                            "angle": "1/3*sin(2*Omega*t)"}],
+                   dissipation={"along": "c1s", "turning": "c1w"},
+                   constructs={"rotor", "winding rotor", "massive rotor", "body",
+                               "friction along", "friction turning"})
+    assert "- (c1s)*v1" in spec.toml("x") and "- (c1w)*omega" in spec.toml("x")
+    log = run_pipeline(spec, tmp_path)
+    assert [s for s, _ in log][:5] == ["derive", "generate", "load", "simulate", "verify"]
+    assert all(o == "ok" for _, o in log[:5]), log
+    assert not log[-1][1].startswith(("known", "FAILED")), log[-1]
+
+
+def test_the_section1_check_sees_a_missing_friction_force(tmp_path):
+    """The harness can fail on the new keys: resistance with the conservative eq03 is a
+    refuted section-1 claim, reported as a failure of the verify stage."""
+    spec = LawSpec(points=[("m_1", ["a0", "b1*sin(Omega*t)"])],
+                   symbols={"m_1": "positive", "a0": "real", "b1": "positive",
+                            "c1s": "positive"},
+                   dissipation={"along": "c1s"})
+    law_text = spec.toml("x")
+    spec.toml = lambda name: law_text.replace("x", name, 1).replace(" - (c1s)*v1", "")
+    log = run_pipeline(spec, tmp_path)
+    assert log[-1][0] == "verify" and log[-1][1].startswith("FAILED") and "eq03" in log[-1][1]
 
 
 def test_the_budget_makes_an_overrun_a_refusal(tmp_path, monkeypatch):
