@@ -10,16 +10,34 @@ import sympy as sp
 t = sp.Symbol("t", real=True)
 
 
+def _masses(law):
+    """(mass, position) of the points and of the rigid bodies' centres of mass."""
+    return ([(p.mass, p.rho) for p in law.points]
+            + [(b.mass, b.position) for b in law.rotors + law.bodies])
+
+
 def eq001(law):
-    """k, I, c1, c2 and m from the point positions (eq001 (1.4))."""
-    m = law.platform_mass + sum((p.mass for p in law.points), sp.Integer(0))
-    k = sum((p.mass * (p.rho[0] * sp.diff(p.rho[1], t) - p.rho[1] * sp.diff(p.rho[0], t))
-             for p in law.points), sp.Integer(0))
-    I = law.platform_inertia + sum((p.mass * (p.rho[0] ** 2 + p.rho[1] ** 2) for p in law.points),
-                                   sp.Integer(0))
+    """k, I, c1, c2 and m from the point positions (eq001 (1.4)); a rigid body (Remark 1)
+    counts as a point at its centre of mass plus its own inertia J in I and J*theta' in k."""
+    pts = _masses(law)
+    bodies = law.rotors + law.bodies
+    m = law.platform_mass + sum((mi for mi, _ in pts), sp.Integer(0))
+    k = sum((mi * (r[0] * sp.diff(r[1], t) - r[1] * sp.diff(r[0], t)) for mi, r in pts),
+            sp.Integer(0)) + sum((b.inertia * sp.diff(b.angle, t) for b in bodies), sp.Integer(0))
+    I = (law.platform_inertia + sum((mi * (r[0] ** 2 + r[1] ** 2) for mi, r in pts), sp.Integer(0))
+         + sum((b.inertia for b in bodies), sp.Integer(0)))
     c = [law.platform_mass / m * law.platform_com[j]
-         + sum((p.mass * p.rho[j] for p in law.points), sp.Integer(0)) / m for j in range(2)]
+         + sum((mi * r[j] for mi, r in pts), sp.Integer(0)) / m for j in range(2)]
     return m, c[0], c[1], I, k
+
+
+def relative_kinetic_energy(law):
+    """The kinetic energy of the relative motion, a function of time alone that the paper's
+    T leaves out: sum m |dr/dt|^2 / 2 over points and centres of mass, plus J theta'^2 / 2."""
+    return (sum((mi * (sp.diff(r[0], t) ** 2 + sp.diff(r[1], t) ** 2) / 2 for mi, r in _masses(law)),
+                sp.Integer(0))
+            + sum((b.inertia * sp.diff(b.angle, t) ** 2 / 2 for b in law.rotors + law.bodies),
+                  sp.Integer(0)))
 
 
 def kinetic_energy(law, v1, v2, omega):
@@ -46,11 +64,13 @@ def eq004(law, P, M):
 
 
 def eq03(law, P, M, phi):
-    """dP/dt, dM/dt, dphi/dt, dx/dt, dy/dt (eq03 (1.7)) with eq004."""
+    """dP/dt, dM/dt, dphi/dt, dx/dt, dy/dt (eq03 (1.7)) with eq004; with viscous resistance
+    the force -c_s*v1 along the knife edge and the torque -c_w*omega join dP and dM."""
     m, c1, c2, I, k = eq001(law)
     v1, omega = eq004(law, P, M)
     dc2 = sp.diff(c2, t)
-    return (m * omega * (c1 * omega + dc2), -m * v1 * (c1 * omega + dc2),
+    c_s, c_w = law.dissipation.along, law.dissipation.turning
+    return (m * omega * (c1 * omega + dc2) - c_s * v1, -m * v1 * (c1 * omega + dc2) - c_w * omega,
             omega, v1 * sp.cos(phi), v1 * sp.sin(phi))
 
 

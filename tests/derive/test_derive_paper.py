@@ -30,8 +30,7 @@ def test_kinetic_energy_has_the_papers_form(models, name):
     sum m_i |drho_i/dt|^2 / 2: a function of time alone, which does not enter the
     equations of motion. Up to that term the two agree."""
     model = models(name)
-    relative = sum((p.mass * (sp.diff(p.rho[0], t) ** 2 + sp.diff(p.rho[1], t) ** 2) / 2
-                    for p in model.law.points), sp.Integer(0))
+    relative = paper.relative_kinetic_energy(model.law)
     assert is_zero(model.T - paper.kinetic_energy(model.law, v1, v2, omega) - relative)
 
 

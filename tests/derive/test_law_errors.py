@@ -8,6 +8,7 @@ import sympy as sp
 
 import derive
 from derive import LawError
+from derive.simplify import is_zero
 from sleigh import cli
 
 GOOD = """\
@@ -108,6 +109,53 @@ CASES = [
 ]
 
 
+ROTOR = '\n[[rotors]]\ninertia = "m_p*b**2/4"\nangle = "sin(Omega*t)"\n'
+BODY = ('\n[[bodies]]\nmass = "m_p"\ninertia = "m_p*b**2/4"\nposition = ["a", "b*sin(Omega*t)"]\n'
+        'angle = "sin(Omega*t)"\n')
+FRICTION = '\n[dissipation]\nalong = "m_p*Omega"\nturning = "m_p*b**2*Omega"\n'
+
+
+def _extra(block: str, old: str, new: str) -> str:
+    """GOOD with a rotor, body or dissipation table, one of its lines changed."""
+    assert old in block
+    return GOOD + block.replace(old, new, 1)
+
+
+CASES += [
+    ("rotors-not-tables", "rotors = 1\n" + GOOD, ["[[rotors]]", "expected an array of tables"]),
+    ("rotor-missing-inertia", _extra(ROTOR, 'inertia = "m_p*b**2/4"\n', ""),
+     ["[[rotors]][0]", "missing key 'inertia'"]),
+    ("rotor-unknown-key", _extra(ROTOR, 'angle', 'position = ["a", "0"]\nangle'),
+     ["[[rotors]][0]", "unknown key(s) position"]),
+    ("rotor-negative-inertia", _extra(ROTOR, '"m_p*b**2/4"', '"-m_p"'),
+     ["[[rotors]][0] inertia", "must be positive"]),
+    ("rotor-inertia-in-time", _extra(ROTOR, '"m_p*b**2/4"', '"m_p*t"'),
+     ["[[rotors]][0] inertia", "must not depend on t"]),
+    ("rotor-negative-mass", _extra(ROTOR, 'angle', 'mass = "-m_p"\nangle'),
+     ["[[rotors]][0] mass", "must not be negative"]),
+    ("rotor-center-length", _extra(ROTOR, 'angle', 'center = ["a"]\nangle'),
+     ["[[rotors]][0] center", "two expressions"]),
+    ("rotor-angle-undeclared", _extra(ROTOR, '"sin(Omega*t)"', '"q*sin(Omega*t)"'),
+     ["[[rotors]][0] angle", "undeclared symbol 'q'"]),
+    ("rotor-rate-not-periodic", _extra(ROTOR, '"sin(Omega*t)"', '"Omega**2*t**2"'),
+     ["[[rotors]][0] angle (its rate)", "not periodic"]),
+    ("body-missing-position", _extra(BODY, 'position = ["a", "b*sin(Omega*t)"]\n', ""),
+     ["[[bodies]][0]", "missing key 'position'"]),
+    ("body-negative-mass", _extra(BODY, 'mass = "m_p"', 'mass = "-m_p"'),
+     ["[[bodies]][0] mass", "must be positive"]),
+    ("body-negative-inertia", _extra(BODY, '"m_p*b**2/4"', '"-m_p"'),
+     ["[[bodies]][0] inertia", "must not be negative"]),
+    ("body-not-periodic", _extra(BODY, '["a", ', '["a*sin(Omega*t/3)", '),
+     ["[[bodies]][0] position[0]", "not periodic"]),
+    ("dissipation-unknown-key", _extra(FRICTION, "along", "along_edge"),
+     ["[dissipation]", "unknown key(s) along_edge"]),
+    ("dissipation-negative", _extra(FRICTION, '"m_p*Omega"', '"-m_p"'),
+     ["[dissipation] along", "must not be negative"]),
+    ("dissipation-in-time", _extra(FRICTION, '"m_p*b**2*Omega"', '"m_p*t"'),
+     ["[dissipation] turning", "must not depend on t"]),
+]
+
+
 @pytest.mark.parametrize("case,text,fragments", CASES, ids=[c[0] for c in CASES])
 def test_malformed_law_gives_one_clear_error(tmp_path, monkeypatch, case, text, fragments):
     monkeypatch.chdir(tmp_path)
@@ -170,6 +218,21 @@ def test_nesting_within_the_depth_limit_is_accepted(tmp_path):
         e = max(e.atoms(sp.sin), key=lambda f: sp.count_ops(f)).args[0]
         depth += 1
     assert depth == 20
+
+
+def test_the_good_law_with_a_rotor_a_body_and_friction_is_accepted(tmp_path):
+    """The blocks the error cases above start from are valid, and each one changes the
+    derived system (the rotor's k, the body's mass, the friction's forces)."""
+    path = tmp_path / "mylaw.toml"
+    path.write_text(GOOD)
+    plain = derive.derive(derive.load_law(path)).dimensional
+    for block in (ROTOR, BODY, FRICTION):
+        path.write_text(GOOD + block)
+        law = derive.load_law(path)
+        model = derive.derive(law)
+        assert len(law.rotors) + len(law.bodies) + law.dissipation.active == 1
+        assert not all(is_zero(a - b)
+                       for a, b in zip(model.dimensional.rhs, plain.rhs, strict=True))
 
 
 def test_the_good_law_is_accepted(tmp_path):
