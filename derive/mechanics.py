@@ -156,7 +156,7 @@ class Reduced:
     configuration: tuple[sp.Expr, ...]  # dphi/dt, dx/dt, dy/dt in (P, M, t, phi)
 
 
-def reduce_equations(T: sp.Expr, R: sp.Expr = sp.Integer(0)) -> Reduced:
+def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     """Restrict eq01 to v2 = 0, drop the equation carrying the multiplier, pass to the
     momenta (P, M) and solve the linear relation for the velocities (v1, omega).
 
@@ -167,7 +167,7 @@ def reduce_equations(T: sp.Expr, R: sp.Expr = sp.Integer(0)) -> Reduced:
     stay linear in size in the number of points; the coefficients are put back at the end.
     """
     lam = sp.Dummy("lambda")
-    forces = generalised_forces(R)
+    forces = generalised_forces(sp.Integer(0) if R is None else R)
     eqs = poincare_equations(T, lam, forces)
     # drop the v2 equation (the only one with the multiplier) and restrict to v2 = 0
     kept = [(mom, rhs) for mom, rhs in eqs if not rhs.has(lam)]

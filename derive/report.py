@@ -153,8 +153,9 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     lines += ["## Derivation", "",
               "From first principles (derive/mechanics.py): positions of the points -> "
               "mass geometry eq001 (1.4) -> kinetic energy -> momenta eq02 (1.6) -> "
-              "reduced system eq03 (1.7) with the velocities eq004 (1.8).", "",
-              "### Mass geometry", ""]
+              "reduced system eq03 (1.7) with the velocities eq004 (1.8).", ""]
+    lines += _bodies_and_friction(law)
+    lines += ["### Mass geometry", ""]
     for name, sym, e in (("m", m, model.m), ("c1", c1, model.c1), ("c2", c2, model.c2),
                          ("I", I, model.I), ("k", k, model.k)):
         lhs = sp.latex(sym) + ("" if name == "m" else "(t)")
@@ -181,6 +182,26 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     lines += _claim_details(results)
     lines += _search(search, search_note)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _bodies_and_friction(law) -> list[str]:
+    """What the law adds to the points (docs/rotors.md): its rigid bodies, each counted by
+    the velocity of its centre of mass and its own spin, and the Rayleigh function."""
+    out = []
+    for b in law.rigid_bodies:
+        theta = sp.Symbol(r"\theta_{" + b.name.replace("_", r"\_") + "}")
+        out.append(f"- {b.kind} `{b.name}`: mass ${sp.latex(b.mass)}$ at "
+                   f"$({sp.latex(b.position[0])}, {sp.latex(b.position[1])})$, inertia "
+                   f"${sp.latex(b.inertia)}$, angle ${sp.latex(theta)} = {sp.latex(b.angle)}$; "
+                   f"kinetic energy of its centre of mass plus "
+                   f"${sp.latex(b.inertia)} (\\omega + \\dot{{{sp.latex(theta)}}})^2 / 2$")
+    if law.dissipation.active:
+        from .mechanics import rayleigh_function
+
+        out.append("- viscous resistance: the generalised forces $-\\partial R/\\partial w$ of "
+                   f"the Rayleigh function $R = {sp.latex(rayleigh_function(law))}$ join the "
+                   "Poincare equations")
+    return (["Beyond the points (docs/rotors.md):", "", *out, ""]) if out else []
 
 
 def _claims_table(results: list[Result]) -> list[str]:

@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "cca562670b26ee6b2ce39fbb289957bc1df8c3073bcfd7479b770778451f7505",
+        "sha256": "2d37487811a713e8f24c1295bcc4e87763b9f59116e19c8d83aa2b596b8204bf",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "ee5393c806535d58c5217ba62e46af027901cf0dd1fafe2681430b15420249f2",
+        "sha256": "664ab5ffb608840acf812bf71d65c819314c76f529863914d7692e7dd986b2e5",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "e9a7701832e7c420263b768236ee2dfd84096c74441b4555fc9e9eb107db0ae1",
+        "sha256": "e05141cc0931f6c60e624d5fe530843f66f99d362ac443fd878c9c531d040369",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "cf596b4374978bdbf24015fb2903e0deb67105c01bd28545f219c51cf7a2761f",
+        "sha256": "f612f1fe6cfb176e0099c6ce2cf9ee14c32ecb5ab91f131baedd9cf4ffa24002",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "a5c5a64974bc8d863921953c456b376a7363d794b2785be5de43548dc35f93b9",
+        "sha256": "1e5d5a72487fe33a63e34a880de2337b04d84f4eb81c46699063c629de218622",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "0e4e29b3c777059aa5ac0d24a2aeef8f9108a94f32dd688d643b40516f84273b",
+        "sha256": "4eeef78553ffa4f7c9c9d49bbb0316ef48792304c43cb3051a0b79a622f85e8c",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "snakeboard_rotor": {
@@ -432,7 +432,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "2f39374302e5d1b7116e8a1c1e0a2f1a9744b4220f9445cb26c4331b02942481",
+        "sha256": "b148f6abbfb17b3f48c006ad52f75c9a9e6b7b3ec7d846ce39a5f4154beec303",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -498,7 +498,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "a9c62f9dc0513e5a10ce6e1a389b3309aa55d0a659a0803f5a95c122e5bfc241",
+        "sha256": "e0f85053b7fb106b70a027a25e3c392b81dfdbe57824215962ddefb965ba517c",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -545,7 +545,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "82cd460493e58b08dce74d86d41093cf83b7975a8b89f64b6c2098aba4e59610",
+        "sha256": "ffdeeacdda86a99924fa6792dd8a7f816cdad5f83cdaad958802ee8ee8e59eb4",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -651,7 +651,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "8492ed1f7c940e718a8107473a96ac5bf02c2c3c863edf7a0b98b76a41f9d4ec",
+        "sha256": "dd5e81421b873ea57c42e652bdca7874551c446cfdd7641c61223a7f0d200053",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -695,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "ee451ce0e3d93d2d70be85822ba42c87e99fbe7e071dd2a262f6f92e3c231915",
+        "sha256": "1624ca954937497d474f975ae4801dd7d8793e69f03ca505836bc5d9d78e633c",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

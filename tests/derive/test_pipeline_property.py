@@ -182,7 +182,7 @@ def laws(draw, max_points: int = 4):
 @st.composite
 def extras(draw, spec: LawSpec):
     """Rotors, bodies and resistance, each drawn or not."""
-    for i in range(draw(st.integers(0, 1))):
+    for _ in range(draw(st.integers(0, 1))):
         rotor = {"inertia": draw(amplitude(spec, "J", "positive")),
                  "angle": draw(component(spec))}
         if draw(st.booleans()):      # winding: the angle's rate is periodic, the angle not
@@ -194,7 +194,7 @@ def extras(draw, spec: LawSpec):
             spec.constructs.add("massive rotor")
         spec.rotors.append(rotor)
         spec.constructs.add("rotor")
-    for i in range(draw(st.integers(0, 1))):
+    for _ in range(draw(st.integers(0, 1))):
         spec.bodies.append({"mass": draw(amplitude(spec, "mb", "positive")),
                             "inertia": draw(amplitude(spec, "Ib", "positive")),
                             "position": [draw(component(spec)), draw(component(spec))],
