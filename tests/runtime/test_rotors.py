@@ -66,6 +66,20 @@ def test_limit_cycle_mean_speed_is_the_harmonic_balance(c_w):
     assert res.mean != pytest.approx(res.y[-1, 0], rel=1e-6)
 
 
+@pytest.mark.parametrize("A,c_s,Omega", [(30.0, C_S, OMEGA), (AMP, 2 * C_S, OMEGA),
+                                         (AMP, C_S, 2 * OMEGA)],
+                         ids=["A=30", "c_s doubled", "Omega=50"])
+def test_the_mean_speed_follows_A_Omega_and_c_s_as_the_cubic_says(A, c_s, Omega):
+    """The dependence on the forcing and the resistance, not only one point: each variation
+    moves the mean, and the harmonic balance follows it within its own error gamma_s/2."""
+    p = dict(beta=MASS * B**2 / I_TOT, gamma_s=c_s / (MASS * Omega),
+             gamma_w=C_W / (I_TOT * Omega), epsilon=A / (I_TOT * Omega**2))
+    res = growth.fit_growth(sleigh.load("reaction_wheel", **p), [0.0, 0.0], periods=300)
+    assert res.saturates
+    assert abs(res.mean / harmonic_balance(**p) - 1) < p["gamma_s"] / 2
+    assert abs(res.mean / harmonic_balance(**published()) - 1) > 0.1
+
+
 def test_turning_resistance_lowers_the_speed_as_harmonic_balance_says():
     means = {}
     for c_w in (C_W, 0.0):
