@@ -142,3 +142,38 @@ def test_cycle_length_finds_the_period_of_the_map():
     assert growth.cycle_length(growing) == 0
     creeping = fixed + np.linspace(0, 1e-3, n)[:, None]      # converges too slowly to tell
     assert growth.cycle_length(creeping) == 0
+
+
+NEW_LAWS = {
+    "reaction_wheel": ["-p", "beta=0.7758620689655172", "-p", "gamma_s=0.022666666666666668",
+                       "-p", "gamma_w=0.45977011494252873", "-p", "epsilon=1.6551724137931034"],
+    "snakeboard_rotor": ["-p", "alpha=0.5", "-p", "delta=0.3", "-p", "mu=0.64", "-p", "J=0.25",
+                         "-p", "kappa=0.1"],
+    "deforming_rod": ["-p", "alpha=0.5", "-p", "delta=0.2", "-p", "mu=0.3", "-p", "J=1.0",
+                      "-p", "iota=0.05", "-p", "theta0=0.8"],
+}
+COMMANDS = {
+    "simulate": ["--periods", "5"],
+    "lyapunov": ["--periods", "40", "--transient", "5"],
+    "poincare": ["--periods", "20"],
+    "growth": ["--periods", "40"],
+    "diffusion": ["--periods", "3"],
+}
+
+
+@pytest.mark.parametrize("law", sorted(NEW_LAWS))
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_every_analysis_runs_on_the_new_laws(capsys, law, command):
+    import json
+
+    from sleigh import cli
+
+    rc = cli.main([command, law, *NEW_LAWS[law], *COMMANDS[command], "--json"])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    data = json.loads(out)
+    assert data
+    if command == "lyapunov":
+        assert np.isfinite(data["exponents"]).all()
+        # the spectrum sums to the mean divergence, friction included
+        assert sum(data["exponents"]) == pytest.approx(data["divergence_mean"], abs=1e-6)
