@@ -8,6 +8,7 @@ block estimates for a drift (:func:`drift_test`). See docs/architecture.md.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from scipy import stats
@@ -15,6 +16,7 @@ from scipy import stats
 from sleigh.core.errors import SleighError
 
 
+@lru_cache(maxsize=1024)
 def t_quantile(q: float, dof: int) -> float:
     """The ``q`` quantile of Student's t distribution with ``dof`` degrees of freedom."""
     return float(stats.t.ppf(q, dof))
@@ -28,6 +30,7 @@ def block_stderr(estimates, axis: int = -1) -> np.ndarray:
     return est.std(axis=axis, ddof=1) / np.sqrt(est.shape[axis])
 
 
+@lru_cache(maxsize=1024)
 def _interval(confidence: float, dof: int) -> float:
     if not 0 < confidence < 1:
         raise SleighError(f"confidence: expected a number in (0, 1), got {confidence}")

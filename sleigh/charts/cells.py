@@ -62,7 +62,7 @@ from .panels import inside_region
 REGIMES = ("accelerating", "periodic", "quasi-periodic", "chaotic", "unresolved", "failed")
 CODE = {name: i for i, name in enumerate(REGIMES)}
 #: cells per call of the spectrum (a multiple of the compiled kernel's lanes)
-CHUNK = 64
+CHUNK = 256
 RETURN_TOL = 1e-6
 MAX_PERIOD = 10
 CONFIDENCE = 0.999

@@ -168,7 +168,7 @@ def test_blocks_cover_only_missing_cells():
     done = np.array([1, 1, 0, 0, 1, 0, 0, 0, 1, 0], dtype=bool)
     assert blocks_of(done, 4) == [(2, 4), (5, 8), (9, 10)]
     assert blocks_of(np.zeros(5, bool), 2) == [(0, 2), (2, 4), (4, 5)]
-    assert default_block_cells(40000, 2) == 1024 and default_block_cells(10, 2) == 64
+    assert default_block_cells(40000, 2) == 1024 and default_block_cells(10, 2) == 256
 
 
 def _free_port() -> int:
