@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "1f0bc2866a15bc78085c528bc2cdf45a4dd2c830470e414e2c79dbe458166a2e",
+        "sha256": "bda4918d49fdcbe0dd66c9c884b18695e95984930a7f12331f43245a3b88a557",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,8 +96,74 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "e914bee9119712c51011001aff92eaa0d618db776c864ac43e6cf37abab0ddff",
+        "sha256": "f8567a06be0f2b42c331d3857969f3362c24e131d06b00800a5ff5ec8a04f47b",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
+    },
+    "deforming_rod": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "time-reversal": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "deforming_rod/dimensional_casadi.py",
+                "claims_casadi": "deforming_rod/dimensional_claims_casadi.py",
+                "claims_numpy": "deforming_rod/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "deforming_rod/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_r",
+                    "I_r",
+                    "a",
+                    "l",
+                    "A",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "deforming_rod/dimensionless_casadi.py",
+                "claims_casadi": "deforming_rod/dimensionless_claims_casadi.py",
+                "claims_numpy": "deforming_rod/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "deforming_rod/dimensionless_numpy.py",
+                "parameters": [
+                    "alpha",
+                    "delta",
+                    "mu",
+                    "J",
+                    "iota",
+                    "theta0"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/deforming_rod.toml",
+        "report": "deforming_rod/REPORT.md",
+        "sha256": "dc1d41228c1c11326aeeaba24590a7f90ee6fa3d2a94c215c584bc0abd564b52",
+        "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
         "claims": {
@@ -168,8 +234,77 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "df676e7ecc62f634b878fc0ad435af54a8237474b1afa6cc8982aef33e3a7632",
+        "sha256": "db08f157f9152152a3fa79b481a9a8a41ad6eaff282f4f03e8711cfe9d158502",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
+    },
+    "reaction_wheel": {
+        "claims": {
+            "divergence": "proved",
+            "energy-conserved-without-friction": "proved",
+            "energy-decays": "proved",
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03-friction": "proved",
+            "eq03-refuted-with-friction": "refuted",
+            "eq03-without-friction": "proved",
+            "ft-model": "proved",
+            "half-period": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "reaction_wheel/dimensional_casadi.py",
+                "claims_casadi": "reaction_wheel/dimensional_claims_casadi.py",
+                "claims_numpy": "reaction_wheel/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "reaction_wheel/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "b",
+                    "I_z",
+                    "J_r",
+                    "A",
+                    "Omega",
+                    "c_s",
+                    "c_w"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "reaction_wheel/dimensionless_casadi.py",
+                "claims_casadi": "reaction_wheel/dimensionless_claims_casadi.py",
+                "claims_numpy": "reaction_wheel/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "reaction_wheel/dimensionless_numpy.py",
+                "parameters": [
+                    "beta",
+                    "gamma_s",
+                    "gamma_w",
+                    "epsilon"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/reaction_wheel.toml",
+        "report": "reaction_wheel/REPORT.md",
+        "sha256": "5bf15339feedff3ef8030503228623c8fdd8b130cf7b69d040f0430cc9162613",
+        "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
         "claims": {
@@ -231,8 +366,74 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "e224c2d8552f24125e8b3c5dac1800a6e82155a57cf737285b924777963849c0",
+        "sha256": "f786773c64d3c52a1c5359193b41e43bbba56f5cc8bd1ac63dacdae258b73b12",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "snakeboard_rotor": {
+        "claims": {
+            "eq001": "proved",
+            "eq004": "proved",
+            "eq02": "proved",
+            "eq03": "proved",
+            "eq04-rotor": "proved",
+            "sec3.1-integral-Z2": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "snakeboard_rotor/dimensional_casadi.py",
+                "claims_casadi": "snakeboard_rotor/dimensional_claims_casadi.py",
+                "claims_numpy": "snakeboard_rotor/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "snakeboard_rotor/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "a",
+                    "b",
+                    "Omega",
+                    "J_r",
+                    "theta0"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "snakeboard_rotor/dimensionless_casadi.py",
+                "claims_casadi": "snakeboard_rotor/dimensionless_claims_casadi.py",
+                "claims_numpy": "snakeboard_rotor/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "snakeboard_rotor/dimensionless_numpy.py",
+                "parameters": [
+                    "alpha",
+                    "delta",
+                    "mu",
+                    "J",
+                    "kappa"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/snakeboard_rotor.toml",
+        "report": "snakeboard_rotor/REPORT.md",
+        "sha256": "5ddc6267b3968cc05cbc708194210f15b5872b09258ca3eb445610f633c78b5e",
+        "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
         "claims": {
@@ -297,7 +498,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "928b5a49fec0fb66e5d491777aed27b976372dcd571ecf6a35b6dd2b2849c8ec",
+        "sha256": "e433f99a7564851d5f3f44885ef2fad17af348e58685ec825725e0d66a7bcb63",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -344,7 +545,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "902a081edc13c60321f531b28d321b61c477907b13be30bcd9658ca7d331c567",
+        "sha256": "12e55a14ea70842deffa47071bbeef3a7a3eeb7f1fa78d6ce28b439c2b0e0492",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -450,7 +651,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "5b91b6e27530d058adfaf8defba0675a78f721ec110f845fe98251b2fdb61b96",
+        "sha256": "0bbea5552e153cb3d3e486c3abb81944c18a3438f3cc800bf00bed57e7e10ff1",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -494,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "dbe98da1dcfc49c346ac65004ff4cc943e827f46051f8c43e3a044af0732ba81",
+        "sha256": "c42fd368d8fd61e6e17f2b660638ed5bcae231d6608ca4f81088b7ce82b4e8f3",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
