@@ -215,12 +215,15 @@ def op_counts(fn) -> dict[str, int]:
     return out
 
 
-def flow_step_function(system, *, configuration: bool = True):
+def flow_step_function(system, *, configuration: bool = True, quadrature=None):
     """CasADi SX function of one RK8 step of the state and, with ``configuration``, of
     ``(phi, X, Y)`` from the generated configuration equations; no tangent frame.
 
     ``step(t, h, y, q, p) -> (y_next, q_next)`` (``q`` of size 0 without the configuration):
     the input of the compiled flow kernel (:func:`sleigh.tangent.c_emitter.flow_source`).
+    ``quadrature``: a CasADi function of ``(t, y, p)`` (a column) whose integral is carried
+    in the last entries of ``q``, after the configuration (the optimal gaits integrate the
+    forward speed this way, :mod:`sleigh.optimize`).
     """
     import casadi as ca
 
@@ -228,12 +231,19 @@ def flow_step_function(system, *, configuration: bool = True):
 
     mod = system.casadi
     n, npar = system.dimension, len(system.parameters)
-    nq = len(system.configuration_names) if configuration else 0
+    nc = len(system.configuration_names) if configuration else 0
     t, y, p = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("p", npar)
+    nz = 0 if quadrature is None else int(quadrature.size1_out(0))
+    nq = nc + nz
     qs = ca.SX.sym("q", max(nq, 1))
     exprs = [ca.densify(mod.rhs()(t, y, p))]
     if nq:
-        exprs.append(ca.densify(mod.configuration()(t, y, qs, p)))
+        parts = []
+        if nc:
+            parts.append(ca.densify(mod.configuration()(t, y, qs[:nc], p)))
+        if nz:
+            parts.append(ca.densify(quadrature(t, y, p)))
+        exprs.append(ca.vertcat(*parts))
     exprs = regroup(exprs, ca.vertcat(t, p))
     f = ca.Function("f", [t, y, qs, p], exprs)
     h = ca.SX.sym("h")

@@ -5,7 +5,7 @@
   derive commands (and there only inside functions), with one exception: the chart's
   picture parses its curves with the law files' parser, importing ``derive.expr`` (and
   ``derive.errors``) inside functions of ``sleigh.plotting.chart`` (``LAZY_DERIVE``);
-- inside sleigh the layers import only downwards, cli -> plotting -> chart -> analysis ->
+- inside sleigh the layers import only downwards, cli -> plotting -> optimize -> chart -> analysis ->
   tangent -> integrate -> core, and the package root imports the core only;
 - only plotting imports matplotlib;
 - no import cycle anywhere in derive/ or sleigh/ (imports inside functions count too).
@@ -25,7 +25,8 @@ REPO = Path(__file__).resolve().parents[2]
 STDLIB = set(sys.stdlib_module_names)
 PACKAGES = ("derive", "sleigh")
 #: the layers of sleigh, lowest first: a module may import its own layer and those below
-LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "plotting", "paper", "cli")
+LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "optimize", "plotting", "paper",
+          "cli")
 #: the one use of derive by the runtime outside the CLI: module -> the derive modules it may
 #: import, inside its functions only (the curves of a chart are parsed by the whitelisting
 #: parser of law files, docs/architecture.md)
