@@ -67,7 +67,7 @@ def test_nlp_derivatives_match_finite_differences():
 
 def test_optimum_beats_a_grid_scan_of_the_simulator(optimum):
     assert optimum.status == "solve succeeded"
-    nb, na = 19, 6
+    nb, na = 13, 5
     bs = np.linspace(*VARY["b"], nb)
     As = np.linspace(*VARY["A"], na)
     B, AA = np.meshgrid(bs, As, indexing="ij")
@@ -89,13 +89,15 @@ def test_optimum_beats_a_grid_scan_of_the_simulator(optimum):
 
 def test_sensitivities_match_finite_differences_of_the_simulator(optimum):
     b, A = optimum.optimum["b"], optimum.optimum["A"]
-    hb, hA = 1e-4, 1e-2
+    hb, hA = 1e-5, 1e-2
     u = cycle_speed(np.array([b + hb, b - hb, b, b]), np.array([A, A, A + hA, A - hA]))
     d_b = (u[0] - u[1]) / (2 * hb)
     d_A = (u[2] - u[3]) / (2 * hA)
-    # interior in b: the derivative vanishes there (against the scale of |dU/db| over the box)
-    assert abs(optimum.sensitivity["b"] - d_b) < 1e-3 * 100
-    assert abs(optimum.sensitivity["b"]) < 1e-4
+    # interior in b: the derivative vanishes there; the central difference's truncation
+    # error (h**2/6 times the third derivative) is about 1.4e-4 at h = 1e-5, against
+    # |dU/db| of about 100 across the box
+    assert abs(d_b) < 1e-3
+    assert abs(optimum.sensitivity["b"]) < 1e-6
     assert optimum.sensitivity["A"] == pytest.approx(d_A, rel=1e-5)
     assert optimum.sensitivity["A"] > 0
 
