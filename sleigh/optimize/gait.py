@@ -279,8 +279,7 @@ class GaitProblem:
             self.J = ca.sqrt(self.J2 + 1e-30)
         opti.minimize(-(self.J if objective == "mean-speed" else self.J2))
         # bounds, region, limits
-        self.bound_rows = []
-        for i, (name, (lo, hi)) in enumerate(self.vary.items()):
+        for i, (lo, hi) in enumerate(self.vary.values()):
             opti.subject_to(opti.bounded(lo, self.w[i], hi))
         self.region_rows = []
         if not allow_unphysical:
@@ -295,14 +294,11 @@ class GaitProblem:
             for idx, key in enumerate(("v1", "omega")):
                 if key in self.limits and idx < V.shape[0]:
                     opti.subject_to(opti.bounded(-self.limits[key], V[idx, :], self.limits[key]))
-        self.g_region_limits = None
 
     # -------------------------------------------------------------- start and solve
     def start(self):
         """The initial guess: the middle of the bounds, the orbit from ``y0`` (mean-speed:
         from rest, run until the period samples settle, at most 400 periods)."""
-        import casadi as ca
-
         w0 = np.array([0.5 * (lo + hi) for lo, hi in self.vary.values()])
         p0 = self.system.p.astype(float)
         T = float(self.system.period)
@@ -336,7 +332,6 @@ class GaitProblem:
         self.opti.set_initial(self.w, w0)
         self.opti.set_initial(self.Y, ys.T)
         self.opti.set_initial(self.Q, qs.T)
-        del ca
         return w0
 
     def nlp_functions(self):
