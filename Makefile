@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test test-slow lint \
-	bench-derive bench-invariants bench-generate bench bench-analyses bench-chart clean paper
+	bench-derive bench-invariants bench-generate bench bench-analyses bench-chart bench-optimize clean paper
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -83,6 +83,11 @@ bench-analyses: $(STAMP)
 # jitcode_lyap per cell (extrapolated); the cost per cell at 50^2, 100^2, 200^2
 bench-chart: $(STAMP)
 	$(PY) benchmarks/bench_chart.py --png docs/chart.png
+
+# the fastest gait of reaction_wheel over (Omega, b, A <= 45): IPOPT (sleigh.optimize_gait)
+# against scipy Nelder-Mead and differential_evolution on a simulate-based objective
+bench-optimize: $(STAMP)
+	$(PY) benchmarks/bench_optimize.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis
