@@ -151,10 +151,11 @@ def _check_vary(vary) -> dict:
 
 
 def friction_parameters(system) -> list[str]:
-    """The resistance parameters of a law, read from the generated code: parameters the
-    physical region lets vanish (``>= 0``) on which the divergence of the generated
-    right-hand side depends (docs/rotors.md: the Rayleigh forces add ``-c_s dv1/dP -
-    c_w domega/dM`` to it). Empty for a law without ``[dissipation]``."""
+    """The resistance parameters of a law, read from the generated code: parameters that
+    the physical region lets vanish (they enter its ``>= 0`` entries and no strict one) and
+    on which the divergence of the generated right-hand side depends (docs/rotors.md: the
+    Rayleigh forces add ``-c_s dv1/dP - c_w domega/dM`` to it). Empty for a law without
+    ``[dissipation]``."""
     import casadi as ca
 
     mod = system.casadi
@@ -162,11 +163,15 @@ def friction_parameters(system) -> list[str]:
     p = ca.SX.sym("p", len(system.parameters))
     div = mod.divergence()(t, y, p)
     env = {n: p[i] for i, n in enumerate(system.parameters)}
-    weak = [casadi_expr(text, env) for text, strict, _ in mod.REGION if not strict]
+    entries = [(casadi_expr(text, env), strict) for text, strict, _ in mod.REGION]
+
+    def enters(i, strict):
+        return any(st == strict and not isinstance(e, float) and ca.depends_on(e, p[i])
+                   for e, st in entries)
+
     out = []
     for i, name in enumerate(system.parameters):
-        if any(not isinstance(e, float) and ca.depends_on(e, p[i]) for e in weak) \
-                and ca.depends_on(div, p[i]):
+        if enters(i, False) and not enters(i, True) and ca.depends_on(div, p[i]):
             out.append(name)
     return out
 

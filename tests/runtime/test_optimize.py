@@ -124,6 +124,28 @@ def test_mean_speed_refused_without_dissipation():
     with pytest.raises(ParameterError, match="c_s = c_w = 0 has no resistance"):
         optimize_gait("reaction_wheel", vary={"b": (0.01, 0.05)},
                       fixed=dict(FIXED, A=45, c_s=0.0, c_w=0.0), objective="mean-speed")
+    with pytest.raises(ParameterError, match="gamma_s = gamma_w = 0 has no resistance"):
+        optimize_gait("reaction_wheel", vary={"epsilon": (1.0, 2.0)}, form="dimensionless",
+                      fixed=dict(beta=0.775862, gamma_s=0.0, gamma_w=0.0), objective="mean-speed")
+
+
+def test_friction_parameters_read_from_the_generated_code():
+    from sleigh.optimize.gait import friction_parameters
+
+    dim = sleigh.load("reaction_wheel", form="dimensional", **dict(FIXED, A=45, b=0.15))
+    nondim = sleigh.load("reaction_wheel", form="dimensionless", beta=0.7, gamma_s=0.02,
+                         gamma_w=0.4, epsilon=1.6)
+    assert friction_parameters(dim) == ["c_s", "c_w"]
+    assert friction_parameters(nondim) == ["gamma_s", "gamma_w"]
+    from sleigh.core import registry
+
+    for law in ("transverse", "snakeboard_rotor", "deforming_rod"):  # no [dissipation]
+        entry = registry.entries()[law]
+        form = entry.forms[0]
+        names = entry.data["forms"][form]["parameters"]
+        mod = entry.module(form)
+        s = sleigh.System(entry, form, mod, {n: 0.1 for n in names}, allow_unphysical=True)
+        assert friction_parameters(s) == [], law
 
 
 def test_infeasible_limit_fails_without_an_optimum():
