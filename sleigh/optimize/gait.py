@@ -196,7 +196,10 @@ class GaitProblem:
             raise ParameterError(f"parameter(s) {', '.join(both)} both varied and fixed")
         if int(periods) != periods or periods < 1:
             raise ParameterError(f"periods: expected a whole number >= 1, got {periods!r}")
-        self.periods = int(periods) if objective == "displacement" else 1
+        if objective == "mean-speed" and periods != 1:
+            raise ParameterError("periods: mean-speed is the mean over one period of the "
+                                 f"limit cycle; got {periods!r} (periods is for displacement)")
+        self.periods = int(periods)
         self.objective = objective
         self.form = _form_for(law, list(self.vary) + list(self.fixed), form, path)
         mid = {k: 0.5 * (lo + hi) for k, (lo, hi) in self.vary.items()}
@@ -270,6 +273,11 @@ class GaitProblem:
         if objective == "mean-speed":
             opti.subject_to(self.Y[:, self.K] - self.Y[:, 0] == 0)   # the limit cycle
             self.y_start = None
+            self.y_guess = None
+            if y0 is not None:  # where the settling of the initial guess starts
+                self.y_guess = np.asarray(y0, dtype=float).reshape(-1)
+                if self.y_guess.shape != (n,) or not np.all(np.isfinite(self.y_guess)):
+                    raise ParameterError(f"y0: expected {n} finite numbers ({', '.join(s.state)})")
         else:
             y0 = np.zeros(n) if y0 is None else np.asarray(y0, dtype=float).reshape(-1)
             if y0.shape != (n,) or not np.all(np.isfinite(y0)):
@@ -303,12 +311,14 @@ class GaitProblem:
     # -------------------------------------------------------------- start and solve
     def start(self):
         """The initial guess: the middle of the bounds, the orbit from ``y0`` (mean-speed:
-        from rest, run until the period samples settle, at most 400 periods)."""
+        from ``y0``, default rest, run until the period samples settle, at most 400
+        periods)."""
         w0 = np.array([0.5 * (lo + hi) for lo, hi in self.vary.values()])
         p0 = self.system.p.astype(float)
         T = float(self.system.period)
         h = T * self.periods / (self.K * self.steps)
-        y = np.zeros(self.n) if self.y_start is None else self.y_start.copy()
+        y = self.y_start if self.y_start is not None else self.y_guess
+        y = np.zeros(self.n) if y is None else y.copy()
         step = self.step
 
         def one_period(y):

@@ -160,5 +160,9 @@ def test_bad_input_is_one_line():
         optimize_gait("reaction_wheel", vary=VARY, fixed=FIXED, objective="speed")
     with pytest.raises(ParameterError, match="vary b: expected finite LO < HI"):
         optimize_gait("reaction_wheel", vary={"b": (0.05, 0.01)}, fixed=dict(FIXED, A=45))
+    with pytest.raises(ParameterError, match="periods: mean-speed is the mean over one period"):
+        optimize_gait("reaction_wheel", vary=VARY, fixed=FIXED, periods=3)
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        optimize_gait("reaction_wheel", vary={"Omega_0": (1, 2)}, fixed=FIXED)
     with pytest.raises(ParameterError, match="limits torque"):
         optimize_gait("reaction_wheel", vary=VARY, fixed=FIXED, limits={"torque": 1})
