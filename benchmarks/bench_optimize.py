@@ -14,8 +14,9 @@ varied in [5, 45] as well: the bound must come out active.
                  adaptive re-simulation)
   Nelder-Mead    scipy.optimize.minimize(method="Nelder-Mead", bounds=...) on
                  sleigh.optimize.simulate_objective (solve_ivp DOP853 at rtol 1e-9 from the
-                 last evaluation's cycle state until the period samples settle, then the
-                 mean of v1 over one period); start: the middle of the box
+                 last evaluation's cycle state, in runs of 10 periods until two period
+                 samples agree to 1e-10, then the mean of v1 over one period sampled 64
+                 times); start: the middle of the box
   differential   scipy.optimize.differential_evolution on the same objective (seed 0,
   evolution      ``--popsize``, ``--maxiter``, no polish)
 
@@ -60,20 +61,37 @@ def main() -> int:
     lo = np.array([v[0] for v in VARY.values()])
     hi = np.array([v[1] for v in VARY.values()])
     rows = []
+    load0 = os.getloadavg()[0]
+    if not args.json:
+        print(f"{LAW}: max <v1> over Omega in {VARY['Omega']}, b in {VARY['b']}, A in "
+              f"{VARY['A']} (torque bound 45); load average {load0:.2f} at the start")
+        print(f"{'method':<30} {'seconds':>8} {'evals':>6} {'Omega':>10} {'b':>10} {'A':>8} "
+              f"{'<v1>':>14}  note", flush=True)
+
+    def report(row):
+        # the same simulator, from rest, at every optimum, so the speeds compare
+        row["speed"] = simulate_objective(LAW, dict(FIXED, **row["optimum"]), rtol=1e-11,
+                                          atol=1e-12)[0]
+        rows.append(row)
+        if not args.json:
+            o = row["optimum"]
+            print(f"{row['method']:<30} {row['seconds']:8.2f} {row['evaluations']:6d} "
+                  f"{o['Omega']:10.6f} {o['b']:10.7f} {o['A']:8.4f} {row['speed']:14.10f}  "
+                  f"{row['note']}", flush=True)
 
     t0 = time.perf_counter()
     r = optimize_gait(LAW, vary=VARY, fixed=FIXED, objective="mean-speed")
-    rows.append({"method": "IPOPT (sleigh.optimize_gait)", "seconds": time.perf_counter() - t0,
-                 "evaluations": r.iterations, "optimum": r.optimum, "reported": r.value,
-                 "note": f"{r.status}; re-simulated {r.resimulated:.10g}"})
+    report({"method": "IPOPT (sleigh.optimize_gait)", "seconds": time.perf_counter() - t0,
+            "evaluations": r.iterations, "optimum": r.optimum, "reported": r.value,
+            "note": f"{r.status}; re-simulated {r.resimulated:.10g}"})
 
     state = {"y": None, "n": 0}
 
     def speed(x):
         state["n"] += 1
         params = dict(FIXED, **dict(zip(names, np.clip(x, lo, hi), strict=True)))
-        v, y, _ = simulate_objective(LAW, params, y0=state["y"], samples=64, rtol=1e-9,
-                                     atol=1e-10)
+        v, y, _ = simulate_objective(LAW, params, y0=state["y"], samples=64, chunk=10,
+                                     rtol=1e-9, atol=1e-10)
         if np.all(np.isfinite(y)):
             state["y"] = y
         return -v
@@ -81,35 +99,23 @@ def main() -> int:
     t0 = time.perf_counter()
     nm = minimize(speed, 0.5 * (lo + hi), method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
                   options={"maxfev": args.maxfev, "xatol": 1e-6, "fatol": 1e-9})
-    rows.append({"method": "scipy Nelder-Mead", "seconds": time.perf_counter() - t0,
-                 "evaluations": state["n"], "optimum": dict(zip(names, nm.x.tolist(), strict=True)),
-                 "reported": -nm.fun, "note": nm.message})
+    report({"method": "scipy Nelder-Mead", "seconds": time.perf_counter() - t0,
+            "evaluations": state["n"], "optimum": dict(zip(names, nm.x.tolist(), strict=True)),
+            "reported": -nm.fun, "note": nm.message})
 
     state.update(y=None, n=0)
     t0 = time.perf_counter()
     de = differential_evolution(speed, list(zip(lo, hi, strict=True)), seed=0,
                                 popsize=args.popsize, maxiter=args.maxiter, polish=False,
                                 tol=1e-8)
-    rows.append({"method": "scipy differential_evolution", "seconds": time.perf_counter() - t0,
-                 "evaluations": state["n"], "optimum": dict(zip(names, de.x.tolist(), strict=True)),
-                 "reported": -de.fun, "note": de.message})
+    report({"method": "scipy differential_evolution", "seconds": time.perf_counter() - t0,
+            "evaluations": state["n"], "optimum": dict(zip(names, de.x.tolist(), strict=True)),
+            "reported": -de.fun, "note": de.message})
 
-    for row in rows:  # the same simulator, from rest, at every optimum
-        row["speed"] = simulate_objective(LAW, dict(FIXED, **row["optimum"]), rtol=1e-11,
-                                          atol=1e-12)[0]
-    load = os.getloadavg()
     if args.json:
-        print(json.dumps({"rows": rows, "load": load}, indent=2, default=str))
-        return 0
-    print(f"{LAW}: max <v1> over Omega in {VARY['Omega']}, b in {VARY['b']}, A in {VARY['A']} "
-          f"(torque bound 45); load average {load[0]:.2f}")
-    print(f"{'method':<30} {'seconds':>8} {'evals':>6} {'Omega':>10} {'b':>10} {'A':>8} "
-          f"{'<v1>':>14}  note")
-    for row in rows:
-        o = row["optimum"]
-        print(f"{row['method']:<30} {row['seconds']:8.2f} {row['evaluations']:6d} "
-              f"{o['Omega']:10.6f} {o['b']:10.7f} {o['A']:8.4f} {row['speed']:14.10f}  "
-              f"{row['note']}")
+        print(json.dumps({"rows": rows, "load": os.getloadavg()}, indent=2, default=str))
+    else:
+        print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0
 
 

@@ -407,10 +407,11 @@ def _words(status) -> str:
 
 # ------------------------------------------------------------------ re-simulation
 def simulate_objective(law, params, *, objective="mean-speed", periods=1, y0=None, form=None,
-                       path=None, samples=512, settle=400, rtol=1e-11, atol=1e-12):
+                       path=None, samples=512, settle=400, chunk=50, rtol=1e-11, atol=1e-12):
     """The objective by the adaptive integrator alone (no optimiser): ``(value, y_start,
     trajectory)``. mean-speed: from ``y0`` (default: rest) run until the period samples
-    settle (at most ``settle`` periods), then one period sampled ``samples`` times, the mean
+    settle (runs of ``chunk`` periods, at most ``settle`` in all), then one period sampled
+    ``samples`` times, the mean
     of v1 by the trapezoidal rule (spectrally accurate for a periodic integrand);
     displacement: ``periods`` periods from ``y0`` with the configuration."""
     from sleigh.integrate.adaptive import solve
@@ -421,7 +422,7 @@ def simulate_objective(law, params, *, objective="mean-speed", periods=1, y0=Non
     n = s.dimension
     y = np.zeros(n) if y0 is None else np.asarray(y0, dtype=float)
     if objective == "mean-speed":
-        t, chunk = 0.0, 50
+        t = 0.0
         for _ in range(max(1, settle // chunk)):
             grid = t + T * np.arange(1, chunk + 1)
             sol = solve(s, y, (t, grid[-1]), rtol=rtol, atol=atol, t_eval=grid)
