@@ -42,8 +42,14 @@ def cmd_chart(args) -> int:
         if n != 2:
             raise SleighError(f"--y0: give the initial state ({n} numbers) for {args.law}")
         y0 = np.array(PAPER_Y0)
-    spec = make_spec(args.law, x=x, y=y, fixed=fixed, y0=y0, periods=args.periods,
-                     transient=args.transient, steps=args.steps, form=form, path=args.path)
+    try:
+        spec = make_spec(args.law, x=x, y=y, fixed=fixed, y0=y0, periods=args.periods,
+                         transient=args.transient, steps=args.steps, form=form, path=args.path)
+    except SleighError as exc:  # the API's "fixed" is the command line's -p
+        text = str(exc)
+        if text.startswith("fixed: "):
+            raise type(exc)("-p: " + text[len("fixed: "):].replace("give ", "give -p ")) from None
+        raise
     check_out(args.out)
     scheduler_of(args.scheduler)
     curves, panels = _plot_inputs(args, spec)

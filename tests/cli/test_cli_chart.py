@@ -132,3 +132,12 @@ def test_killed_and_resumed_equals_an_uninterrupted_run(tmp_path):
         else:
             assert np.array_equal(a.astype(str) if a.dtype.kind in "OU" else a,
                                   b.astype(str) if b.dtype.kind in "OU" else b), k
+
+
+def test_a_missing_parameter_is_named_as_the_command_line_spells_it(tmp_path, capsys):
+    argv = list(BASE)
+    i = argv.index("J=0.25")
+    del argv[i - 1:i + 1]  # -p J=0.25
+    rc, _, err = run(argv + ["--out", str(tmp_path / "c.nc")], capsys)
+    assert rc == 2 and err.strip().endswith("-p: missing parameter(s) J for transverse; give -p J=...")
+    assert list(tmp_path.iterdir()) == []
