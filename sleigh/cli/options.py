@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sleigh.core.errors import SleighError
+from sleigh.core.plain import to_jsonable  # noqa: F401  (options.to_jsonable: API)
 
 
 def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
@@ -139,23 +140,6 @@ def system_from_args(args):
 def y0_from_args(args, system, default) -> np.ndarray:
     y0 = parse_vector(getattr(args, "y0", None), system.dimension)
     return np.asarray(default, dtype=float) if y0 is None else y0
-
-
-def to_jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    return obj
 
 
 def print_json(result: dict) -> None:

@@ -13,7 +13,6 @@ import concurrent.futures as cf
 import hashlib
 import inspect
 import json
-import math
 import multiprocessing
 import os
 import sys
@@ -21,9 +20,8 @@ import time
 import traceback
 from pathlib import Path
 
-import numpy as np
-
 from sleigh.core.errors import SleighError
+from sleigh.core.plain import to_jsonable
 from sleigh.paper.catalogue import BY_LABEL, ITEMS, law_folder
 
 CACHE = ".cache"
@@ -53,24 +51,6 @@ def digest(item, settings: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _clean(value):
-    """JSON-safe: numpy scalars to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def item_status(outcome: dict) -> str:
     """failed if it raised; differs if any number differs; agrees if any agrees; else none."""
     if outcome.get("error"):
@@ -97,7 +77,7 @@ def run_item(label: str, settings: dict, out: str) -> dict:
                    "numbers": []}
     outcome["seconds"] = time.perf_counter() - start
     outcome["status"] = item_status(outcome)
-    return _clean(outcome)
+    return to_jsonable(outcome)
 
 
 def _load_cached(out: Path, label: str, key: str):
@@ -195,9 +175,9 @@ def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
     result = []
     for item, settings, key in plan:
         rec = {"label": item.label, "kind": item.kind, "title": item.title,
-               "params": _clean(item.params), "initial": item.initial,
+               "params": to_jsonable(item.params), "initial": item.initial,
                "description": item.description, "command": item.command,
-               "settings": _clean(settings), "digest": key}
+               "settings": to_jsonable(settings), "digest": key}
         rec.update(records[item.label])
         result.append(rec)
     return result
