@@ -236,20 +236,15 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     T_blocks = np.asarray(sizes, dtype=float)[None, :] * per[:, None]  # (N, K)
     T = periods * per
     floored = np.zeros(N, dtype=bool)
-    if time_direction == "exact" and m >= 2:
-        floored = _liouville_last(block_logs, block_div, divint, per, T)
-    est = block_logs / T_blocks[..., None]  # (N, K, m)
     lam = block_logs.sum(axis=1) / T[:, None]
-    if np.any(floored & np.any(np.isnan(block_div), axis=-1)):
-        lam[floored] = np.where(np.isnan(lam[floored]),
-                                (divint[floored] - np.nansum(block_logs[floored], axis=(1, 2)))
-                                / T[floored], lam[floored])
+    if time_direction == "exact" and m >= 2:
+        floored = _liouville_last(block_logs, block_div, divint, lam, per, T)
+    est = block_logs / T_blocks[..., None]  # (N, K, m)
     state_only = None
     if time_direction == "exact":
         so = np.argsort(-lam, axis=-1, kind="stable")
         s_est = np.take_along_axis(est, so[:, None, :], axis=-1)
         state_only = (np.take_along_axis(lam, so, axis=-1), block_stderr(s_est, axis=1), s_est)
-    if time_direction == "exact":
         lam = np.concatenate([lam, np.zeros((N, 1))], axis=-1)
         est = np.concatenate([est, np.zeros((N, blocks, 1))], axis=-1)
     order = np.argsort(-lam, axis=-1, kind="stable")
@@ -307,14 +302,13 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
 FLOOR_LOG = -25.0
 
 
-def _liouville_last(block_logs, block_div, divint, per, T) -> np.ndarray:
+def _liouville_last(block_logs, block_div, divint, lam, per, T) -> np.ndarray:
     """Where the smallest state exponent is below the resolution of a once-a-period
     re-orthonormalisation (its contraction relative to the largest over one period below
-    ``exp(FLOOR_LOG)``), replace its block sums in place by the divergence integral minus the
-    other sums (Liouville: ``sum(log R_ii) = int div``), block by block where each block had
-    its own call, else its total only (its block sums NaN, so it has no standard error).
-    Returns the rows replaced."""
-    lam = block_logs.sum(axis=1) / T[:, None]
+    ``exp(FLOOR_LOG)``), replace it, in ``lam`` and its block sums in ``block_logs`` (both in
+    place), by the divergence integral minus the others (Liouville: ``sum(log R_ii) = int
+    div``): block by block where each block had its own call, else the total only (its
+    block sums NaN, so it has no standard error). Returns the rows replaced."""
     jmin = np.argmin(lam, axis=-1)
     spread = (lam.min(axis=-1) - lam.max(axis=-1)) * per
     floored = np.isfinite(spread) & (spread < FLOOR_LOG)
@@ -323,8 +317,10 @@ def _liouville_last(block_logs, block_div, divint, per, T) -> np.ndarray:
         others = np.delete(block_logs[i], j, axis=-1).sum(axis=-1)
         if np.all(np.isfinite(block_div[i])):
             block_logs[i, :, j] = block_div[i] - others
+            lam[i, j] = block_logs[i].sum(axis=0)[j] / T[i]
         else:
             block_logs[i, :, j] = np.nan
+            lam[i, j] = (divint[i] - others.sum()) / T[i]
     return floored
 
 
