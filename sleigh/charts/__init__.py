@@ -30,7 +30,7 @@ DEFAULT_TRANSIENT = 200
 DEFAULT_STEPS = 48
 
 
-def chart(system_or_law, *, x, y, fixed=None, y0=None, periods: int = DEFAULT_PERIODS,
+def chart(system_or_law, *, x=None, y=None, fixed=None, y0=None, periods: int = DEFAULT_PERIODS,
           transient: int = DEFAULT_TRANSIENT, steps: int = DEFAULT_STEPS, blocks=None,
           out=None, overwrite: bool = False, scheduler=None, workers=None,
           threads_per_worker=None, block_cells=None, progress=None, announce=None,
@@ -39,7 +39,9 @@ def chart(system_or_law, *, x, y, fixed=None, y0=None, periods: int = DEFAULT_PE
     ``(name, lo, hi, n)``: an ``xarray.Dataset`` with coordinates named after them (see
     docs/architecture.md, "The parameter chart", for its variables and attributes).
 
-    ``fixed``: the other parameters (a System's own values are the defaults); ``y0`` the
+    ``system_or_law`` may also be a :class:`ChartSpec` from :func:`make_spec` (the
+    arguments of the chart, checked), which replaces ``x`` ... ``path``. ``fixed``: the other
+    parameters (a System's own values are the defaults); ``y0`` the
     initial state of every cell; ``periods`` measured after ``transient`` periods, ``steps``
     RK8 steps a period. ``out``: a ``.nc`` or ``.zarr`` path; blocks are written as they
     finish and a rerun resumes (other arguments into an existing store are refused, naming
@@ -50,8 +52,12 @@ def chart(system_or_law, *, x, y, fixed=None, y0=None, periods: int = DEFAULT_PE
     ``progress``: True for a bar on stderr, or a callable ``(cells_done_now)``;
     ``announce(text)`` receives the dashboard address.
     """
-    spec = make_spec(system_or_law, x=x, y=y, fixed=fixed, y0=y0, periods=periods,
-                     transient=transient, steps=steps, blocks=blocks, form=form, path=path)
+    if isinstance(system_or_law, ChartSpec):  # already checked (the CLI checks first)
+        spec = system_or_law
+    else:
+        spec = make_spec(system_or_law, x=x, y=y, fixed=fixed, y0=y0, periods=periods,
+                         transient=transient, steps=steps, blocks=blocks, form=form,
+                         path=path)
     sched = scheduler_of(scheduler)
     for name, v in (("workers", workers), ("threads_per_worker", threads_per_worker),
                     ("block_cells", block_cells)):

@@ -126,7 +126,7 @@ def _chunk(spec, a, b, threads, backend):
     out["sum_error"][:] = r.sum_error
     out["final_state"][:] = r.y_final
     out["converged"][:] = np.asarray(r.converged, dtype=bool)
-    out["physical"][:] = physical(system)
+    out["physical"][:] = inside_region(system)
     trace = _trace(system, r, spec, threads, backend)
     per = np.asarray(system.period, dtype=float)
     sizes = [len(s) for s in np.array_split(np.arange(spec.periods), spec.blocks)]
@@ -204,9 +204,3 @@ def _late_exceed_early(mag) -> bool:
     tested first because it is cheap: where it fails, the fit cannot say accelerating."""
     n = mag.size
     return bool(np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]))
-
-
-def physical(system) -> np.ndarray:
-    """True where every condition of the law's derived physical region holds
-    (:func:`sleigh.charts.panels.inside_region`), per row of the parameters."""
-    return inside_region(system)

@@ -54,12 +54,10 @@ def cmd_chart(args) -> int:
     scheduler_of(args.scheduler)
     curves, panels = _plot_inputs(args, spec)
     t0 = time.perf_counter()
-    ds = chart(args.law, x=x, y=y, fixed=fixed, y0=y0, periods=args.periods,
-               transient=args.transient, steps=args.steps, out=args.out,
-               overwrite=args.overwrite, scheduler=args.scheduler, workers=args.workers,
-               threads_per_worker=args.threads_per_worker, block_cells=args.block_cells,
-               progress=True, announce=lambda text: print(text, file=sys.stderr),
-               form=form, path=args.path)
+    ds = chart(spec, out=args.out, overwrite=args.overwrite, scheduler=args.scheduler,
+               workers=args.workers, threads_per_worker=args.threads_per_worker,
+               block_cells=args.block_cells, progress=True,
+               announce=lambda text: print(text, file=sys.stderr))
     wall = time.perf_counter() - t0
     if args.plot:
         from sleigh.charts.panels import panel_orbits
