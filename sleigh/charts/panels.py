@@ -19,7 +19,7 @@ import numpy as np
 
 from sleigh.analysis.poincare import stroboscopic_map
 from sleigh.core.errors import ParameterError, SleighError
-from sleigh.core.system import System, load
+from sleigh.core.system import System, load, region_conditions
 
 #: the number of default starts besides y0 (see :func:`default_starts`)
 STARTS = 10
@@ -64,21 +64,14 @@ def region_values(system: System) -> np.ndarray:
     """The generated region functions at the system's parameters, shape
     ``batch_shape + (conditions,)``: each must be > 0 (>= 0 where the condition is not
     strict; the module's ``REGION``)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.asarray(system.functions.region(system.p), dtype=float)
+    return region_conditions(system.functions, system.p)[0]
 
 
 def inside_region(system: System) -> np.ndarray:
     """Whether each parameter point of the (batched) system is inside the derived physical
     region: every condition of the module's ``REGION`` holds (an undefined value is
     outside). Shape ``batch_shape``."""
-    vals = region_values(system)
-    ok = np.ones(vals.shape[:-1], dtype=bool)
-    with np.errstate(invalid="ignore"):
-        for j, (_text, strict, _origin) in enumerate(system.functions.REGION):
-            v = vals[..., j]
-            ok &= (v > 0) if strict else (v >= 0)
-    return ok
+    return np.all(region_conditions(system.functions, system.p)[1], axis=-1)
 
 
 def region_margin(system: System) -> np.ndarray:
@@ -203,14 +196,13 @@ def panel_orbits(source, cells, *, fixed: dict | None = None, y0=None, starts=No
                           f"({', '.join(system.state)}), got shape {starts.shape}")
     orbits = stroboscopic_map(system, starts, periods=periods, transient=transient,
                               threshold=threshold, method="rk8", steps_per_period=steps)
-    inside = inside_region(system)[:, 0]
-    vals = region_values(system)[:, 0]
+    holds = region_conditions(system.functions, system.p)[1][:, 0]
+    inside = np.all(holds, axis=-1)
     out = []
     for i, cell in enumerate(cells):
         one = load(law, form=form, path=path, allow_unphysical=True, **values[i])
-        with np.errstate(invalid="ignore"):
-            violated = [t for j, (t, strict, _) in enumerate(system.functions.REGION)
-                        if not (vals[i, j] > 0 if strict else vals[i, j] >= 0)]
+        violated = [t for j, (t, _strict, _) in enumerate(system.functions.REGION)
+                    if not holds[i, j]]
         out.append(Panel(letter=letters[i], cell=dict(cell), values=dict(one.values),
                          description=one.description, physical=bool(inside[i]),
                          violated=violated, state=system.state,

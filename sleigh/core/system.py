@@ -178,22 +178,31 @@ def _check_names(law, form, names, params) -> dict:
     return out
 
 
+def region_conditions(module, p) -> tuple[np.ndarray, np.ndarray]:
+    """The generated region functions of ``module`` at the parameter rows ``p`` and whether
+    each condition holds (``> 0``, or ``>= 0`` where ``REGION`` says not strict; an
+    undefined value does not): two arrays of shape ``p.shape[:-1] + (conditions,)``."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vals = np.asarray(module.region(p), dtype=float)
+        strict = np.array([s for _t, s, _o in module.REGION], dtype=bool)
+        ok = np.where(strict, vals > 0, vals >= 0)
+    return vals, ok
+
+
 def _check_region(law, form, module, p, names) -> None:
-    vals = np.asarray(module.region(p), dtype=float)
-    with np.errstate(invalid="ignore"):
-        for j, (text, strict, origin) in enumerate(module.REGION):
-            v = vals[..., j]
-            bad = ~(v > 0) if strict else ~(v >= 0)
-            if np.any(bad):
-                involved = [n for n in names if re.search(rf"(?<![\w]){re.escape(n)}(?![\w])", text)]
-                where = ""
-                if p.ndim > 1:
-                    where = f" at batch index {tuple(int(i) for i in np.argwhere(bad)[0])}"
-                value = v[bad].flat[0]
-                raise ParameterError(
-                    f"parameter(s) {', '.join(involved)} of {law} outside the physical region"
-                    f"{where}: need {text} ({origin}), got {value if math.isfinite(value) else 'undefined'}"
-                    "; pass allow_unphysical=True (CLI: --allow-unphysical) to go on")
+    vals, ok = region_conditions(module, p)
+    for j, (text, _strict, origin) in enumerate(module.REGION):
+        v, bad = vals[..., j], ~ok[..., j]
+        if np.any(bad):
+            involved = [n for n in names if re.search(rf"(?<![\w]){re.escape(n)}(?![\w])", text)]
+            where = ""
+            if p.ndim > 1:
+                where = f" at batch index {tuple(int(i) for i in np.argwhere(bad)[0])}"
+            value = v[bad].flat[0]
+            raise ParameterError(
+                f"parameter(s) {', '.join(involved)} of {law} outside the physical region"
+                f"{where}: need {text} ({origin}), got {value if math.isfinite(value) else 'undefined'}"
+                "; pass allow_unphysical=True (CLI: --allow-unphysical) to go on")
 
 
 def load(law: str, *, form: str | None = None, path=None, allow_unphysical: bool = False,

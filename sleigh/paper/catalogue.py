@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from sleigh.core.errors import SleighError
-from sleigh.core.system import load
+from sleigh.core.system import load, region_conditions
 
 LAW = "transverse"
 
@@ -93,10 +93,7 @@ def _printed_half_unit(text: str) -> float:
 
 
 def _physical(system) -> bool:
-    vals = np.asarray(system.functions.region(system.p), dtype=float)
-    strict = [s for _t, s, _o in system.functions.REGION]
-    return all(bool(np.all(v > 0 if s else v >= 0))
-               for v, s in zip(np.moveaxis(vals, -1, 0), strict, strict=True))
+    return bool(np.all(region_conditions(system.functions, system.p)[1]))
 
 
 def law_folder(entry) -> Path:

@@ -17,7 +17,7 @@ from sleigh.analysis.contact import c0_for_rotation, contact_path
 from sleigh.analysis.poincare import find_periodic_point
 from sleigh.analysis.scattering import scattering_map
 from sleigh.core.errors import SleighError
-from sleigh.core.system import load
+from sleigh.core.system import load, region_conditions
 from sleigh.plotting.base import pyplot
 from sleigh.tangent.sampled import sample_flow
 
@@ -288,11 +288,7 @@ def _claims(system):
 
 def outside_region(system) -> bool:
     """True where the parameters violate the derived physical region (eqN (3.4))."""
-    vals = np.asarray(system.functions.region(system.p), dtype=float)
-    strict = [s for _t, s, _o in system.functions.REGION]
-    ok = [(v > 0) if s else (v >= 0) for v, s in zip(np.moveaxis(vals, -1, 0), strict,
-                                                      strict=True)]
-    return not bool(np.all(ok))
+    return not bool(np.all(region_conditions(system.functions, system.p)[1]))
 
 
 def _region_note(system) -> str:
