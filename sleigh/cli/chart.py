@@ -122,6 +122,8 @@ def _summary(ds, regimes, wall, args) -> dict:
             "fixed": ds.attrs["fixed"], "y0": [float(v) for v in np.ravel(ds.attrs["y0"])],
             "periods": int(ds.attrs["periods"]), "transient": int(ds.attrs["transient"]),
             "cells": int(codes.size), "physical_cells": int(phys.sum()), "regimes": counts,
+            "not_converged": int(np.sum(~ds.converged.values.reshape(-1).astype(bool)
+                                        & (codes != regimes.index("failed")))),
             "lambda1_min": float(np.nanmin(lam)) if np.isfinite(lam).any() else None,
             "lambda1_max": float(np.nanmax(lam)) if np.isfinite(lam).any() else None,
             "out": args.out, "plot": args.plot, "wall_s": round(wall, 3)}
@@ -136,6 +138,9 @@ def _print(s: dict) -> None:
     print("  regimes: " + ", ".join(f"{k} {v}" for k, v in s["regimes"].items() if v))
     if s["lambda1_min"] is not None:
         print(f"  lambda1 from {s['lambda1_min']:.3g} to {s['lambda1_max']:.3g}")
+    if s["not_converged"]:
+        print(f"  {s['not_converged']} cells not converged: their block estimates drift "
+              "(see each cell's reason; run longer)")
     for key, what in (("out", "store"), ("plot", "picture")):
         if s[key]:
             print(f"  {what}: {s[key]}")

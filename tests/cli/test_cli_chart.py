@@ -33,6 +33,9 @@ def test_chart_summary_json_and_picture(tmp_path, capsys):
     assert rc == 0, err
     s = json.loads(stdout)
     assert s["cells"] == 30 and sum(s["regimes"].values()) == 30
+    ds = xr.load_dataset(out)
+    assert s["not_converged"] == int(np.sum(~ds.converged.values.astype(bool)
+                                            & (ds.regime.values != 5)))
     assert s["x"] == ["mu", 0.2, 0.9, 6] and s["y0"] == [5.0, 0.0]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert xr.load_dataset(out).sizes["mu"] == 6
