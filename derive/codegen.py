@@ -93,6 +93,10 @@ def _functions(system: System):
          " of the platform", vel, False, (len(vel),)),
         ("divergence", f"div of rhs over ({state})", [system.divergence], False, ()),
     ]
+    if system.actuators:
+        out.append(("actuators", "the prescribed motions and the rotors' torques, in the order "
+                    "of ACTUATORS (derive.mechanics.actuators)",
+                    [e for _, e in system.actuators], False, (len(system.actuators),)))
     if system.configuration:
         cs = ", ".join(_names(system.configuration_state))
         out.append(("configuration", f"d({cs})/d{system.time}; q[..., 0] = phi",
@@ -174,6 +178,7 @@ def _constants(law: Law, system: System) -> list[str]:
         f"CONFIGURATION = {tuple(_names(system.configuration_state))!r}",
         f"PERIOD = {sp.sstr(system.period) if system.period is not None else None!r}",
         f"REGION = {region!r}",
+        f"ACTUATORS = {tuple(n for n, _ in system.actuators)!r}",
     ]
 
 

@@ -252,6 +252,7 @@ class _Reader:
         points = self.read_points(scope, scope_t)
         rotors = self.read_bodies("rotors", scope, scope_t)
         bodies = self.read_bodies("bodies", scope, scope_t)
+        self.check_part_names(points, rotors, bodies)
         dissipation = self.read_dissipation(scope)
 
         period = None
@@ -346,6 +347,21 @@ class _Reader:
                 raise self.err(f"{where} name", "expected a string")
             out.append(Point(mass, r, name))
         return tuple(out)
+
+    def check_part_names(self, points, rotors, bodies) -> None:
+        """The names of points, rotors and bodies are distinct identifiers: the generated
+        ``ACTUATORS`` and the optimiser's limits call them ``<name>.<quantity>``."""
+        seen = {}
+        for key, parts in (("points", points), ("rotors", rotors), ("bodies", bodies)):
+            for i, part in enumerate(parts):
+                where = f"[[{key}]][{i}] name"
+                if not (part.name.isidentifier() and part.name.isascii()):
+                    raise self.err(where, f"expected letters, digits and underscores, got "
+                                   f"{part.name!r}")
+                if part.name in seen:
+                    raise self.err(where, f"duplicated name {part.name!r} (already used by "
+                                   f"{seen[part.name]})")
+                seen[part.name] = f"[[{key}]][{i}]"
 
     def read_bodies(self, key: str, scope, scope_t) -> tuple[Body, ...]:
         """``[[rotors]]`` (inertia, angle; optional mass, default 0, and center, default

@@ -215,6 +215,44 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     return Reduced(momenta, velocities, rhs, configuration)
 
 
+#: what the generated ``actuators`` function gives for each point, rotor and body, in order
+POINT_QUANTITIES = ("rho1", "rho2", "drho1", "drho2", "ddrho1", "ddrho2", "mass")
+BODY_QUANTITIES = POINT_QUANTITIES + ("angle", "rate", "angular_acceleration", "inertia")
+ROTOR_QUANTITIES = BODY_QUANTITIES + ("torque",)
+
+
+def actuators(law: Law, omega_dot: sp.Expr | None) -> tuple[tuple[str, sp.Expr], ...]:
+    """The prescribed motions on the platform, as the actuators that drive them see them
+    (docs/optimize.md): for each point its position rho(t) in the platform frame, the
+    relative velocity and acceleration rho', rho'' and its mass; for each rotor and body
+    the same for its centre of mass and its angle relative to the platform with the
+    relative rate and acceleration and its moment of inertia. A rotor (balanced: its centre
+    of mass on its axis) adds the torque its motor exerts on it about the axis,
+    ``inertia*(omega' + angle'')``, its absolute spin's rate of change (the platform feels
+    the opposite); ``omega_dot`` is omega' along the motion, a function of (P, M, t).
+    Names are ``<name>.<quantity>`` with the law's names of points, rotors and bodies."""
+    out = []
+
+    def centre(name, r, mass):
+        d = [sp.diff(e, t) for e in r]
+        dd = [sp.diff(e, t) for e in d]
+        for q, e in zip(POINT_QUANTITIES, (*r, *d, *dd, mass), strict=True):
+            out.append((f"{name}.{q}", e))
+
+    for p in law.points:
+        centre(p.name, p.rho, p.mass)
+    for b in law.rigid_bodies:
+        centre(b.name, b.position, b.mass)
+        rate = sp.diff(b.angle, t)
+        acc = sp.diff(rate, t)
+        for q, e in zip(BODY_QUANTITIES[len(POINT_QUANTITIES):],
+                        (b.angle, rate, acc, b.inertia), strict=True):
+            out.append((f"{b.name}.{q}", e))
+        if b.kind == "rotor":
+            out.append((f"{b.name}.torque", b.inertia * (omega_dot + acc)))
+    return tuple(out)
+
+
 def freeze(expr: sp.Expr, variables) -> tuple[sp.Expr, dict]:
     """``expr`` with every largest subexpression free of ``variables`` replaced by a
     symbol, and the map back. Differentiating the frozen form in a variable gives the same

@@ -41,6 +41,8 @@ class System:
     period: sp.Expr | None
     region: tuple[Constraint, ...] = ()
     substitution: dict = field(default_factory=dict)   # dimensional params -> this form's
+    #: (name, expression in (t, P, M)) of mechanics.actuators; the dimensional form only
+    actuators: tuple[tuple[str, sp.Expr], ...] = ()
 
     def jacobian(self) -> sp.Matrix:
         """d(rhs_i)/d(state_j), differentiated with the coefficient functions of time frozen
@@ -114,11 +116,15 @@ def derive(law: Law) -> Model:
     rhs = tuple(_compact(e) for e in red.rhs)
     config = tuple(_compact(e) for e in red.configuration)
     velocities = {name: _compact(e) for name, e in red.velocities.items()}
+    omega_dot = None
+    if law.rotors:          # omega' along the motion, for the rotors' torques
+        w = velocities["omega"]
+        omega_dot = _compact(sp.diff(w, P) * rhs[0] + sp.diff(w, M) * rhs[1] + sp.diff(w, t))
     dim = System(
         form="dimensional", state=state, time=t, parameters=law.symbols, rhs=rhs,
         velocities=velocities, configuration=config, configuration_state=(phi, x, y),
         divergence=_compact(mechanics.divergence(rhs, state)), period=law.period,
-        region=_dimensional_region(law),
+        region=_dimensional_region(law), actuators=mechanics.actuators(law, omega_dot),
     )
     dimless = _dimensionless(law, geo, dim) if law.dimensionless else None
     return Model(

@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "bda4918d49fdcbe0dd66c9c884b18695e95984930a7f12331f43245a3b88a557",
+        "sha256": "115ee48a29378e9b1f94150901dafac0946d34d465dc80e3c9ede5134ee252ab",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "f8567a06be0f2b42c331d3857969f3362c24e131d06b00800a5ff5ec8a04f47b",
+        "sha256": "0f2f9c298f036054fde7c7d3603301c787952c1f428e4a79bff0caf65f1438fb",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "dc1d41228c1c11326aeeaba24590a7f90ee6fa3d2a94c215c584bc0abd564b52",
+        "sha256": "492e5ea67ace5290386075ce358f5869caef311880f3d68d6f870209daf3b20f",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "db08f157f9152152a3fa79b481a9a8a41ad6eaff282f4f03e8711cfe9d158502",
+        "sha256": "147ae17f040b1735dca8a49c42f4439dc3de78a7aba3ddcfdecac91f64a468ad",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "5bf15339feedff3ef8030503228623c8fdd8b130cf7b69d040f0430cc9162613",
+        "sha256": "4df14fadfd8e6cb542b5404f20da793f8b84f3d37f1050fd89e9a5ea0615ce78",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,8 +366,46 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "f786773c64d3c52a1c5359193b41e43bbba56f5cc8bd1ac63dacdae258b73b12",
+        "sha256": "2807e91cf632412c61fa09ac8bf6e70feca02c8d56db3a6c89e239bd7da93a48",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "slider": {
+        "claims": {
+            "eq004": "proved",
+            "eq03": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "slider/dimensional_casadi.py",
+                "claims_casadi": "slider/dimensional_claims_casadi.py",
+                "claims_numpy": "slider/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "slider/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "a",
+                    "h",
+                    "b",
+                    "Omega"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            }
+        },
+        "law_file": "derive/laws/slider.toml",
+        "report": "slider/REPORT.md",
+        "sha256": "8b436c185e8f410425595a93e4945d599f084426ceada303f3f0b17a3c74ff7c",
+        "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
         "claims": {
@@ -432,7 +470,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "5ddc6267b3968cc05cbc708194210f15b5872b09258ca3eb445610f633c78b5e",
+        "sha256": "2d56d7e888d0010dc600938d3a515295b5eb7622c616ff5fb18e0773c2b9122b",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -498,7 +536,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "e433f99a7564851d5f3f44885ef2fad17af348e58685ec825725e0d66a7bcb63",
+        "sha256": "b7bddd921a14b6b0ae99645e82c3478c6dbd42656eb97fb0911b582e811eaf1b",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -545,7 +583,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "12e55a14ea70842deffa47071bbeef3a7a3eeb7f1fa78d6ce28b439c2b0e0492",
+        "sha256": "1a72860397b3df009665506950a59eee742e618e2e55a5f3058e5c1956ee9c6c",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -651,7 +689,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "0bbea5552e153cb3d3e486c3abb81944c18a3438f3cc800bf00bed57e7e10ff1",
+        "sha256": "43ab74bc6955c7f83a008aabf5ade60bf74547299932a930fa6f1ff1f240b39e",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -695,7 +733,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "c42fd368d8fd61e6e17f2b660638ed5bcae231d6608ca4f81088b7ce82b4e8f3",
+        "sha256": "e73fdd3146401797bb7ea59551342fbba18f2815515ea4374bf487991311f2e7",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
