@@ -372,7 +372,9 @@ LAWS = {
     "slider": {
         "claims": {
             "eq004": "proved",
-            "eq03": "proved"
+            "eq03": "proved",
+            "no-steering-at-c1-zero": "proved",
+            "steering-at-c1-nonzero": "refuted"
         },
         "forms": {
             "dimensional": {
@@ -404,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "8b436c185e8f410425595a93e4945d599f084426ceada303f3f0b17a3c74ff7c",
+        "sha256": "620488892c4d255d4e2855e57c1d4d978dc7b132445a80cd5692ee8acbe7a162",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
