@@ -85,9 +85,11 @@ bench-chart: $(STAMP)
 	$(PY) benchmarks/bench_chart.py --png docs/chart.png
 
 # the fastest gait of reaction_wheel over (Omega, b, A <= 45): IPOPT (sleigh.optimize_gait)
-# against scipy Nelder-Mead and differential_evolution on a simulate-based objective
+# against scipy Nelder-Mead and differential_evolution on a simulate-based objective; the
+# manoeuvre circle -> straight line: IPOPT (sleigh.optimize_steer) against scipy SLSQP
 bench-optimize: $(STAMP)
 	$(PY) benchmarks/bench_optimize.py
+	$(PY) benchmarks/bench_steer.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

@@ -15,7 +15,8 @@ The shooting intervals are integrated by the RK8 step that
 (the configuration equations and the integral of v1 ride along), in the time ``t = s T(p)``
 with ``T`` the generated period, so that the period may depend on a varied parameter.
 Constraints: the bounds, the derived physical region (the generated ``REGION``) and optional
-limits on the platform's velocities (``|v1|``, ``|omega|`` at every RK step). The optimum is
+limits on the platform's velocities and on the actuators (:mod:`sleigh.optimize.actuators`,
+at every RK step). The optimum is
 re-simulated by the adaptive integrator (:func:`sleigh.integrate.adaptive.solve`) and the
 objective recomputed from that run.
 """
@@ -32,6 +33,7 @@ import numpy as np
 from sleigh.core import registry
 from sleigh.core.errors import ParameterError, SleighError
 from sleigh.core.system import load
+from sleigh.optimize import actuators
 
 OBJECTIVES = ("mean-speed", "displacement")
 #: shooting intervals per period and RK8 steps per interval (64 steps a period)
@@ -224,20 +226,12 @@ class GaitProblem:
                                          f"{' = '.join(fr)} = 0 has no resistance")
         n, names = s.dimension, s.parameters
         self.n = n
-        self.limits = {}
-        for k, v in (limits or {}).items():
-            if k not in ("v1", "omega"):
-                raise ParameterError(f"limits {k}: expected v1 or omega (the platform's "
-                                     "velocities the generated code gives)")
-            v = float(v)
-            if not (math.isfinite(v) and v > 0):
-                raise ParameterError(f"limits {k}: expected a positive number, got {v!r}")
-            self.limits[k] = v
+        self.limits = actuators.check_limits(s, limits)
 
         # the RK8 step with (phi, x, y) and the integral of (v1, omega) alongside
         t_, y_, p_ = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("p", len(names))
         vel = mod.velocities()(t_, y_, p_)
-        self.vel_fn = ca.Function("vel", [t_, y_, p_], [vel])
+        self.limit_fn, limit_lo, limit_hi = actuators.limit_function(s, self.limits)
         quad = ca.Function("v1", [t_, y_, p_], [vel[0]])
         self.step = flow_step_function(s, configuration=True, quadrature=quad)
         self.nq = len(s.configuration_names) + 1
@@ -265,7 +259,7 @@ class GaitProblem:
                 tt = (k * self.steps + j) * h
                 yk, qk = self.step(tt, h, yk, qk, self.p)
                 if self.limits:
-                    limit_rows.append(self.vel_fn(tt + h, yk, self.p))
+                    limit_rows.append(self.limit_fn(tt + h, yk, self.p))
             g_eq.append(self.Y[:, k + 1] - yk)
             g_eq.append(self.Q[:, k + 1] - qk)
         self.g_shoot = ca.vertcat(*g_eq)
@@ -304,9 +298,11 @@ class GaitProblem:
                 self.region_rows.append((text, origin))
         if self.limits:
             V = ca.horzcat(*limit_rows)
-            for idx, key in enumerate(("v1", "omega")):
-                if key in self.limits and idx < V.shape[0]:
-                    opti.subject_to(opti.bounded(-self.limits[key], V[idx, :], self.limits[key]))
+            for i in range(V.shape[0]):
+                if np.isfinite(limit_lo[i]):
+                    opti.subject_to(opti.bounded(limit_lo[i], V[i, :], limit_hi[i]))
+                else:
+                    opti.subject_to(V[i, :] <= limit_hi[i])
 
     # -------------------------------------------------------------- start and solve
     def start(self):
@@ -455,8 +451,9 @@ def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y
                   limits=None, form=None, path=None, intervals=INTERVALS, steps=STEPS,
                   max_iter=300, allow_unphysical=False) -> GaitResult:
     """Maximise ``objective`` over the parameters of ``vary`` (``{name: (lo, hi)}``), the
-    others ``fixed``. ``limits``: ``{"v1": max |v1|, "omega": max |omega|}`` at every RK
-    step. Raises :class:`OptimizationFailed` when IPOPT does not accept a point,
+    others ``fixed``. ``limits``: ``{name: bound}`` at every RK step, ``name`` one of
+    :func:`sleigh.optimize.actuators.available` (``v1``, ``omega``, ``wheel.torque``,
+    ``p1.speed``, ...). Raises :class:`OptimizationFailed` when IPOPT does not accept a point,
     :class:`ParameterError` for bad input (a law without dissipation asked for mean-speed
     among them). See the module's docstring and docs/optimize.md."""
     from sleigh.integrate.adaptive import solve
@@ -492,11 +489,9 @@ def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y
     else:
         resim, _, traj = simulate_objective(law, params, objective=objective, periods=prob.periods,
                                             y0=y_start, form=prob.form, path=path)
-    if prob.limits:
-        V = np.asarray(s.velocities(traj["t"], traj["y"]))
-        for idx, key in enumerate(("v1", "omega")):
-            if key in prob.limits and np.max(np.abs(V[..., idx])) > prob.limits[key] * (1 - 1e-6):
-                active.append(f"max |{key}| = {prob.limits[key]:g} (limit)")
+    for key, top in actuators.largest(s, prob.limits, traj["t"], traj["y"]).items():
+        if top > prob.limits[key] * (1 - 1e-4):   # held at the RK steps (docs/optimize.md)
+            active.append(f"max |{key}| = {prob.limits[key]:g} (limit)")
     return GaitResult(law=prob.law, form=prob.form, objective=objective, optimum=optimum,
                       fixed=prob.fixed, value=value, sensitivity=sens,
                       status=_words(stats.get("return_status")),

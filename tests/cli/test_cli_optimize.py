@@ -63,3 +63,61 @@ def test_infeasible_exit_1(capsys, tmp_path):
     assert rc == 1
     assert "no optimum reported" in err and len(err.strip().splitlines()) == 1
     assert stdout == "" and not out.exists()
+
+
+SLIDER = ["-p", "m_s=1", "-p", "I_s=0.1", "-p", "d1=0", "-p", "m_p=0.25", "-p", "a=0.3",
+          "-p", "Omega=6.283185307179586"]
+STEER = ["optimize", "steer", "slider", "--vary", "h:-0.3:0.3,b:-0.3:0.3", *SLIDER,
+         "--from", "v1=1,omega=0.5", "--to", "4,2.7,0.97", "--end", "omega=0", "--periods", "6"]
+
+
+def test_steer_json_data_and_picture(tmp_path, capsys):
+    out, png = tmp_path / "s.csv", tmp_path / "s.png"
+    rc, stdout, err = run(STEER + ["--json", "--out", str(out), "--plot", str(png)], capsys)
+    assert rc == 0, err
+    r = json.loads(stdout)
+    assert r["status"] == "solve succeeded" and len(r["schedule"]) == 6
+    assert r["miss"] < 1e-6 and abs(r["end_velocities"]["omega"]) < 1e-6
+    assert r["resimulated_effort"] == pytest.approx(r["effort"], rel=1e-6)
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert (data["x"][-1], data["y"][-1], data["phi"][-1]) == pytest.approx((4, 2.7, 0.97),
+                                                                            abs=1e-6)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_steer_summary_text(capsys):
+    rc, stdout, err = run(STEER[:-2] + ["--periods", "6"], capsys)
+    assert rc == 0, err
+    assert "least-effort manoeuvre in 6 period(s)" in stdout and "IPOPT: solve succeeded" in stdout
+    assert len([ln for ln in stdout.splitlines() if ln.strip()[:1].isdigit()]) == 6
+
+
+@pytest.mark.parametrize("change, message", [
+    (["--to", "4,2.7"], "--to '4,2.7': expected X,Y,PHI"),
+    (["--to", "4,north,1"], "--to y: expected a number or *"),
+    (["--end", "speed=1"], "end speed: expected one of v1, omega, curvature"),
+    (["--from", "v1=1,spin=2"], "from spin: expected v1 and omega"),
+    (["--limit", "slider.torque=3"], "limits slider.torque: expected one of"),
+    (["--vary", "h:0.3:-0.3"], "--vary h: expected finite LO < HI"),
+])
+def test_steer_bad_input_exit_2(change, message, capsys, tmp_path):
+    args = list(STEER)
+    key = change[0]
+    if key in args:
+        i = args.index(key)
+        args[i:i + 2] = change
+    else:
+        args += change
+    rc, _, err = run(args + ["--out", str(tmp_path / "s.csv")], capsys)
+    assert rc == 2
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_steer_unreachable_exit_1(capsys, tmp_path):
+    out = tmp_path / "s.csv"
+    rc, stdout, err = run(["optimize", "steer", "slider", "--vary", "h:-0.01:0.01,b:-0.01:0.01",
+                           *SLIDER, "--to", "0,3,3", "--periods", "2", "--out", str(out)], capsys)
+    assert rc == 1
+    assert "no schedule reported" in err and len(err.strip().splitlines()) == 1
+    assert stdout == "" and not out.exists()

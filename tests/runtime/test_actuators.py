@@ -28,10 +28,6 @@ def _load(law, form="dimensional", **given):
     return sleigh.load(law, form=form, allow_unphysical=True, **values)
 
 
-def _fd(f, t):
-    return (f(t + H) - f(t - H)) / (2 * H)
-
-
 @pytest.mark.parametrize("law", ["three_points", "swinging_rotor", "deforming_rod"])
 def test_relative_velocity_and_acceleration_are_the_derivatives_of_the_position(law):
     s = _load(law)
@@ -41,20 +37,22 @@ def test_relative_velocity_and_acceleration_are_the_derivatives_of_the_position(
     assert names, f"{law}: no actuators"
     y = np.array([0.3, -0.2])
     rng = np.random.default_rng(1)
+    def at(tt, q):
+        return float(fn(tt, y, s.p)[col[q]])
+
+    def rate_of(q, tt):
+        return (at(tt + H, q) - at(tt - H, q)) / (2 * H)
+
+    pairs = []
+    for part in names:
+        pairs += [(f"{part}.drho{j}", f"{part}.rho{j}", 1e-7) for j in (1, 2)]
+        pairs += [(f"{part}.ddrho{j}", f"{part}.drho{j}", 1e-6) for j in (1, 2)]
+        if f"{part}.angle" in col:
+            pairs += [(f"{part}.rate", f"{part}.angle", 1e-7),
+                      (f"{part}.angular_acceleration", f"{part}.rate", 1e-6)]
     for t in rng.uniform(0, 5, 4):
-        def at(tt, q):
-            return float(fn(tt, y, s.p)[col[q]])
-        for part in names:
-            for j in (1, 2):
-                rho = lambda tt: at(tt, f"{part}.rho{j}")            # noqa: E731
-                drho = lambda tt: at(tt, f"{part}.drho{j}")          # noqa: E731
-                assert at(t, f"{part}.drho{j}") == pytest.approx(_fd(rho, t), abs=1e-7)
-                assert at(t, f"{part}.ddrho{j}") == pytest.approx(_fd(drho, t), abs=1e-6)
-            if f"{part}.angle" in col:
-                ang = lambda tt: at(tt, f"{part}.angle")              # noqa: E731
-                rate = lambda tt: at(tt, f"{part}.rate")              # noqa: E731
-                assert at(t, f"{part}.rate") == pytest.approx(_fd(ang, t), abs=1e-7)
-                assert at(t, f"{part}.angular_acceleration") == pytest.approx(_fd(rate, t), abs=1e-6)
+        for derivative, of, tol in pairs:
+            assert at(t, derivative) == pytest.approx(rate_of(of, t), abs=tol), derivative
 
 
 def test_point_positions_are_the_law_files():
