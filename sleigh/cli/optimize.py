@@ -96,13 +96,24 @@ def parse_start(text):
                           "v1=...,omega=...") from None
 
 
-def write_run(path, traj) -> None:
-    """The re-simulated run of a result as columns t, y0, y1, ..., phi, x, y (and v1)."""
-    cols = {"t": traj["t"], **{f"y{i}": traj["y"][:, i] for i in range(traj["y"].shape[1])},
-            "phi": traj["q"][:, 0], "x": traj["q"][:, 1], "y": traj["q"][:, 2]}
-    if "v1" in traj:
-        cols["v1"] = traj["v1"]
-    options.write_data(path, cols)
+def write_outputs(args, r, figure: str) -> bool:
+    """``--out`` (the re-simulated run as columns t, y0, y1, ..., phi, x, y and v1 where the
+    result has it), ``--plot`` (``sleigh.plotting.optimize.<figure>``) and ``--json``;
+    True when the JSON was printed (the summary is not)."""
+    if args.out:
+        traj = r.trajectory
+        cols = {"t": traj["t"], **{f"y{i}": traj["y"][:, i] for i in range(traj["y"].shape[1])},
+                "phi": traj["q"][:, 0], "x": traj["q"][:, 1], "y": traj["q"][:, 2]}
+        if "v1" in traj:
+            cols["v1"] = traj["v1"]
+        options.write_data(args.out, cols)
+    if args.plot:
+        from sleigh.plotting import optimize as pictures
+
+        getattr(pictures, figure)(r, args.plot)
+    if args.json:
+        options.print_json(r.to_dict())
+    return bool(args.json)
 
 
 def cmd_gait(args) -> int:
@@ -128,14 +139,7 @@ def cmd_gait(args) -> int:
     except OptimizationFailed as exc:
         print(f"sleigh optimize gait: {exc}", file=sys.stderr)
         return 1
-    if args.out:
-        write_run(args.out, r.trajectory)
-    if args.plot:
-        from sleigh.plotting.optimize import gait_figure
-
-        gait_figure(r, args.plot)
-    if args.json:
-        options.print_json(r.to_dict())
+    if write_outputs(args, r, "gait_figure"):
         return 0
     unit = "mean v1 over the limit cycle" if r.objective == "mean-speed" else \
         f"distance in {r.periods} period(s)"
@@ -169,14 +173,7 @@ def cmd_steer(args) -> int:
     except OptimizationFailed as exc:
         print(f"sleigh optimize steer: {exc}", file=sys.stderr)
         return 1
-    if args.out:
-        write_run(args.out, r.trajectory)
-    if args.plot:
-        from sleigh.plotting.optimize import steer_figure
-
-        steer_figure(r, args.plot)
-    if args.json:
-        options.print_json(r.to_dict())
+    if write_outputs(args, r, "steer_figure"):
         return 0
     target = ", ".join("*" if v is None else f"{v:g}" for v in r.target)
     print(f"{r.law} ({r.form}): least-effort manoeuvre in {r.periods} period(s) to "

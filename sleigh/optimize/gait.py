@@ -152,6 +152,19 @@ def _check_vary(vary) -> dict:
     return out
 
 
+def check_request(vary, fixed, periods) -> tuple[dict, dict]:
+    """The varied parameters with their bounds and the fixed ones, checked (none both), and
+    the number of periods (a whole number >= 1)."""
+    vary = _check_vary(vary)
+    fixed = {k: float(v) for k, v in (fixed or {}).items()}
+    both = sorted(set(vary) & set(fixed))
+    if both:
+        raise ParameterError(f"parameter(s) {', '.join(both)} both varied and fixed")
+    if int(periods) != periods or periods < 1:
+        raise ParameterError(f"periods: expected a whole number >= 1, got {periods!r}")
+    return vary, fixed
+
+
 def friction_parameters(system) -> list[str]:
     """The resistance parameters of a law, read from the generated code: parameters that
     the physical region lets vanish (they enter its ``>= 0`` entries and no strict one) and
@@ -191,13 +204,7 @@ class GaitProblem:
 
         if objective not in OBJECTIVES:
             raise ParameterError(f"objective {objective!r}: expected one of {', '.join(OBJECTIVES)}")
-        self.vary = _check_vary(vary)
-        self.fixed = {k: float(v) for k, v in (fixed or {}).items()}
-        both = sorted(set(self.vary) & set(self.fixed))
-        if both:
-            raise ParameterError(f"parameter(s) {', '.join(both)} both varied and fixed")
-        if int(periods) != periods or periods < 1:
-            raise ParameterError(f"periods: expected a whole number >= 1, got {periods!r}")
+        self.vary, self.fixed = check_request(vary, fixed, periods)
         if objective == "mean-speed" and periods != 1:
             raise ParameterError("periods: mean-speed is the mean over one period of the "
                                  f"limit cycle; got {periods!r} (periods is for displacement)")

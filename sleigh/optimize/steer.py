@@ -35,10 +35,10 @@ from sleigh.optimize import actuators
 from sleigh.optimize.gait import (
     STRICT_MARGIN,
     OptimizationFailed,
-    _check_vary,
     _form_for,
     _words,
     casadi_expr,
+    check_request,
 )
 
 #: shooting intervals per period and RK8 steps per interval
@@ -142,13 +142,7 @@ class SteerProblem:
 
         from sleigh.tangent.casadi_step import flow_step_function
 
-        self.vary = _check_vary(vary)
-        self.fixed = {k: float(v) for k, v in (fixed or {}).items()}
-        both = sorted(set(self.vary) & set(self.fixed))
-        if both:
-            raise ParameterError(f"parameter(s) {', '.join(both)} both varied and fixed")
-        if int(periods) != periods or periods < 1:
-            raise ParameterError(f"periods: expected a whole number >= 1, got {periods!r}")
+        self.vary, self.fixed = check_request(vary, fixed, periods)
         self.K = int(periods)
         self.target = _check_target(to)
         self.end = _check_end(end)

@@ -17,11 +17,7 @@ def gait_figure(result, path: str) -> None:
     ax = axes[0]
     ax.plot(q[:, 1], q[:, 2], lw=1.2)
     ax.plot(q[0, 1], q[0, 2], "o", ms=4, label="start")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title("contact point R", fontsize=9)
-    ax.legend(fontsize=7)
+    _path_axes(ax)
     ax = axes[1]
     t = np.asarray(traj["t"])
     if "v1" in traj:
@@ -68,11 +64,7 @@ def steer_figure(result, path: str) -> None:
         if ph is not None:
             ax.annotate("", xy=(x + 0.15 * span * np.cos(ph), y + 0.15 * span * np.sin(ph)),
                         xytext=(x, y), arrowprops={"arrowstyle": "->", "color": style})
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title("contact point R", fontsize=9)
-    ax.legend(fontsize=7)
+    _path_axes(ax)
     ax = axes[1]
     k = np.arange(1, len(result.schedule) + 1)
     for name in result.vary:
@@ -129,3 +121,12 @@ def _target(result):
     """The target pose, its free components (None) as the re-simulation reached them."""
     return tuple(r if t is None else t for t, r in zip(result.target, result.reached,
                                                          strict=True))
+
+
+def _path_axes(ax):
+    """The axes of a contact path: equal scales, x and y, a title and the legend."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title("contact point R", fontsize=9)
+    ax.legend(fontsize=7)

@@ -13,6 +13,8 @@ from sleigh.core.errors import ParameterError
 from sleigh.integrate.ensemble import solve_ensemble
 from sleigh.optimize import GaitProblem, OptimizationFailed, optimize_gait
 
+from .nlp import check_nlp_derivatives
+
 #: the Fedonyuk-Tallapragada sleigh of docs/rotors.md at Omega = 10 (the slow mode of the
 #: period map contracts by about exp(-c_s T / m_s) = 0.70 a period, so 120 periods from rest
 #: settle it to 1e-18)
@@ -47,22 +49,7 @@ def optimum():
 def test_nlp_derivatives_match_finite_differences():
     prob = GaitProblem("reaction_wheel", vary=VARY, fixed=FIXED, objective="mean-speed")
     prob.start()
-    f, g, x = prob.nlp_functions()
-    import casadi as ca
-
-    x0 = np.array(prob.opti.debug.value(x, prob.opti.initial())).ravel()
-    df = ca.Function("df", [x], [ca.gradient(f(x), x)])
-    dg = ca.Function("dg", [x], [ca.jacobian(g(x), x)])
-    rng = np.random.default_rng(13)
-    x0 = x0 + 1e-3 * rng.standard_normal(x0.size) * (1 + np.abs(x0))
-    grad, jac = np.array(df(x0)).ravel(), np.array(dg(x0))
-    for _ in range(4):
-        d = rng.standard_normal(x0.size)
-        h = 1e-6
-        fd_f = (float(f(x0 + h * d)) - float(f(x0 - h * d))) / (2 * h)
-        fd_g = (np.array(g(x0 + h * d)) - np.array(g(x0 - h * d))).ravel() / (2 * h)
-        assert fd_f == pytest.approx(grad @ d, rel=1e-6, abs=1e-7)
-        np.testing.assert_allclose(fd_g, jac @ d, rtol=1e-5, atol=1e-6 * (1 + np.max(np.abs(fd_g))))
+    check_nlp_derivatives(prob, seed=13)
 
 
 def test_optimum_beats_a_grid_scan_of_the_simulator(optimum):

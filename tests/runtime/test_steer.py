@@ -13,6 +13,8 @@ from sleigh.core.errors import ParameterError
 from sleigh.optimize import OptimizationFailed, SteerProblem, optimize_gait, optimize_steer
 from sleigh.optimize.steer import resimulate, state_from_velocities
 
+from .nlp import check_nlp_derivatives
+
 #: the slider law of docs/optimize.md: a quarter of the platform's mass slides across the
 #: knife edge 0.3 ahead of R; c1 = 0.06 > 0, so the free sleigh straightens out
 FIXED = dict(m_s=1.0, I_s=0.1, d1=0.0, m_p=0.25, a=0.3, Omega=2 * np.pi)
@@ -31,26 +33,10 @@ def test_start_from_velocities():
 
 
 def test_nlp_derivatives_match_finite_differences():
-    import casadi as ca
-
     prob = SteerProblem("slider", vary=VARY, fixed=FIXED, y0=_start(), to=(2.0, 1.0, 0.5),
                         periods=2, end={"omega": 0.0}, intervals=4)
     prob.start(np.array([0.1, -0.05]))
-    f, g, x = prob.nlp_functions()
-    x0 = np.array(prob.opti.debug.value(x, prob.opti.initial())).ravel()
-    df = ca.Function("df", [x], [ca.gradient(f(x), x)])
-    dg = ca.Function("dg", [x], [ca.jacobian(g(x), x)])
-    rng = np.random.default_rng(5)
-    x0 = x0 + 1e-3 * rng.standard_normal(x0.size) * (1 + np.abs(x0))
-    grad, jac = np.array(df(x0)).ravel(), np.array(dg(x0))
-    for _ in range(4):
-        d = rng.standard_normal(x0.size)
-        h = 1e-6
-        fd_f = (float(f(x0 + h * d)) - float(f(x0 - h * d))) / (2 * h)
-        fd_g = (np.array(g(x0 + h * d)) - np.array(g(x0 - h * d))).ravel() / (2 * h)
-        assert fd_f == pytest.approx(grad @ d, rel=1e-6, abs=1e-7)
-        np.testing.assert_allclose(fd_g, jac @ d, rtol=1e-5,
-                                   atol=1e-6 * (1 + np.max(np.abs(fd_g))))
+    check_nlp_derivatives(prob, seed=5)
 
 
 @pytest.fixture(scope="module")
