@@ -168,7 +168,7 @@ def cmd_steer(args) -> int:
     try:
         r = optimize_steer(args.law, vary=vary, to=to, periods=args.periods, fixed=fixed,
                            y0=y0, start=start, end=end, limits=parse_limits(args.limit),
-                           form=args.form, path=args.path,
+                           form=args.form, path=args.path, starts=args.starts, seed=args.seed,
                            allow_unphysical=args.allow_unphysical)
     except OptimizationFailed as exc:
         print(f"sleigh optimize steer: {exc}", file=sys.stderr)
@@ -183,12 +183,17 @@ def cmd_steer(args) -> int:
     print("  period  " + "  ".join(f"{n:>12}" for n in names))
     for k, w in enumerate(r.schedule):
         print(f"  {k + 1:>6}  " + "  ".join(f"{w[n]:12.6g}" for n in names))
-    print(f"  effort {r.effort:.10g} (IPOPT: {r.status}, {r.iterations} iterations, "
+    best = " in the best start" if len(r.efforts) > 1 else ""
+    print(f"  effort {r.effort:.10g} (IPOPT: {r.status}, {r.iterations} iterations{best}, "
           f"{r.seconds:.2f} s)")
     x, y, ph = r.reached
     print(f"  re-simulated (adaptive DOP853): (x, y, phi) = ({x:.9g}, {y:.9g}, {ph:.9g}), "
           f"miss {r.miss:.2g}; effort {r.resimulated_effort:.10g}; end v1 = "
           f"{r.end_velocities['v1']:.6g}, omega = {r.end_velocities['omega']:.3g}")
+    if len(r.efforts) > 1:
+        done = sorted(e for e in r.efforts if e is not None)
+        print(f"  {len(r.efforts)} starts, {len(done)} solved ({r.total_iterations} iterations); "
+              f"their efforts {', '.join(f'{e:.6g}' for e in done)}")
     if r.active:
         print(f"  active: {'; '.join(r.active)}")
     return 0
@@ -241,4 +246,11 @@ def register(sub) -> None:
                     help="the number K of periods of the manoeuvre")
     st.add_argument("--limit", action="append", metavar="NAME=VALUE",
                     help="a limit on |v1|, |omega| or an actuator (repeatable)")
+    st.add_argument("--starts", type=options.number_option("--starts", positive=True,
+                                                           whole=True), default=1,
+                    help="solve from this many initial gaits (the middle of the bounds, then "
+                    "random ones) and keep the least effort (default 1)")
+    st.add_argument("--seed", type=options.number_option("--seed", positive=True, whole=True,
+                                                         zero=True),
+                    default=0, help="seed of the random initial gaits (default 0)")
     st.set_defaults(func=cmd_steer)

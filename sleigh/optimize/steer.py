@@ -72,6 +72,8 @@ class SteerResult:
     y0: np.ndarray
     resimulated_effort: float
     largest_jump: float          # the largest jump of a relative velocity at a switch
+    efforts: list = field(default_factory=list)   # each start's optimum (None: failed)
+    total_iterations: int = 0                     # over every start
     active: list = field(default_factory=list)
     history: dict = field(default_factory=dict)   # IPOPT's objective and infeasibility
     trajectory: dict = field(default_factory=dict)
@@ -85,7 +87,8 @@ class SteerResult:
                 "iterations": self.iterations, "seconds": self.seconds,
                 "periods": self.periods, "y0": self.y0,
                 "resimulated_effort": self.resimulated_effort,
-                "largest_jump": self.largest_jump, "active": self.active,
+                "largest_jump": self.largest_jump, "efforts": self.efforts,
+                "total_iterations": self.total_iterations, "active": self.active,
                 "history": self.history}
 
 
@@ -308,8 +311,9 @@ class SteerProblem:
 def resimulate(law, schedule, fixed, y0, *, form, path=None, samples=256, rtol=1e-11,
                atol=1e-12):
     """The piecewise gait run by the adaptive integrator, period by period, each from its
-    own phase 0: ``(t, y, q, effort, jumps)`` with the effort by the trapezoidal rule on
-    ``samples`` points a period and the largest jump of a relative velocity at a switch."""
+    own phase 0: ``(t, y, q, effort, jump, system)``: the effort by the trapezoidal rule on
+    ``samples`` points a period, the largest jump of a relative velocity at a switch, and
+    the system of the last period."""
     from sleigh.integrate.adaptive import solve
 
     y, q = np.asarray(y0, dtype=float), np.zeros(3)
@@ -323,12 +327,8 @@ def resimulate(law, schedule, fixed, y0, *, form, path=None, samples=256, rtol=1
                     q0=q)
         act = np.asarray(s.functions.actuators(sol.t, sol.y, s.p))
         col = actuators.columns(s)
-        rate = np.zeros(sol.t.shape)
-        for part in actuators.parts(s):
-            rate += act[:, col[f"{part}.mass"]] * (act[:, col[f"{part}.ddrho1"]] ** 2
-                                                   + act[:, col[f"{part}.ddrho2"]] ** 2)
-            if f"{part}.angular_acceleration" in col:
-                rate += act[:, col[f"{part}.inertia"]] * act[:, col[f"{part}.angular_acceleration"]] ** 2
+        rate = np.asarray(actuators.effort_function(s).map(sol.t.size)(
+            sol.t[None, :], sol.y.T, np.tile(s.p[:, None], sol.t.size))).ravel()
         effort += float(np.trapezoid(rate, sol.t))
         vel_cols = [i for n, i in col.items() if n.split(".")[1] in ("drho1", "drho2", "rate")]
         if last is not None and vel_cols:
@@ -343,21 +343,47 @@ def resimulate(law, schedule, fixed, y0, *, form, path=None, samples=256, rtol=1
 
 def optimize_steer(law, *, vary, to, periods, fixed=None, y0=None, start=None, end=None,
                    limits=None, form=None, path=None, intervals=INTERVALS, steps=STEPS,
-                   max_iter=500, allow_unphysical=False) -> SteerResult:
+                   max_iter=500, starts=1, seed=0, allow_unphysical=False) -> SteerResult:
     """The least-effort piecewise gait, one set of the ``vary`` parameters per period, from
     ``y0`` (a reduced state; or ``start={"v1": .., "omega": ..}``; default rest) with the
     pose (phi, x, y) = 0 to the pose ``to = (x, y, phi)`` after ``periods`` periods, with
     the final platform velocities ``end`` (``{"omega": 0}``, ``{"curvature": 1/R}``) if given
-    and the actuator ``limits`` of :mod:`sleigh.optimize.actuators`. Raises
-    :class:`OptimizationFailed` when IPOPT accepts no point. See the module's docstring."""
+    and the actuator ``limits`` of :mod:`sleigh.optimize.actuators`. The NLP is not convex:
+    ``starts`` > 1 solves it again from gaits drawn uniformly in the bounds (``seed``) and
+    keeps the least effort. Raises :class:`OptimizationFailed` when IPOPT accepts no point
+    from any start. See the module's docstring."""
     prob = SteerProblem(law, vary=vary, to=to, periods=periods, fixed=fixed, y0=y0,
                         start=start, end=end, limits=limits, form=form, path=path,
                         intervals=intervals, steps=steps, allow_unphysical=allow_unphysical)
+    if int(starts) != starts or starts < 1:
+        raise ParameterError(f"starts: expected a whole number >= 1, got {starts!r}")
+    rng = np.random.default_rng(seed)
+    guesses = [None] + [np.array([rng.uniform(lo, hi) for lo, hi in prob.vary.values()])
+                        for _ in range(int(starts) - 1)]
     t0 = time.perf_counter()
-    prob.start()
-    sol, stats, _, history = prob.solve(max_iter=max_iter)
+    best, efforts, failures, iterations = None, [], [], 0
+    for w0 in guesses:
+        prob.start(w0)
+        try:
+            sol, stats, _, history = prob.solve(max_iter=max_iter)
+        except OptimizationFailed as exc:
+            efforts.append(None)
+            failures.append(str(exc))
+            continue
+        iterations += int(stats.get("iter_count", 0))
+        J = float(sol.value(prob.J))
+        efforts.append(J)
+        if best is None or J < best[0]:
+            W = np.array(sol.value(prob.W)).reshape(len(prob.vary), prob.K)
+            best = (J, W, _words(stats.get("return_status")), int(stats.get("iter_count", 0)),
+                    history)
     seconds = time.perf_counter() - t0
-    W = np.array(sol.value(prob.W)).reshape(len(prob.vary), prob.K)
+    if best is None:
+        if len(guesses) == 1:
+            raise OptimizationFailed(failures[0])
+        raise OptimizationFailed(f"manoeuvre of {prob.law} failed from all {len(guesses)} "
+                                 f"starts; the first: {failures[0].split(': ', 1)[1]}")
+    J, W, status, best_iterations, history = best
     schedule = [{k: float(W[i, c]) for i, k in enumerate(prob.vary)} for c in range(prob.K)]
     t, y, q, effort, jump, s_end = resimulate(law, schedule, prob.fixed, prob.y0,
                                               form=prob.form, path=path)
@@ -389,11 +415,11 @@ def optimize_steer(law, *, vary, to, periods, fixed=None, y0=None, start=None, e
                 active.append(f"max |{key}| = {prob.limits[key]:g} (limit)")
     return SteerResult(
         law=prob.law, form=prob.form, vary=prob.vary, fixed=prob.fixed, schedule=schedule,
-        effort=float(sol.value(prob.J)), target=prob.target, reached=reached, miss=miss,
+        effort=J, target=prob.target, reached=reached, miss=miss,
         end=prob.end, end_velocities={"v1": float(v_end[0]), "omega": float(v_end[-1])},
         start_velocities={"v1": float(v_start[0]), "omega": float(v_start[-1])},
-        status=_words(stats.get("return_status")), iterations=int(stats.get("iter_count", 0)),
-        seconds=seconds, periods=prob.K, y0=prob.y0, resimulated_effort=effort,
+        status=status, iterations=best_iterations, seconds=seconds, periods=prob.K,
+        y0=prob.y0, resimulated_effort=effort, efforts=efforts, total_iterations=iterations,
         largest_jump=jump, active=active, history=history,
         trajectory={"t": t, "y": y, "q": q})
 

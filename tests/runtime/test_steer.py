@@ -133,3 +133,51 @@ def test_no_gait_steers_at_c1_zero():
     # and with c1 != 0 the same gaits do turn the sleigh
     _, _, q, _, _, _ = resimulate("slider", schedule, FIXED, y0, form="dimensional")
     assert abs(q[-1, 0]) > 1e-3
+
+
+def test_actuator_limit_holds_on_a_manoeuvre(known):
+    """A bound on the slider's |rho''| below what the free optimum uses: the re-simulated
+    manoeuvre keeps it (to the sampling margin of docs/optimize.md) and it is active."""
+    from sleigh.optimize.actuators import largest
+
+    _, target, _ = known
+    free = optimize_steer("slider", vary=VARY, fixed=FIXED, y0=_start(), to=target, periods=4)
+
+    def peak(r):
+        s = sleigh.load("slider", **FIXED, **r.schedule[0])
+        out, start = 0.0, 0.0
+        t, y = r.trajectory["t"], r.trajectory["y"]
+        for w in r.schedule:
+            s = s.with_parameters(**w)
+            T = float(s.period)
+            sel = (t >= start - 1e-12) & (t <= start + T + 1e-12)
+            out = max(out, largest(s, {"slider.acceleration": 1.0}, t[sel] - start,
+                                   y[sel])["slider.acceleration"])
+            start += T
+        return out
+
+    bound = 0.95 * peak(free)
+    r = optimize_steer("slider", vary=VARY, fixed=FIXED, y0=_start(), to=target, periods=4,
+                       limits={"slider.acceleration": bound})
+    # held at the 32 RK steps of a period: between steps h = T/32 the peak of a quantity of
+    # angular frequency at most 2 Omega (rho2'' of this stroke) overshoots by at most
+    # (2 Omega h)^2 / 8 = 0.019 relative (measured: 6e-4)
+    assert peak(r) <= bound * (1 + 0.019)
+    assert f"max |slider.acceleration| = {bound:g} (limit)" in r.active
+    # no comparison of the efforts: both are local optima (here the limited one came out
+    # lower, 9.51 against 11.12, docs/optimize.md)
+    assert r.miss < 1e-6 and free.miss < 1e-6
+
+
+def test_several_starts_keep_the_least_effort(known):
+    _, target, _ = known
+    r = optimize_steer("slider", vary=VARY, fixed=FIXED, y0=_start(), to=target, periods=4,
+                       starts=3, seed=1)
+    done = [e for e in r.efforts if e is not None]
+    assert len(r.efforts) == 3 and done
+    assert r.effort == min(done)
+    assert r.efforts[0] is None or r.effort <= r.efforts[0]   # the middle of the box first
+    assert r.resimulated_effort == pytest.approx(r.effort, rel=1e-6) and r.miss < 1e-6
+    assert r.total_iterations >= r.iterations
+    with pytest.raises(ParameterError, match="starts: expected a whole number >= 1"):
+        optimize_steer("slider", vary=VARY, fixed=FIXED, to=target, periods=4, starts=0)
