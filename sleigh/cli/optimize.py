@@ -42,18 +42,10 @@ def parse_vary(text: str) -> dict:
 
 
 def parse_assignments(items, option: str, hint: str) -> dict:
-    """``NAME=VALUE`` items (repeatable or comma-separated) as ``{name: float}``."""
-    out = {}
-    for chunk in items or []:
-        for item in chunk.split(","):
-            name, sep, value = item.partition("=")
-            if not sep or not name.strip():
-                raise SleighError(f"{option} {item!r}: expected NAME=VALUE ({hint})")
-            try:
-                out[name.strip()] = float(value)
-            except ValueError:
-                raise SleighError(f"{option} {name}: expected a number, got {value!r}") from None
-    return out
+    """``NAME=VALUE`` items, repeatable or comma-separated, as ``{name: float}``
+    (:func:`sleigh.cli.options.parse_params` on the comma-separated pieces)."""
+    pieces = [item for chunk in items or [] for item in chunk.split(",")]
+    return options.parse_params(pieces, option, hint)
 
 
 def parse_limits(items) -> dict:

@@ -99,21 +99,24 @@ def add_period_option(p) -> None:
                    help="time unit for a law without an excitation period")
 
 
-def parse_params(items: list[str]) -> dict[str, float]:
+def parse_params(items: list[str], option: str = "-p", hint: str = "") -> dict[str, float]:
+    """``NAME=VALUE`` items of the option ``option`` as ``{name: float}``: finite numbers,
+    each name once; ``hint`` (e.g. the names it takes) joins the message of a bad item."""
     out = {}
     for item in items:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise SleighError(f"-p {item!r}: expected NAME=VALUE")
+            raise SleighError(f"{option} {item!r}: expected NAME=VALUE"
+                              + (f" ({hint})" if hint else ""))
         try:
             v = float(value)
         except ValueError:
-            raise SleighError(f"-p {name}: expected a number, got {value!r}") from None
+            raise SleighError(f"{option} {name}: expected a number, got {value!r}") from None
         if not math.isfinite(v):
-            raise SleighError(f"-p {name}: expected a finite number, got {value!r}")
+            raise SleighError(f"{option} {name}: expected a finite number, got {value!r}")
         if name in out:
-            raise SleighError(f"-p {name}: given twice")
+            raise SleighError(f"{option} {name}: given twice")
         out[name] = v
     return out
 
