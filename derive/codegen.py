@@ -128,7 +128,7 @@ def numpy_module(law: Law, model: Model, system: System, digest: str) -> str:
     configuration, period, region."""
     pr = printers.printer("numpy")
     lines = [_header(law, system.form, system, digest, "numpy"), "import numpy", ""]
-    lines += _constants(law, system)
+    lines += _constants(law, system, digest)
     lines += NUMPY_HELPERS
     for name, doc, exprs, takes_q, tail in _functions(system):
         args = "_t, _y, _q, _p" if takes_q else "_t, _y, _p"
@@ -167,9 +167,32 @@ def numpy_module(law: Law, model: Model, system: System, digest: str) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _constants(law: Law, system: System) -> list[str]:
+def dissipation_parameters(law: Law, system: System) -> tuple[str, ...]:
+    """The parameters of ``system`` that scale the law's viscous resistance. In the
+    dimensional form, the parameters whose value 0 makes a nonzero coefficient of
+    ``[dissipation]`` vanish (c_s, c_w); in the dimensionless form, the parameters whose
+    definition vanishes with those (gamma_s = c_s/(m*Omega); not beta = m*c1**2/I, which a
+    solved substitution may happen to multiply c_s by). Empty for a law without
+    ``[dissipation]``, and for one whose coefficients are numbers."""
+    coeffs = [e for e in (law.dissipation.along, law.dissipation.turning) if e != 0]
+    scaling = {s for e in coeffs for s in e.free_symbols if sp.expand(e.subs(s, 0)) == 0}
+    if system.form == "dimensional":
+        return tuple(str(s) for s in system.parameters if s in scaling)
+    zero = {s: 0 for s in scaling}
+    return tuple(str(name) for name, defn in law.dimensionless.parameters
+                 if defn.free_symbols & scaling and sp.expand(defn.xreplace(zero)) == 0)
+
+
+def _constants(law: Law, system: System, digest: str) -> list[str]:
+    """The module constants every generated module of a form carries (docs/architecture.md):
+    INPUTS_SHA256 lets the runtime check that a law's modules belong together; AUTONOMOUS
+    whether the right-hand side depends on time; DISSIPATIVE / DISSIPATION whether the law
+    has viscous resistance and the parameters that scale it (derive knows; the runtime does
+    not guess)."""
     region = tuple((str(c), c.strict, c.origin) for c in system.region)
+    autonomous = not any(system.time in sp.sympify(e).free_symbols for e in system.rhs)
     return [
+        f"INPUTS_SHA256 = {digest!r}",
         f"LAW = {law.name!r}",
         f"FORM = {system.form!r}",
         f"TIME = {str(system.time)!r}",
@@ -179,6 +202,9 @@ def _constants(law: Law, system: System) -> list[str]:
         f"PERIOD = {sp.sstr(system.period) if system.period is not None else None!r}",
         f"REGION = {region!r}",
         f"ACTUATORS = {tuple(n for n, _ in system.actuators)!r}",
+        f"AUTONOMOUS = {autonomous!r}",
+        f"DISSIPATIVE = {law.dissipation.active!r}",
+        f"DISSIPATION = {dissipation_parameters(law, system)!r}",
     ]
 
 
@@ -187,7 +213,7 @@ def casadi_module(law: Law, model: Model, system: System, digest: str) -> str:
     pr = printers.printer("casadi")
     n, npar = len(system.state), len(system.parameters)
     lines = [_header(law, system.form, system, digest, "casadi"), "import casadi", ""]
-    lines += _constants(law, system)
+    lines += _constants(law, system, digest)
     lines += ["", "_CACHE = {}", ""]
     for name, doc, exprs, takes_q, tail in _functions(system):
         lines += ["", f"def _build_{name}():"]
@@ -246,7 +272,7 @@ def emit_code(law: Law, model: Model, results, digest: str) -> dict[str, bytes]:
         for backend in ("numpy", "casadi"):
             header = _header(law, system.form, system, digest, f"claims, {backend}")
             text = codegen_claims.module(backend, system, results, header=header,
-                                         constants=_constants(law, system),
+                                         constants=_constants(law, system, digest),
                                          helpers=NUMPY_HELPERS)
             files[f"{base}_claims_{backend}.py"] = text.encode()
     return files

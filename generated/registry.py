@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "115ee48a29378e9b1f94150901dafac0946d34d465dc80e3c9ede5134ee252ab",
+        "sha256": "fe6ac674683dcd8938b48efc1a873be212af5f65c581d56fb2616da4b1b37bce",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "0f2f9c298f036054fde7c7d3603301c787952c1f428e4a79bff0caf65f1438fb",
+        "sha256": "98f29b719387a577e5ab572003c53fbc7c4d369807195c09866c8b434aa793d2",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "492e5ea67ace5290386075ce358f5869caef311880f3d68d6f870209daf3b20f",
+        "sha256": "0be3c375cb8861416da08cb81b3fcf3f7fad1fe5716ba5072a51e41a7bc2c2f5",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "147ae17f040b1735dca8a49c42f4439dc3de78a7aba3ddcfdecac91f64a468ad",
+        "sha256": "c74c9bb6de82aa77d12fa00c2361b279ab3160b6d19e513c6d6984c654832788",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "4df14fadfd8e6cb542b5404f20da793f8b84f3d37f1050fd89e9a5ea0615ce78",
+        "sha256": "faf49b83383757d92c42521ae3be818f371d84273241c89d42c38275c383ea9d",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "2807e91cf632412c61fa09ac8bf6e70feca02c8d56db3a6c89e239bd7da93a48",
+        "sha256": "eb2f2767d608d7ef57d8b049f2df1b535f2c28509b265838998f7d298a97d57d",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "620488892c4d255d4e2855e57c1d4d978dc7b132445a80cd5692ee8acbe7a162",
+        "sha256": "d82c902404ace41c2dd2cb333db1705968f1df1b55530da66cb20f487d0371ae",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "2d56d7e888d0010dc600938d3a515295b5eb7622c616ff5fb18e0773c2b9122b",
+        "sha256": "b60132a9180ed513429339ffcb602e96899367610dbf84f870a0fc96151e16e1",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "b7bddd921a14b6b0ae99645e82c3478c6dbd42656eb97fb0911b582e811eaf1b",
+        "sha256": "b799d7d432039a05e7a4346a083d99e9896f35070824915921ee4b88473afbe4",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "1a72860397b3df009665506950a59eee742e618e2e55a5f3058e5c1956ee9c6c",
+        "sha256": "b0f69a5f99efdf33cc5168e762ea228ad2c3f7442d491c7bbacce4ca42923440",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "43ab74bc6955c7f83a008aabf5ade60bf74547299932a930fa6f1ff1f240b39e",
+        "sha256": "e8ab1d010c1c69421c1864d8100ea5aeeaa62ed707494745f07c0e30e12cb562",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "e73fdd3146401797bb7ea59551342fbba18f2815515ea4374bf487991311f2e7",
+        "sha256": "8f31eadf764b37a9358a18303abaa0653872ca7e9be18f51461a5da9bdcc3700",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
