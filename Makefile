@@ -10,6 +10,8 @@ STAMP  := $(VENV)/.installed
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
+# generate exits 1 when a claim lacks the status its law file expects; verify with no law
+# named checks every shipped law in derive/laws/ (a new law is never left out)
 all: $(STAMP)
 	$(SLEIGH) generate
 	$(SLEIGH) invariants --report
@@ -20,7 +22,7 @@ all: $(STAMP)
 	@echo
 	$(SLEIGH) laws
 	@echo
-	$(SLEIGH) verify --summary balanced classic longitudinal rotor two_masses
+	$(SLEIGH) verify --summary
 	@echo
 	$(SLEIGH) verify transverse
 	@echo

@@ -467,23 +467,44 @@ def write_files(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[P
     return written
 
 
-def generate(targets: list[str] | None = None, out: Path | None = None) -> tuple[Path, list[str]]:
+def generate(targets: list[str] | None = None, out: Path | None = None, *,
+             allow_mismatch: bool = False) -> tuple[Path, list[str]]:
     """Derive, verify and emit code and reports (never the search: see search_store). No
     targets: every shipped law into generated/ (the whole folder is rewritten). Otherwise
     the named laws or .toml paths, merged into ``out``'s registry. Everything is derived
-    before anything is written."""
+    before anything is written. A claim without the status its law file expects raises
+    :class:`derive.invariants.ClaimMismatch` before anything is written, unless
+    ``allow_mismatch`` (then the law's REPORT.md lists it under its own heading)."""
     folder = Path(out) if out else GENERATED_DIR
     if not targets:
         laws = [load_law(n) for n in shipped_laws()]
         files = render_all(laws, folder=folder)
+        _refuse_mismatches(laws, files, allow_mismatch)
         write_files(folder, files, prune=True)
         return folder, [law.name for law in laws]
     laws = [load_law(n) for n in targets]
     files = _render_into(folder, laws)
+    _refuse_mismatches(laws, files, allow_mismatch)
     # the merged manifest lists the other laws' files, so pruning removes only what the
     # regenerated laws no longer produce
     write_files(folder, files, prune=True)
     return folder, [law.name for law in laws]
+
+
+def claim_mismatches(laws: list[Law], files: dict[str, bytes]) -> list[str]:
+    """The claims of ``laws`` without the status their law file expects, one line each
+    (derive.invariants.mismatches), from the registry about to be written."""
+    entries = {}
+    for node in ast.parse(files["registry.py"].decode()).body:
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "LAWS":
+            entries = ast.literal_eval(node.value)
+    return [line for law in laws
+            for line in invariants.mismatches(law, entries[law.name].get("claims", {}))]
+
+
+def _refuse_mismatches(laws: list[Law], files: dict[str, bytes], allow: bool) -> None:
+    if not allow and (lines := claim_mismatches(laws, files)):
+        raise invariants.ClaimMismatch(lines)
 
 
 def store_search(law: Law, folder: Path, settings: dict | None = None, *,

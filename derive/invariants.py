@@ -20,6 +20,7 @@ from .checks_flow import check_first_integral, check_invariant_measure, check_in
 from .checks_lyapunov import check_lyapunov
 from .checks_maps import check_average, check_involution
 from .claims import Claim, read_claims
+from .errors import LawError
 from .model import Model
 from .verify_frame import NOT_CHECKABLE, PROVED, REFUTED, Context, Frame, Result, _num_or_str, nice, show
 
@@ -71,6 +72,30 @@ _CHECKS = {
 }
 
 
+class ClaimMismatch(LawError):
+    """Claims without the status their law file expects (``lines``: one per claim, naming
+    the law, the claim id, the expected and the derived status)."""
+
+    def __init__(self, lines: list[str]):
+        self.lines = list(lines)
+        super().__init__(f"{len(self.lines)} claim(s) without the status the law file "
+                         f"expects: {'; '.join(self.lines)}")
+
+
+def mismatch_line(law_name: str, claim: Claim, got: str | None) -> str:
+    """``LAW: claim ID: expected EXPECTED, got GOT`` (the one format of a mismatch)."""
+    return f"{law_name}: claim {claim.id}: expected {claim.expected}, got {got or 'no status'}"
+
+
+def mismatches(law, results: list[Result] | dict) -> list[str]:
+    """One :func:`mismatch_line` per claim of ``law`` whose status differs from the one its
+    law file expects; ``results`` are the Results of :func:`verify` or a ``{id: status}``
+    dict (the ``claims`` of a registry entry)."""
+    got = results if isinstance(results, dict) else {r.id: r.status for r in results}
+    return [mismatch_line(law.name, c, got.get(c.id)) for c in read_claims(law)
+            if got.get(c.id) != c.expected]
+
+
 def verify_law(law_or_name):
     """Load (if a name or path), derive once and verify: (law, model, results)."""
     from .law import Law, load_law
@@ -82,8 +107,7 @@ def verify_law(law_or_name):
     return law, model, verify(model)
 
 
-__all__ = ["Context", "Frame", "NOT_CHECKABLE", "PROVED", "REFUTED", "Result", "check_average",
-           "check_equation", "check_first_integral", "check_invariant_measure",
-           "check_invariant_relation", "check_involution", "check_lyapunov", "nice", "show",
-           "singular_set", "verify", "verify_law"]
-
+__all__ = ["ClaimMismatch", "Context", "Frame", "NOT_CHECKABLE", "PROVED", "REFUTED", "Result",
+           "check_average", "check_equation", "check_first_integral", "check_invariant_measure",
+           "check_invariant_relation", "check_involution", "check_lyapunov", "mismatch_line",
+           "mismatches", "nice", "show", "singular_set", "verify", "verify_law"]

@@ -223,10 +223,30 @@ def _claims_table(results: list[Result]) -> list[str]:
     return out
 
 
+def _mismatches(results: list[Result]) -> list[str]:
+    """The claims whose status is not the one the law file expects (generated only with
+    ``sleigh generate --allow-mismatch``): never listed as refuted on purpose."""
+    wrong = [r for r in results if not r.ok]
+    if not wrong:
+        return []
+    out = ["## Claims without the expected status", "",
+           f"{len(wrong)} claim(s) did not get the status the law file expects "
+           "(`sleigh generate` writes this report only with `--allow-mismatch`):", ""]
+    for r in wrong:
+        out.append(f"- `{r.id}` ({r.claim.paper or r.kind}): MISMATCH, expected "
+                   f"{_STATUS[r.claim.expected]}, got **{_STATUS[r.status]}**: "
+                   f"{_cell(r.detail or r.claim.note, 300)}")
+    out.append("")
+    return out
+
+
 def _discrepancies(results: list[Result]) -> list[str]:
     bad = [r for r in results if r.status == REFUTED and r.claim.get("paper_error")]
-    others = [r for r in results if r.status == REFUTED and not r.claim.get("paper_error")]
-    out = []
+    # refuted on purpose: refuted as the law file expects; a refutation it does not expect
+    # is a mismatch (_mismatches), never a purpose
+    others = [r for r in results if r.status == REFUTED and not r.claim.get("paper_error")
+              and r.ok]
+    out = _mismatches(results)
     if others:
         out += ["## Refuted on purpose", "",
                 "Statements refuted to show that a condition of the paper is necessary:", ""]

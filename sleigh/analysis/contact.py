@@ -86,7 +86,7 @@ def contact_path(system, y0, *, periods: int = 10, t0: float = 0.0, q0=(0.0, 0.0
 
     periods = whole_number(periods, "periods")
     spp = whole_number(samples_per_period, "samples_per_period")
-    T = period_of(system, period)
+    T = period_of(system, period, map_based=False)   # a path, not a map: a time unit
     rows, p, shape = flow.broadcast_states(system, y0)
     m = rows.shape[0]
     q0 = np.broadcast_to(np.asarray(q0, dtype=float), shape + (3,)).reshape(m, 3)

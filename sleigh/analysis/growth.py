@@ -15,7 +15,11 @@ local exponent drifts with the window (it falls slowly as the run gets longer), 
 fitted on ``windows`` consecutive sub-windows of the fit window and the interval is widened
 to cover them (:func:`sleigh.analysis.stats.power_law_fit`); ``converged`` is False, with
 the drift in ``convergence``, when the first and last sub-window exponents differ by more
-than three standard errors.
+than three standard errors. Windows that agree are not enough: the result is converged only
+when the interval also tells the growth laws apart (:func:`resolved`): it lies on one side
+of ``min_exponent`` and holds at most one of :data:`REGIME_EXPONENTS` (0 bounded, 1/3, 1/2,
+1 linear, 2); otherwise ``convergence`` says "not converged" with the interval and what to
+raise (a longer run narrows it).
 
 The trajectory is "accelerating" when, over the fit window, the component keeps one sign,
 the lower end of the widened interval of k exceeds ``min_exponent`` (so every sub-window
@@ -116,6 +120,40 @@ SATURATION_TOL = 1e-7
 MAX_CYCLE = 8
 #: samples a period for the time mean over the limit cycle
 CYCLE_SAMPLES = 32
+#: the exponents k of the growth laws the fit tells apart: bounded or saturating (0), the
+#: averaged law without friction tau^(1/3) (docs/rotors.md), tau^(1/2), linear growth
+#: (delta = 0, eq1713 (3.8)) and tau^2
+REGIME_EXPONENTS = ((0.0, "0 (bounded)"), (1 / 3, "1/3"), (0.5, "1/2"), (1.0, "1 (linear)"),
+                    (2.0, "2"))
+
+
+def resolved(interval, min_exponent: float) -> str:
+    """Empty when the interval of k tells the regimes apart: it lies on one side of
+    ``min_exponent`` (bounded against accelerating) and holds at most one of
+    :data:`REGIME_EXPONENTS` (the nearest; its neighbours excluded). Otherwise what it
+    cannot tell apart, in words."""
+    lo, hi = (float(v) for v in interval)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "is not finite"
+    inside = [name for k, name in REGIME_EXPONENTS if lo <= k <= hi]
+    why = [", ".join(inside)] if len(inside) > 1 else []
+    if lo <= min_exponent <= hi:
+        why.append(f"the min exponent {min_exponent:g}")
+    return f"holds {' and '.join(why)}" if why else ""
+
+
+def _resolution_verdict(pw: dict, min_exponent: float, confidence: float):
+    """(converged, convergence) of the exponent: the windows agree (stats) *and* the
+    interval is narrow enough to tell the growth laws apart (:func:`resolved`)."""
+    if not pw["converged"]:
+        return False, pw["convergence"]
+    why = resolved(pw["interval"], min_exponent)
+    if not why:
+        return True, pw["convergence"]
+    lo, hi = pw["interval"]
+    return False, (f"not converged: the {100 * confidence:g}% interval [{lo:.4g}, {hi:.4g}] "
+                   f"of k {why}: too wide to tell the growth laws apart (its windows agree "
+                   "only within it); raise --periods (a longer run narrows it)")
 
 
 def cycle_length(Y, *, tol: float = SATURATION_TOL, max_cycle: int = MAX_CYCLE) -> int:
@@ -178,6 +216,7 @@ def fit_growth(system, y0, *, periods: int = 200, t0: float = 0.0, fit_fraction:
     sel = slice(periods + 1 - n_fit, None)
     pw = power_law_fit(tau[sel], Y[sel, component], confidence=confidence,
                        min_exponent=min_exponent, windows=windows, time_name=system.time)
+    pw["converged"], pw["convergence"] = _resolution_verdict(pw, min_exponent, confidence)
     lin = windowed_linear_fit(tau[sel], Y[sel, component], confidence=confidence,
                               windows=windows, what="slope")
     cycle = 0 if pw["accelerating"] else cycle_length(Y)

@@ -80,11 +80,11 @@ def scattering_map(system, z1_minus, *, eps: float = 1e-7, tau0: float = 0.0,
 
     if system.batch_shape:
         raise SleighError("scattering_map works on one parameter set")
+    T = period_of(system, period)      # first: a law with no period map is refused as such
     check_invariant_line(system)
     if not (np.isfinite(eps) and eps > 0):
         raise SleighError(f"eps: expected a positive number, got {eps}")
     max_periods = whole_number(max_periods, "max_periods")
-    T = period_of(system, period)
     z1m = np.asarray(z1_minus, dtype=float)
     if not np.all(np.isfinite(z1m)):
         raise SleighError("Z1^-: expected finite numbers")

@@ -227,6 +227,9 @@ def make_spec(system_or_law, *, x, y, fixed=None, y0=None, periods: int, transie
     blocks = default_blocks(periods) if blocks is None else _whole(blocks, "blocks", 2)
     if blocks > periods:
         raise SleighError(f"blocks: expected at most periods ({periods}), got {blocks}")
+    from sleigh.integrate.base import check_period_map
+
+    check_period_map(probe)        # time-dependent without a period: no map to chart
     if probe.period is None:
         raise SleighError(f"{entry.name} is autonomous: a chart needs the excitation period "
                           "(its stroboscopic map)")

@@ -118,11 +118,38 @@ def cmd_generate(args) -> int:
     if args.check:
         return _check_generated(args, codegen)
     out = options.check_out_folder("--out", args.out) if args.out else None
-    folder, names = codegen.generate(args.laws or None, out)
+    try:
+        folder, names = codegen.generate(args.laws or None, out,
+                                         allow_mismatch=args.allow_mismatch)
+    except codegen.invariants.ClaimMismatch as exc:   # nothing was written
+        for line in exc.lines:
+            print(line, file=sys.stderr)
+        print(f"sleigh generate: {len(exc.lines)} claim(s) without the status the law file "
+              "expects; nothing written (fix the law or derive/, or pass --allow-mismatch)",
+              file=sys.stderr)
+        return 1
     print(f"generated {', '.join(names)} into {folder}")
+    if args.allow_mismatch:
+        _say_allowed_mismatches(args.laws, folder, codegen)
     if args.out:
         print(f"use it with sleigh.load(NAME, path={str(folder)!r}) or SLEIGH_PATH={folder}")
     return 0
+
+
+def _say_allowed_mismatches(targets, folder, codegen) -> None:
+    """With --allow-mismatch: each mismatch that was written anyway, from the registry."""
+    import derive
+
+    entries = codegen.read_registry(folder)
+    lines = [line for law in map(derive.load_law, targets or derive.shipped_laws())
+             for line in codegen.invariants.mismatches(
+                 law, entries.get(law.name, {}).get("claims", {}))]
+    for line in lines:
+        print(f"{line} (allowed by --allow-mismatch)", file=sys.stderr)
+    if lines:
+        print(f"sleigh generate: {len(lines)} claim(s) without the status the law file "
+              "expects, written anyway (--allow-mismatch); REPORT.md lists them under "
+              "'Claims without the expected status'", file=sys.stderr)
 
 
 def _check_generated(args, codegen) -> int:
@@ -172,6 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true",
                    help="regenerate in memory and diff against the folder (--out, default "
                    "generated/) instead of writing; with laws named, check only those laws")
+    p.add_argument("--allow-mismatch", action="store_true",
+                   help="write even when a claim does not get the status its law file expects "
+                   "(each is listed, and REPORT.md lists it as a mismatch); without it such "
+                   "a claim is one line on stderr, nothing is written and the exit status is 1")
     p.set_defaults(func=cmd_generate)
 
     for register in _extra_commands():

@@ -38,8 +38,8 @@ def _prepare(args):
     return system, y0
 
 
-def _period(system, args) -> float:
-    return period_of(system, args.period_length)
+def _period(system, args, *, map_based: bool = True) -> float:
+    return period_of(system, args.period_length, map_based=map_based)
 
 
 def _header(system) -> dict:
@@ -57,7 +57,7 @@ def cmd_simulate(args) -> int:
     from sleigh.integrate import ensemble
 
     system, y0 = _prepare(args)
-    T = _period(system, args)
+    T = _period(system, args, map_based=False)   # a trajectory: --periods counts time
     t1 = args.periods * T
     n_samples = args.periods * args.samples_per_period
     grid = np.linspace(0.0, t1, n_samples + 1)

@@ -37,7 +37,8 @@ def _numeric_checks(law_arg: str, law) -> list:
     if current:
         return crosscheck.crosscheck(law.name)
     with tempfile.TemporaryDirectory(prefix="sleigh-verify-") as tmp:
-        codegen.generate([str(law.path)], Path(tmp))
+        # verify reports the mismatches itself; the numeric checks still run
+        codegen.generate([str(law.path)], Path(tmp), allow_mismatch=True)
         return crosscheck.crosscheck(law.name, path=[tmp])
 
 
@@ -46,6 +47,10 @@ def cmd_verify(args) -> int:
 
     all_ok = True
     out_json = []
+    if not args.law:                       # no law named: every shipped law
+        from derive.law import shipped_laws
+
+        args.law = shipped_laws()
     for law_arg in args.law:
         law, _model, results = verify_law(law_arg)
         checks = _numeric_checks(law_arg, law) if args.numeric else []
@@ -190,7 +195,8 @@ def _count(name: str, *, zero: bool = False, most: int | None = None):
 def register(sub) -> None:
     p = sub.add_parser("verify", help="prove or refute the paper's claims about a law "
                        "(exit 1 unless every claim has the status its law file expects)")
-    p.add_argument("law", nargs="+", help="law name(s) or .toml path(s)")
+    p.add_argument("law", nargs="*", help="law name(s) or .toml path(s) (default: every "
+                   "shipped law, as found in derive/laws/)")
     p.add_argument("--numeric", action="store_true",
                    help="also cross-check integrals, invariant relations, Lyapunov functions, "
                    "involutions and densities numerically on the generated code")

@@ -181,11 +181,12 @@ def _check_names(law, form, names, params) -> dict:
 def region_conditions(module, p) -> tuple[np.ndarray, np.ndarray]:
     """The generated region functions of ``module`` at the parameter rows ``p`` and whether
     each condition holds (``> 0``, or ``>= 0`` where ``REGION`` says not strict; an
-    undefined value does not): two arrays of shape ``p.shape[:-1] + (conditions,)``."""
+    undefined or infinite value does not: ``1/mu`` at ``mu = 0`` is inf, not a positive
+    number): two arrays of shape ``p.shape[:-1] + (conditions,)``."""
     with np.errstate(invalid="ignore", divide="ignore"):
         vals = np.asarray(module.region(p), dtype=float)
         strict = np.array([s for _t, s, _o in module.REGION], dtype=bool)
-        ok = np.where(strict, vals > 0, vals >= 0)
+        ok = np.isfinite(vals) & np.where(strict, vals > 0, vals >= 0)
     return vals, ok
 
 
@@ -199,9 +200,12 @@ def _check_region(law, form, module, p, names) -> None:
             if p.ndim > 1:
                 where = f" at batch index {tuple(int(i) for i in np.argwhere(bad)[0])}"
             value = v[bad].flat[0]
+            got = (value if math.isfinite(value) else
+                   f"{value} (not a finite number)" if math.isinf(value) else
+                   "undefined")
             raise ParameterError(
                 f"parameter(s) {', '.join(involved)} of {law} outside the physical region"
-                f"{where}: need {text} ({origin}), got {value if math.isfinite(value) else 'undefined'}"
+                f"{where}: need {text} ({origin}), got {got}"
                 "; pass allow_unphysical=True (CLI: --allow-unphysical) to go on")
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.core.errors import SleighError
+from sleigh.core.errors import ParameterError, SleighError
 
 
 class Status(enum.IntEnum):
@@ -113,20 +113,46 @@ def batch_of(system, y0) -> tuple[np.ndarray, np.ndarray, tuple]:
     return y0, p, shape
 
 
-def period_of(system, period=None, *, batch: bool = False):
+def time_dependent_without_period(system) -> bool:
+    """Whether the law's right-hand side depends on time (the generated ``AUTONOMOUS`` is
+    False) while the law declares no period: no time-T map of it is a map to iterate."""
+    return getattr(module_of(system), "AUTONOMOUS", True) is False and system.period is None
+
+
+def check_period_map(system) -> None:
+    """Refuse a law without a period map (:func:`time_dependent_without_period`): one line,
+    :class:`ParameterError`. Every map-based analysis gets it through :func:`period_of`."""
+    if time_dependent_without_period(system):
+        raise ParameterError(
+            f"{system.law} ({system.form}) is time-dependent without a period: its right-hand "
+            f"side depends on {system.time} and the law declares no period ([law] period), so "
+            "it has no period map (poincare, growth, lyapunov, diffusion, scattering, chart "
+            "need one); simulate or solve it instead")
+
+
+def period_of(system, period=None, *, batch: bool = False, map_based: bool = True):
     """The excitation period, or ``period`` where given (required for an autonomous law).
+
+    ``map_based`` (the default): the caller iterates the period map, so a law that is
+    time-dependent without a period is refused (:func:`check_period_map`), ``period``
+    given or not; ``map_based=False`` (a plain integration that only counts its steps or
+    samples in periods) takes ``period`` as a time unit for such a law.
 
     ``batch=False``: one positive float (a batch whose periods differ is an error);
     ``batch=True``: the period of each member of the batch (a float or an array).
     """
+    if map_based:
+        check_period_map(system)
     if period is not None:
         per = np.asarray(period, dtype=float)
         if not np.all(np.isfinite(per) & (per > 0)):
             raise SleighError(f"period: expected a positive number, got {period!r}")
     else:
         if system.period is None:
+            what = ("it is autonomous" if not time_dependent_without_period(system) else
+                    "it is time-dependent without a period")
             raise SleighError(f"{system.law} ({system.form}) has no excitation period "
-                              "(it is autonomous); give the time unit explicitly "
+                              f"({what}); give the time unit explicitly "
                               "(period=..., CLI --period-length T)")
         per = np.asarray(system.period, dtype=float)
     if batch:

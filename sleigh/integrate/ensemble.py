@@ -169,7 +169,7 @@ def solve_ensemble(system, y0, t_span, *, steps: int | None = None,
         raise SleighError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     t0, t1 = float(t_span[0]), float(t_span[1])
     if steps is None:
-        per = np.asarray(period_of(system, period, batch=True), dtype=float)
+        per = np.asarray(period_of(system, period, batch=True, map_based=False), dtype=float)
         n_per = (t1 - t0) / per
         steps_f = np.max(n_per) * steps_per_period
         steps = max(1, int(round(float(steps_f))))

@@ -348,7 +348,8 @@ def run_pipeline(spec: LawSpec, folder: Path) -> list[tuple[str, str]]:
 
     def do_generate():
         with _no_search_at_generate():
-            codegen.generate([str(path)], out)
+            # the verify stage judges the claims; a not-checkable one must not stop the rest
+            codegen.generate([str(path)], out, allow_mismatch=True)
 
     def do_load():
         state["system"] = sleigh.load(name, path=out, form="dimensional",
