@@ -13,12 +13,12 @@ import ast
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import sympy as sp
 
 from . import codegen_claims, invariants, printers, report, search, search_store
+from . import folder as folder_tx
 from .law import LAWS_DIR, Law, load_law, shipped_laws
 from .model import Model, System, derive
 
@@ -414,9 +414,19 @@ def render_all(laws: list[Law], *, folder: Path | None = None,
     registry entries (the stored search results are read from ``folder``); ``kept`` (from
     :func:`kept_files`) are the manifest entries of the laws already there, so the manifest
     lists every law of the folder, not only ``laws``."""
+    return folder_files(laws, _render_laws(laws, folder, models or {}), existing=existing,
+                        kept=kept)
+
+
+def folder_files(laws: list[Law], rendered: list, *, existing: dict[str, dict] | None = None,
+                 kept: dict[str, str] | None = None) -> dict[str, bytes]:
+    """The files of the rendered ``laws`` (``rendered``: render_law's (files, entry) of
+    each) and the folder's registry.py, __init__.py and MANIFEST.json, merged into the
+    ``existing`` registry entries and the ``kept`` manifest entries. Cheap: generate calls
+    it with the folder's lock held, on the registry it has just read."""
     files: dict[str, bytes] = {}
     entries = dict(existing or {})
-    for law, (f, entry) in zip(laws, _render_laws(laws, folder, models or {}), strict=True):
+    for law, (f, entry) in zip(laws, rendered, strict=True):
         files.update(f)
         entries[law.name] = entry
     files["registry.py"] = registry_source(entries).encode()
@@ -437,34 +447,36 @@ def render_all(laws: list[Law], *, folder: Path | None = None,
 
 
 def write_files(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[Path]:
-    """Write every file atomically (temporary file, then rename). With ``prune``, files of
-    the folder's old manifest that the new one (``files["MANIFEST.json"]``) no longer lists
-    are removed."""
-    folder.mkdir(parents=True, exist_ok=True)
-    old = set()
-    if prune and (folder / "MANIFEST.json").is_file():
-        old = set(json.loads((folder / "MANIFEST.json").read_text()).get("files", {}))
-    written = []
-    for rel, data in sorted(files.items()):
-        target = folder / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if target.is_file() and target.read_bytes() == data:
-            continue
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=target.suffix)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, target)
-        written.append(target)
-    listed = set(files)
-    if "MANIFEST.json" in files:  # with the files of other laws kept in the folder
-        listed |= set(json.loads(files["MANIFEST.json"]).get("files", {}))
-    for rel in sorted(old - listed):
-        p = folder / rel
-        if p.is_file():
-            p.unlink()
-            if p.parent != folder and not any(p.parent.iterdir()):
-                p.parent.rmdir()
-    return written
+    """Write ``files`` into ``folder`` as one change, with the folder's lock held (see
+    derive.folder: a temporary folder, then moved in, registry and manifest last). With
+    ``prune``, files of the folder's old manifest that the new one
+    (``files["MANIFEST.json"]``) no longer lists are removed. The files written."""
+    with folder_tx.locked(Path(folder)):
+        return _commit(Path(folder), files, prune=prune)
+
+
+def _commit(folder: Path, files: dict[str, bytes], *, prune: bool) -> list[Path]:
+    """write_files with the lock already held."""
+    removed = []
+    if prune:
+        listed = set(files)
+        if "MANIFEST.json" in files:  # with the files of other laws kept in the folder
+            listed |= set(json.loads(files["MANIFEST.json"]).get("files", {}))
+        removed = sorted(set(read_manifest(folder)) - listed)
+    return folder_tx.commit(folder, files, remove=removed)
+
+
+def _fresh_searches(laws: list[Law], rendered: list, folder: Path) -> list:
+    """``rendered`` with each law rendered again whose stored search result in ``folder``
+    changed since it was rendered (`sleigh invariants --report` ran meanwhile); called with
+    the lock held, so the result stored there is kept."""
+    out = []
+    for law, (f, entry) in zip(laws, rendered, strict=True):
+        stored = search_store.read(folder, law.name)
+        if (stored[0] if stored else None) != f.get(f"{law.name}/{search_store.SEARCH_FILE}"):
+            f, entry = _render_one(law, folder)
+        out.append((f, entry))
+    return out
 
 
 def generate(targets: list[str] | None = None, out: Path | None = None, *,
@@ -472,39 +484,36 @@ def generate(targets: list[str] | None = None, out: Path | None = None, *,
     """Derive, verify and emit code and reports (never the search: see search_store). No
     targets: every shipped law into generated/ (the whole folder is rewritten). Otherwise
     the named laws or .toml paths, merged into ``out``'s registry. Everything is derived
-    before anything is written. A claim without the status its law file expects raises
+    before anything is written; the folder's registry and manifest are read, merged and
+    written with its lock held (derive.folder), so concurrent runs keep each other's laws.
+    A claim without the status its law file expects raises
     :class:`derive.invariants.ClaimMismatch` before anything is written, unless
     ``allow_mismatch`` (then the law's REPORT.md lists it under its own heading)."""
     folder = Path(out) if out else GENERATED_DIR
-    if not targets:
-        laws = [load_law(n) for n in shipped_laws()]
-        files = render_all(laws, folder=folder)
-        _refuse_mismatches(laws, files, allow_mismatch)
-        write_files(folder, files, prune=True)
-        return folder, [law.name for law in laws]
-    laws = [load_law(n) for n in targets]
-    files = _render_into(folder, laws)
-    _refuse_mismatches(laws, files, allow_mismatch)
-    # the merged manifest lists the other laws' files, so pruning removes only what the
-    # regenerated laws no longer produce
-    write_files(folder, files, prune=True)
+    laws = [load_law(n) for n in (targets or shipped_laws())]
+    rendered = _render_laws(laws, folder, {})          # the slow part, before the lock
+    if not allow_mismatch and (lines := claim_mismatches(laws, rendered)):
+        raise invariants.ClaimMismatch(lines)
+    with folder_tx.locked(folder):
+        rendered = _fresh_searches(laws, rendered, folder)
+        existing: dict[str, dict] = {}
+        kept: dict[str, str] = {}
+        if targets:
+            existing = read_registry(folder)
+            kept = kept_files(folder, existing, {law.name for law in laws})
+        files = folder_files(laws, rendered, existing=existing, kept=kept)
+        # the merged manifest lists the other laws' files, so pruning removes only what the
+        # regenerated laws no longer produce
+        _commit(folder, files, prune=True)
     return folder, [law.name for law in laws]
 
 
-def claim_mismatches(laws: list[Law], files: dict[str, bytes]) -> list[str]:
+def claim_mismatches(laws: list[Law], rendered: list) -> list[str]:
     """The claims of ``laws`` without the status their law file expects, one line each
-    (derive.invariants.mismatches), from the registry about to be written."""
-    entries = {}
-    for node in ast.parse(files["registry.py"].decode()).body:
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "LAWS":
-            entries = ast.literal_eval(node.value)
-    return [line for law in laws
-            for line in invariants.mismatches(law, entries[law.name].get("claims", {}))]
-
-
-def _refuse_mismatches(laws: list[Law], files: dict[str, bytes], allow: bool) -> None:
-    if not allow and (lines := claim_mismatches(laws, files)):
-        raise invariants.ClaimMismatch(lines)
+    (derive.invariants.mismatches), from the registry entries of ``rendered`` (the
+    ``(files, entry)`` of each law, :func:`render_law`)."""
+    return [line for law, (_files, entry) in zip(laws, rendered, strict=True)
+            for line in invariants.mismatches(law, entry.get("claims", {}))]
 
 
 def store_search(law: Law, folder: Path, settings: dict | None = None, *,
@@ -515,18 +524,26 @@ def store_search(law: Law, folder: Path, settings: dict | None = None, *,
     from .errors import LawError
 
     folder = Path(folder)
-    registry = read_registry(folder)
-    if law.name not in registry:
-        raise LawError(f"{folder}: law {law.name!r} is not generated here; run `sleigh "
-                       f"generate {law.name if folder == GENERATED_DIR else law.path}"
-                       f"{'' if folder == GENERATED_DIR else ' --out ' + str(folder)}` first")
+
+    def generated_here() -> dict:
+        registry = read_registry(folder)
+        if law.name not in registry:
+            raise LawError(f"{folder}: law {law.name!r} is not generated here; run `sleigh "
+                           f"generate {law.name if folder == GENERATED_DIR else law.path}"
+                           f"{'' if folder == GENERATED_DIR else ' --out ' + str(folder)}` "
+                           "first")
+        return registry
+
+    generated_here()
     model = model or derive(law)
     data = search_store.run(model, settings or search_settings(model))
     raw = search_store.encode(data)
-    write_files(folder, {f"{law.name}/{search_store.SEARCH_FILE}": raw}, prune=False)
-    files = render_all([law], folder=folder, existing=registry, models={law.name: model},
-                       kept=kept_files(folder, registry, {law.name}))
-    write_files(folder, files, prune=False)
+    with folder_tx.locked(folder):   # the result, the report, registry and manifest at once
+        registry = generated_here()
+        rendered = [render_law(law, model, stored_search=(raw, data))]
+        files = folder_files([law], rendered, existing=registry,
+                             kept=kept_files(folder, registry, {law.name}))
+        _commit(folder, files, prune=False)
     return data
 
 
@@ -564,7 +581,8 @@ def check(folder: Path = GENERATED_DIR, targets: list[str] | None = None) -> lis
         fresh = render_all([load_law(n) for n in shipped_laws()], folder=folder)
     problems = []
     present = {p.relative_to(folder).as_posix() for p in folder.rglob("*")
-               if p.is_file() and "__pycache__" not in p.parts and not p.name.startswith(".")}
+               if p.is_file() and "__pycache__" not in p.parts
+               and not any(part.startswith(".") for part in p.relative_to(folder).parts)}
     if targets:
         present &= set(fresh)
     for rel in sorted(set(fresh) | present):

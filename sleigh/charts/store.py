@@ -16,12 +16,12 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from sleigh.core import files
 from sleigh.core.errors import SleighError
 
 from .cells import CODE, REGIMES, empty
@@ -152,11 +152,13 @@ class Store:
         ds = template(self.spec, dict(self.attrs, **{ARGUMENTS: json.dumps(self.spec.arguments())}))
         nx, ny = self.spec.shape
         enc = {k: {"chunks": _chunks(ds[k].shape, ny)} for k in ds.data_vars}
-        tmp = self.work.with_name(self.work.name + f".{os.getpid()}.tmp")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ds.to_zarr(str(tmp), mode="w", encoding=enc, zarr_format=2, consolidated=False)
-        os.replace(tmp, self.work)
+
+        def write(tmp: Path) -> None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ds.to_zarr(str(tmp), mode="w", encoding=enc, zarr_format=2, consolidated=False)
+
+        files.write_folder(self.work, write)
 
     # ------------------------------------------------------------------ writing
     def write(self, start: int, stop: int, res: dict) -> None:
@@ -170,12 +172,17 @@ class Store:
 
         g = zarr.open_group(str(self.work), mode="r+")
         segments = list(_row_segments(start, stop, self.spec.y.n))
-        for key, v in res.items():
-            arr = g[key]
-            for i, j0, j1, a, b in segments:
-                arr[i, j0:j1] = v[a - start:b - start]
-        for i, j0, j1, _a, _b in segments:
-            g["done"][i, j0:j1] = True
+        try:
+            for key, v in res.items():
+                arr = g[key]
+                for i, j0, j1, a, b in segments:
+                    arr[i, j0:j1] = v[a - start:b - start]
+            for i, j0, j1, _a, _b in segments:
+                g["done"][i, j0:j1] = True
+        except OSError as exc:  # the cells marked done so far are whole (zarr renames chunks)
+            raise files.WriteError(f"{self.work}: cannot write ({exc.strerror or exc}); the "
+                                   "cells done so far are kept: run the same command again "
+                                   "to go on") from None
 
     # ------------------------------------------------------------------ finishing
     def finish(self):
@@ -194,14 +201,7 @@ class Store:
         ds = xr.open_zarr(str(self.work), consolidated=False).load().drop_vars("done")
         if self.out.suffix == ".zarr":
             return ds
-        fd, tmp = tempfile.mkstemp(dir=self.out.parent, prefix=f".{self.out.name}.", suffix=".tmp")
-        os.close(fd)
-        try:
-            ds.to_netcdf(tmp, engine="netcdf4")
-            os.replace(tmp, self.out)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        files.write_with(self.out, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
         shutil.rmtree(self.work)
         return xr.load_dataset(self.out)
 

@@ -204,12 +204,13 @@ def check_out_path(path: str | None) -> None:
 
 def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
     """Columns to CSV (1-D, same length) or NPZ (any shapes), atomically."""
+    from sleigh.core import files
+
     check_out_path(path)
     target = Path(path).expanduser()
     suffix = target.suffix.lower()
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=suffix)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
         if suffix == ".npz":
             np.savez(tmp, **{k: np.asarray(v) for k, v in columns.items()})
         else:
@@ -219,10 +220,8 @@ def write_data(path: str, columns: dict[str, np.ndarray]) -> None:
                 raise SleighError(f"--out {path}: these columns differ in length; use .npz")
             np.savetxt(tmp, np.column_stack(arrays), delimiter=",",
                        header=",".join(columns), comments="")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+
+    files.write_with(target, write, suffix=suffix)
 
 
 def check_plot_path(path: str | None) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,10 @@ from types import ModuleType
 from sleigh.core.errors import SleighError
 
 _MODULES: dict[tuple, ModuleType] = {}
+_CHECKED: set[tuple] = set()
+#: The modules of one form that must come from one generate run (with the registry entry).
+BACKENDS = ("numpy", "casadi", "claims_numpy", "claims_casadi")
+_DIGEST = re.compile(rb"^INPUTS_SHA256 = '([0-9a-f]{64})'$", re.MULTILINE)
 
 
 def shipped_folder() -> Path:
@@ -72,7 +77,57 @@ class Entry:
         return tuple(self.data["forms"])
 
     def module(self, form: str, backend: str = "numpy") -> ModuleType:
-        return import_file(self.folder / self.data["forms"][form][backend])
+        """The generated module of ``form`` (numpy, casadi, claims_numpy, claims_casadi),
+        after :meth:`check` of the form; refuses one written by another generate run."""
+        self.check(form)
+        module = import_file(self.folder / self.data["forms"][form][backend])
+        if getattr(module, "INPUTS_SHA256", None) != self.data.get("sha256"):
+            raise self._mixed(f"{self.data['forms'][form][backend]} changed while it was "
+                              "loaded")
+        return module
+
+    def regenerate(self) -> str:
+        """The command that writes this law's folder again."""
+        if self.folder == shipped_folder():
+            return f"sleigh generate {self.name}"
+        return f"sleigh generate {self.data.get('law_file', 'LAW.toml')} --out {self.folder}"
+
+    def _mixed(self, why: str) -> SleighError:
+        return SleighError(f"law {self.name} in {self.folder}: its generated modules come from "
+                           f"different generate runs ({why}); run `{self.regenerate()}` again")
+
+    def check(self, form: str) -> None:
+        """Refuse, in one line, a form whose modules (numpy, CasADi, and the claims ones)
+        do not all carry the registry entry's ``sha256`` as INPUTS_SHA256: a run killed
+        half way, or a folder written before modules carried it. Read as text (nothing is
+        imported); remembered while the files are unchanged."""
+        files = self.data["forms"][form]
+        paths = [self.folder / files[b] for b in BACKENDS if isinstance(files.get(b), str)]
+        try:
+            stats = tuple((p, p.stat().st_mtime_ns, p.stat().st_size) for p in paths)
+        except FileNotFoundError as exc:
+            raise SleighError(f"law {self.name} in {self.folder}: {exc.filename} is missing; "
+                              f"run `{self.regenerate()}` again") from None
+        want = self.data.get("sha256")
+        key = (self.folder, self.name, form, want, stats)
+        if key in _CHECKED:
+            return
+        found = {}
+        for p in paths:
+            m = _DIGEST.search(p.read_bytes())
+            found[p.name] = m.group(1).decode() if m else None
+        missing = sorted(n for n, d in found.items() if d is None)
+        if missing or not isinstance(want, str):
+            what = (f"{', '.join(missing)} {'carries' if len(missing) == 1 else 'carry'} no "
+                    "INPUTS_SHA256" if missing else "its registry entry has no sha256")
+            raise SleighError(f"law {self.name} in {self.folder}: {what} (written by an older "
+                              f"sleigh generate); run `{self.regenerate()}` again")
+        odd = sorted(n for n, d in found.items() if d != want)
+        if odd:
+            raise self._mixed(f"{', '.join(odd)} {'differs' if len(odd) == 1 else 'differ'} "
+                              f"from registry.py: INPUTS_SHA256 {found[odd[0]][:12]}, "
+                              f"registry {want[:12]}")
+        _CHECKED.add(key)
 
 
 def entries(path=None) -> dict[str, Entry]:

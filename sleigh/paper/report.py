@@ -9,7 +9,6 @@ import base64
 import html
 import json
 import math
-import os
 from pathlib import Path
 
 from sleigh.core.errors import SleighError
@@ -50,9 +49,9 @@ def measured_text(n: dict) -> str:
 
 
 def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    from sleigh.core import files
+
+    files.write_text(path, text)
 
 
 # ------------------------------------------------------------------ results.json

@@ -14,7 +14,6 @@ import hashlib
 import inspect
 import json
 import multiprocessing
-import os
 import sys
 import time
 import traceback
@@ -94,11 +93,15 @@ def _load_cached(out: Path, label: str, key: str):
 
 
 def _store(out: Path, label: str, key: str, outcome: dict) -> None:
+    from sleigh.core import files
+
     folder = out / CACHE
-    folder.mkdir(exist_ok=True)
-    tmp = folder / f".{label}.json.tmp"
-    tmp.write_text(json.dumps({"digest": key, "outcome": outcome}, indent=1))
-    os.replace(tmp, folder / f"{label}.json")
+    try:
+        folder.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise files.WriteError(f"{folder}: cannot write ({exc.strerror or exc})") from None
+    files.write_text(folder / f"{label}.json",
+                     json.dumps({"digest": key, "outcome": outcome}, indent=1))
 
 
 def select(only) -> list:

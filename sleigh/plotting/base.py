@@ -3,8 +3,6 @@ The plotting layer is the only part of sleigh that imports matplotlib."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 import textwrap
 from pathlib import Path
 
@@ -30,15 +28,10 @@ def set_title(fig, text: str, *, ax=None, fontsize: float = 9) -> None:
 
 def save_figure(fig, path: str) -> None:
     """Save a matplotlib figure atomically."""
-    target = Path(path).expanduser()
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".tmp-", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    from sleigh.core import files
+
+    files.write_with(Path(path).expanduser(),
+                     lambda tmp: fig.savefig(tmp, dpi=120, bbox_inches="tight"), suffix=".png")
 
 
 def pyplot():

@@ -65,8 +65,8 @@ def test_manifest_lists_every_law_generated_into_the_folder(two_laws):
     tree = _tree(out)
     for law in ("classic", "my_classic"):
         assert f"{law}/dimensional_numpy.py" in manifest and f"{law}/REPORT.md" in manifest
-    # every file of the folder is listed with its hash, nothing else
-    assert set(manifest) == set(tree) - {"MANIFEST.json"}
+    # every file of the folder is listed with its hash, nothing else (but the folder's lock)
+    assert set(manifest) == set(tree) - {"MANIFEST.json", ".lock"}
     for rel, digest in manifest.items():
         assert hashlib.sha256(tree[rel]).hexdigest() == digest, rel
     assert set(sleigh.laws(path=out)) >= {"classic", "my_classic"}
