@@ -15,6 +15,15 @@ on (every module except the code emitter, the report and the claim checkers, see
 derivation and sources is the same; REPORT.md shows a current result and says so when it
 is stale or missing. Everything REPORT.md needs is stored already printed (LaTeX and
 sympy strings), so reading a result parses nothing.
+
+A stored result also carries ``findings_digest``: sha256 of its own content (the canonical
+JSON of every other field: law, digest, settings, findings, notes). The ``digest`` says what
+the search was computed *from*; ``findings_digest`` says the findings are the ones it
+computed. A file whose findings were edited by hand, or one written before files were sealed
+this way, is never shown: :func:`problem` names it, REPORT.md says so, and ``generate
+--check``, ``invariants --report --check`` and ``generate`` report it; ``sleigh invariants
+LAW --report`` (``make search``) runs the search again and stores a sealed result. There is
+no command that seals a file without running the search.
 """
 
 from __future__ import annotations
@@ -72,8 +81,37 @@ def result_data(model: Model, rep, settings: dict) -> dict:
         d["expression_latex"] = sp.latex(f.expr) if f.expr is not None else None
         d["conditions_latex"] = [f"{sp.latex(p)} = {sp.latex(v)}" for p, v in f.conditions]
         findings.append(d)
-    return {"law": model.law.name, "digest": digest(model, settings), "settings": settings,
+    data = {"law": model.law.name, "digest": digest(model, settings), "settings": settings,
             "findings": findings, "notes": list(rep.notes) if rep is not None else []}
+    # sealed as it will read back (tuples become lists, keys strings)
+    data = json.loads(json.dumps(data, ensure_ascii=False))
+    data[SEAL] = content_digest(data)
+    return data
+
+
+SEAL = "findings_digest"
+
+
+def content_digest(data: dict) -> str:
+    """sha256 of the canonical JSON of ``data`` without its :data:`SEAL` field."""
+    body = {k: v for k, v in data.items() if k != SEAL}
+    text = json.dumps(body, sort_keys=True, ensure_ascii=False, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def problem(data: dict | None, law_name: str | None = None) -> str | None:
+    """Why a stored result must not be believed whatever the derivation (one line), or None:
+    no digest of its findings, or findings that do not match it (edited by hand)."""
+    if data is None:
+        return None
+    name = law_name or data.get("law", "?")
+    fix = f"run `sleigh invariants {name} --report`"
+    if SEAL not in data:
+        return (f"{SEARCH_FILE} of {name}: its findings carry no digest (written before "
+                f"results were sealed); {fix}")
+    if data.get(SEAL) != content_digest(data):
+        return f"{SEARCH_FILE} of {name}: its findings do not match their digest; {fix}"
+    return None
 
 
 def encode(data: dict) -> bytes:
@@ -113,8 +151,11 @@ def read(folder: Path, law_name: str) -> tuple[bytes, dict] | None:
 
 
 def is_current(model: Model, data: dict | None) -> bool:
-    """The stored result was computed from today's derivation and search sources."""
-    return data is not None and data.get("digest") == digest(model, data["settings"])
+    """The stored result was computed from today's derivation and search sources, and its
+    findings are the ones that search stored (:func:`problem`)."""
+    return (data is not None and problem(data) is None
+            and data.get("digest") == digest(model, data["settings"]))
 
 
-__all__ = ["SEARCH_FILE", "digest", "encode", "is_current", "path", "read", "result_data", "run"]
+__all__ = ["SEAL", "SEARCH_FILE", "content_digest", "digest", "encode", "is_current", "path",
+           "problem", "read", "result_data", "run"]

@@ -130,11 +130,30 @@ class Store:
             if why:
                 raise SleighError(f"out: {self.work} holds a chart made with a different "
                                   f"{why}; use the same arguments or --overwrite")
-            import zarr
-
-            return np.asarray(zarr.open_group(str(self.work), mode="r")["done"][...]).reshape(-1)
+            return self._checked_done()
         self._create()
         return np.zeros(self.spec.cells, dtype=bool)
+
+    def _checked_done(self) -> np.ndarray:
+        """The ``done`` mask of the work store (flat), believed only where the cells hold what
+        their regime says they must (:func:`invalid_cells`); the others are marked not done
+        in the store, recomputed by the run, and counted in one line on stderr."""
+        import sys
+
+        import zarr
+
+        names = ["done", *empty(self.spec, 1)]
+        bad, done = invalid_cells(self.work, self.spec.shape, names)
+        redo = bad & done
+        if redo.any():
+            done = done & ~redo
+            g = zarr.open_group(str(self.work), mode="r+")
+            g["done"][...] = done
+            n = int(redo.sum())
+            print(f"chart: {n} cell{'s' if n != 1 else ''} marked done in {self.work} "
+                  f"{'have' if n != 1 else 'has'} missing, unreadable or non-finite values; "
+                  f"recomputing {'them' if n != 1 else 'it'}", file=sys.stderr, flush=True)
+        return done.reshape(-1)
 
     def _remove_existing(self):
         for p in (self.work, self.out):
@@ -204,6 +223,84 @@ class Store:
         files.write_with(self.out, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4"))
         shutil.rmtree(self.work)
         return xr.load_dataset(self.out)
+
+
+#: per regime, the variables that must be finite in a computed cell (a ``failed`` cell
+#: may hold NaN anywhere); every regime but failed has a spectrum and a final state
+_FINITE = ("lyapunov", "lyapunov_stderr", "lambda1", "lambda1_stderr", "divergence_mean",
+           "sum_error", "final_state")
+
+
+def invalid_cells(work: Path, shape, names) -> tuple[np.ndarray, np.ndarray]:
+    """``(bad, done)`` on the (x, y) grid of the Zarr store ``work`` (``names``: its
+    variables, ``done`` included): ``done`` as stored (False where it cannot be read),
+    ``bad`` where a cell's stored values cannot be believed: a chunk of a variable that
+    cannot be read (its file is removed, so that the recomputed cells can be written), a
+    regime code out of range, no reason, or a non-finite value where the regime says there
+    is one (:data:`_FINITE` outside ``failed``, ``growth_exponent`` when ``accelerating``).
+    A missing chunk file reads as the variable's fill value (zarr does not write a chunk
+    that holds only that value), so it is judged by the same rules: a lost chunk of
+    ``lambda1`` is NaN where the regime says there is an exponent."""
+    import zarr
+
+    nx, ny = shape
+    g = zarr.open_group(str(work), mode="r")
+    bad = np.zeros((nx, ny), dtype=bool)
+    values: dict[str, np.ndarray] = {}
+    for name in names:
+        try:
+            arr = g[name]
+        except Exception:  # the variable itself is gone: nothing of it can be believed
+            bad[:] = True
+            continue
+        out = None
+        rows = int(arr.chunks[0])
+        for c in range(-(-nx // rows)):
+            r0, r1 = c * rows, min(nx, (c + 1) * rows)
+            try:
+                part = np.asarray(arr[r0:r1])
+            except Exception:  # a damaged chunk file: remove it, the cells are redone
+                bad[r0:r1] = True
+                chunk = _chunk_file(work, name, c, arr.ndim)
+                if chunk is not None:
+                    chunk.unlink(missing_ok=True)
+                continue
+            if out is None:
+                out = np.zeros(arr.shape, dtype=part.dtype)
+            out[r0:r1] = part
+        if out is not None:
+            values[name] = out
+    done = values.get("done", np.zeros((nx, ny), dtype=bool)).astype(bool)
+    regime = values.get("regime")
+    if regime is not None:
+        bad |= (regime < 0) | (regime >= len(REGIMES))
+        computed = regime != CODE["failed"]
+        for name in _FINITE:
+            v = values.get(name)
+            if v is not None:
+                finite = np.isfinite(v).reshape(nx, ny, -1).all(axis=2)
+                bad |= computed & ~finite
+        reason = values.get("reason")
+        if reason is not None:
+            bad |= np.char.str_len(reason.astype(str)) == 0
+        g_exp = values.get("growth_exponent")
+        if g_exp is not None:
+            bad |= (regime == CODE["accelerating"]) & ~np.isfinite(g_exp)
+    return bad, done
+
+
+def _chunk_file(work: Path, name: str, index: int, ndim: int) -> Path | None:
+    """The file of chunk ``index`` (along the first axis) of variable ``name`` in a Zarr v2
+    store (the other axes are whole, one chunk each), or None if the layout is not known."""
+    try:
+        meta = json.loads((work / name / ".zarray").read_text())
+    except (OSError, ValueError):
+        return None
+    sep = meta.get("dimension_separator") or "."
+    if any(int(s) > int(c) for s, c in zip(meta["shape"][1:], meta["chunks"][1:],
+                                           strict=False)):
+        return None  # the other axes are chunked too: not a layout this store writes
+    return work / name / sep.join([str(index)] + ["0"] * (ndim - 1))
 
 
 def _chunks(shape, ny):

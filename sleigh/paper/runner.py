@@ -2,8 +2,10 @@
 where asked, one failure never stopping the others (docs/reproduce.md).
 
 The digest of an item is the sha256 of its label, version, the source of its compute
-function, its parameters and settings, and the generated code (and reports) of the laws it
-uses. ``DIR/.cache/LABEL.json`` keeps the outcome of the last run with its digest; a run
+function, its parameters and settings, the generated code (and reports) of the laws it
+uses, the generated manifest, every source file of the package that can reach a number or a
+figure, and the versions of Python, numpy, scipy, casadi, matplotlib and the C toolchain.
+``DIR/.cache/LABEL.json`` keeps the outcome of the last run with its digest; a run
 with the same digest and its figures still on disk reuses it.
 """
 
@@ -30,22 +32,79 @@ STATUSES = ("agrees", "differs", "none", "failed")
 def _law_files(law: str) -> list[tuple[str, str]]:
     from sleigh.core import registry
 
+    entry = registry.find(law)
     out = []
-    for path in sorted(law_folder(registry.find(law)).iterdir()):
+    for path in sorted(law_folder(entry).iterdir()):
         if path.is_file() and path.suffix in (".py", ".md", ".json"):
             out.append((path.name, hashlib.sha256(path.read_bytes()).hexdigest()))
+    for name in ("MANIFEST.json", "registry.py"):  # the generated folder the law comes from
+        path = entry.folder / name
+        if path.is_file():
+            out.append((name, hashlib.sha256(path.read_bytes()).hexdigest()))
     return out
 
 
-def digest(item, settings: dict) -> str:
-    """sha256 of everything an item's outcome depends on."""
+#: the package whose code computes the items (a test points it at a copy)
+SOURCES = Path(__file__).resolve().parents[1]
+#: parts of SOURCES that do not reach a cached outcome: the command line (it only parses the
+#: settings, which are in the digest themselves) and the report writer (index.html, REPORT.md
+#: and results.json are rewritten from the outcomes on every run, cached or not). The
+#: plotting code is an input: the figures an outcome names are reused from disk.
+NOT_INPUTS = ("cli", "paper/report.py")
+
+
+def _source_files() -> list[tuple[str, str]]:
+    """(path, sha256) of every .py file under :data:`SOURCES` except :data:`NOT_INPUTS`:
+    any of them may change a number (an exponent scaled in ``analysis/lyapunov.py`` must
+    not be reported as ``cached (agrees)``)."""
+    out = []
+    for path in sorted(SOURCES.rglob("*.py")):
+        rel = path.relative_to(SOURCES).as_posix()
+        if "__pycache__" in rel or any(rel == x or rel.startswith(x + "/") for x in NOT_INPUTS):
+            continue
+        out.append((rel, hashlib.sha256(path.read_bytes()).hexdigest()))
+    return out
+
+
+def _environment() -> dict:
+    """The versions of what computes the numbers besides our own code, and the C toolchain
+    of the compiled backend where it is used."""
+    import platform
+    from importlib import metadata
+
+    env = {"python": platform.python_version()}
+    for dist in ("numpy", "scipy", "casadi", "matplotlib"):
+        try:
+            env[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            env[dist] = None
+    from sleigh.tangent import toolchain
+
+    if toolchain.unavailable_reason() is None:
+        try:
+            env["toolchain"] = toolchain._toolchain()
+        except SleighError:
+            env["toolchain"] = None
+    return env
+
+
+def inputs() -> dict:
+    """What every item depends on besides its own settings and laws (computed once a run)."""
+    return {"sources": _source_files(), "environment": _environment()}
+
+
+def digest(item, settings: dict, common: dict | None = None) -> str:
+    """sha256 of everything an item's outcome depends on: its label, version, compute
+    function, parameters and settings, the generated files of its laws, and :func:`inputs`
+    (the sources of the package, the versions of numpy and friends)."""
     try:
         source = inspect.getsource(item.compute)
     except (OSError, TypeError):
         source = repr(item.compute)
     payload = {"label": item.label, "version": item.version, "source": source,
                "params": item.params, "initial": item.initial, "settings": settings,
-               "laws": {law: _law_files(law) for law in item.laws}}
+               "laws": {law: _law_files(law) for law in item.laws},
+               "inputs": inputs() if common is None else common}
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -127,9 +186,10 @@ def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
     outcome) in catalogue order."""
     overrides = overrides or {}
     plan = []
+    common = inputs()
     for item in items:
         settings = item.settings_for(quick, overrides.get(item.label))
-        plan.append((item, settings, digest(item, settings)))
+        plan.append((item, settings, digest(item, settings, common)))
     records: dict[str, dict] = {}
     todo = []
     n = len(plan)

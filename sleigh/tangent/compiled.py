@@ -19,7 +19,9 @@ per-trajectory failure flag (NaN or ``|y| > blowup``).
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
 ``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, this
-file, the options), the compiler and the CPU. The library keeps the casadi external
+file, the options), the compiler and the CPU, with the sha256 of the library itself recorded
+beside it when it is built; a library whose bytes no longer match that record is rebuilt,
+not loaded. The library keeps the casadi external
 calling convention; it is called through ctypes, block of lanes by block, from ``threads``
 Python threads (ctypes releases the GIL), on arrays laid out as the external expects, so
 there is no copy through CasADi's matrices. The same module runs the flow kernel
@@ -44,7 +46,7 @@ import numpy as np
 from sleigh.core.errors import SleighError
 from sleigh.tangent.base import KMAX
 from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, flow_source, kernel_stats  # noqa: F401
-from sleigh.tangent.toolchain import build, compiler, library_path, unavailable_reason  # noqa: F401
+from sleigh.tangent.toolchain import build, compiler, ensure, library_path, unavailable_reason  # noqa: F401
 
 _LOADED: dict = {}
 #: the modules whose text the generated C depends on (part of the cache key)
@@ -93,9 +95,8 @@ class CompiledPeriodMap:
         if key not in _LOADED:
             lib = library_path(_inputs_key(system, time_direction=time_direction,
                                            lanes=self.lanes, hoist=hoist, groups=self.groups))
-            if not lib.is_file():
-                build(c_source(system, time_direction=time_direction, lanes=self.lanes,
-                               hoist=hoist, groups=self.groups), lib=lib)
+            ensure(lib, lambda: c_source(system, time_direction=time_direction,
+                                         lanes=self.lanes, hoist=hoist, groups=self.groups))
             fn = ca.external("sleigh_period_map", str(lib))
             _LOADED[key] = (fn, lib, {})
         self.fn, self.library, self._maps = _LOADED[key]
@@ -217,9 +218,8 @@ class CompiledFlow:
         if key not in _FLOWS:
             lib = library_path(_inputs_key(system, kernel="flow", configuration=bool(self.nq),
                                            lanes=self.lanes), name="sleigh_flow")
-            if not lib.is_file():
-                build(flow_source(system, configuration=bool(self.nq), lanes=self.lanes),
-                      lib=lib, name="sleigh_flow")
+            ensure(lib, lambda: flow_source(system, configuration=bool(self.nq),
+                                            lanes=self.lanes), name="sleigh_flow")
             cdll = ctypes.CDLL(str(lib))
             fn = cdll.sleigh_flow
             dp = ctypes.POINTER(ctypes.c_double)

@@ -1,7 +1,10 @@
 """The C toolchain and the cache of compiled libraries of the compiled period map: which
 compiler (``$CC``, default gcc), whether the backend is available, and where libraries live
 (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else ``~/.cache/sleigh``), named by
-the sha256 of their source, the compiler, its flags and the CPU."""
+the sha256 of their source, the compiler, its flags and the CPU. Each library's own sha256
+is recorded beside it when it is built (``NAME.so.sha256``); a library is loaded only when
+its bytes match that record, else it is rebuilt (a truncated or altered shared library can
+kill the process that loads it: a bus error, an illegal instruction)."""
 
 from __future__ import annotations
 
@@ -70,12 +73,53 @@ def library_path(key_text: str, name: str = "sleigh_period_map") -> Path:
     return cache_dir() / f"{name}-{key}.so"
 
 
+def _sidecar(lib: Path) -> Path:
+    """Where the sha256 of ``lib`` is recorded when it is built."""
+    return lib.with_name(lib.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def verified(lib: Path) -> bool:
+    """True when ``lib`` exists and its sha256 is the one recorded when it was built (a
+    truncated, altered or empty library, or one without a record, is not loaded: loading
+    it can crash the process with a bus error or an illegal instruction)."""
+    try:
+        recorded = _sidecar(lib).read_text().strip()
+        return bool(recorded) and lib.is_file() and _sha256(lib) == recorded
+    except OSError:
+        return False
+
+
+def ensure(lib: Path, source, *, name: str = "sleigh_period_map") -> Path:
+    """``lib`` if it is :func:`verified`, else built from ``source()`` (a callable, so the
+    C is only written when needed); a library that exists but fails its check is rebuilt
+    with one line on stderr."""
+    if verified(lib):
+        return lib
+    if lib.exists():
+        import sys
+
+        why = ("does not match its recorded sha256" if _sidecar(lib).is_file()
+               else "has no recorded sha256")
+        print(f"compiled backend: cached {lib.name} {why}; rebuilding", file=sys.stderr)
+    return build(source(), lib=lib, name=name)
+
+
 def build(source: str, *, lib: Path | None = None, name: str = "sleigh_period_map") -> Path:
     """Compile ``source`` into ``lib`` (default: named by the hash of the source and the
-    toolchain) unless that file exists; returns the library's path. The library is written
-    under a temporary name and renamed, so concurrent builds do not see half a file."""
+    toolchain) unless that file exists and is :func:`verified`; returns the library's path.
+    The library is written under a temporary name and renamed, so concurrent builds do not
+    see half a file; its sha256 is then recorded beside it (``NAME.so.sha256``, written the
+    same way), so a library is believed only once it is whole."""
     lib = library_path(source, name) if lib is None else lib
-    if lib.is_file():
+    if verified(lib):
         return lib
     lib.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=lib.parent, prefix=".build-") as tmp:
@@ -87,5 +131,9 @@ def build(source: str, *, lib: Path | None = None, name: str = "sleigh_period_ma
         if r.returncode != 0:
             first = (r.stderr.strip().splitlines() or ["unknown error"])[0]
             raise SleighError(f"compiled backend: {compiler()} failed: {first}")
+        digest = _sha256(out)
         os.replace(out, lib)
+        side = Path(tmp) / (lib.name + ".sha256")
+        side.write_text(digest + "\n")
+        os.replace(side, _sidecar(lib))
     return lib

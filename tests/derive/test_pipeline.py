@@ -77,7 +77,8 @@ def test_a_stale_search_result_is_not_shown(tmp_path):
     digest = codegen.inputs_digest(law)
     fresh = codegen.law_report(law, model, results, digest, data)
     assert "| first integral |" in fresh
-    stale = dict(data, digest="0" * 64)
+    stale = dict(data, digest="0" * 64)   # as a search of other inputs stored it: sealed
+    stale[search_store.SEAL] = search_store.content_digest(stale)
     assert not search_store.is_current(model, stale)
     text = codegen.law_report(law, model, results, digest, stale)
     assert "(stale)" in text and "| first integral |" not in text
