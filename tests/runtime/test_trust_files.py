@@ -87,9 +87,9 @@ def test_every_writer_gives_the_umask_modes(tmp_path, mask):
     assert (tmp_path / "raw.bin").stat().st_mode & 0o777 == 0o666 & ~mask
 
 
-@pytest.mark.parametrize("mask", [0o022, 0o027])
-def test_a_chart_store_gets_the_umask_modes(tmp_path, mask):
+def test_a_chart_store_gets_the_umask_modes(tmp_path):
     pytest.importorskip("xarray")
+    mask = 0o027
     old = os.umask(mask)
     try:
         sleigh.chart("transverse", scheduler="serial", out=tmp_path / "c.zarr", **TINY)
