@@ -5,7 +5,10 @@ out; a Dataset without it: ``lyapunov[..., 0]``) over the two charted
 parameters on a diverging colour scale centred at 0 (red: ``lambda1 > 0``, chaotic; blue:
 ``< 0``, regular; grey: no value); right, the regimes of the cells with a legend of those
 present. Both panels carry the derived boundary of the physical region (the zero contour of
-the generated ``region()`` functions on a fine grid, the unphysical side hatched) and the
+the generated ``region()`` functions on a fine grid) with the cells outside it hatched (the
+cells the chart's ``physical`` flag and its summary count outside: one function,
+:func:`sleigh.charts.panels.inside_region`, decides both; a cell on a boundary that belongs
+to the region, a friction coefficient exactly 0, is not hatched) and the
 user's curves; under them, optionally, iterations of the period map at chosen cells
 (:mod:`sleigh.charts.panels`), whose cells are marked by their letters on the lambda1 map.
 
@@ -223,16 +226,44 @@ def _mesh(axes: ChartAxes, field2d):
     return axes.xs, axes.ys, np.asarray(field2d, dtype=float).T
 
 
-def _draw_region(ax, axes: ChartAxes, margin, inside, fx, fy):
-    if np.all(inside):
+def cell_edges(values) -> np.ndarray:
+    """The edges of the cells centred at ``values`` (midpoints between neighbours, the ends
+    half a cell out: the cells ``pcolormesh(shading="nearest")`` draws)."""
+    v = np.asarray(values, dtype=float).reshape(-1)
+    if v.size == 1:
+        half = 0.5 * max(abs(v[0]), 1.0)
+        return np.array([v[0] - half, v[0] + half])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def outside_cells(axes: ChartAxes, *, path=None) -> np.ndarray:
+    """``(nx, ny)``: the chart's cells outside the physical region, decided at each cell's
+    parameters by :func:`sleigh.charts.panels.inside_region`, the function that sets the
+    chart's ``physical`` flag (and so the summary's count): the picture hatches these."""
+    X, Y = np.meshgrid(axes.xs, axes.ys, indexing="ij")
+    return ~np.asarray(region_grid(axes, X, Y, path=path)[1], dtype=bool).reshape(X.shape)
+
+
+def _draw_region(ax, axes: ChartAxes, margin, outside, fx, fy):
+    """Hatch the cells ``outside`` (one rectangle per run of them along y) and draw the
+    derived boundary, the zero contour of ``margin`` on the fine grid ``(fx, fy)``."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    if not np.any(outside):
         return None
-    outside = np.where(inside, 0.0, 1.0).T
-    ax.contourf(fx, fy, outside, levels=[0.5, 1.5], colors=["#000000"], alpha=0.08, zorder=2)
-    hatch = ax.contourf(fx, fy, outside, levels=[0.5, 1.5], colors="none", hatches=["////"], zorder=2)
+    ex, ey = cell_edges(axes.xs), cell_edges(axes.ys)
+    boxes = []
+    for i in range(outside.shape[0]):
+        col = np.concatenate([[False], outside[i], [False]]).astype(np.int8)
+        starts, stops = np.flatnonzero(np.diff(col) == 1), np.flatnonzero(np.diff(col) == -1)
+        boxes += [Rectangle((ex[i], ey[a]), ex[i + 1] - ex[i], ey[b] - ey[a])
+                  for a, b in zip(starts, stops, strict=True)]
+    hatch = PatchCollection(boxes, facecolor="#00000014", edgecolor="#666666", linewidth=0.0,
+                            hatch="////", zorder=2)
     hatch.set_gid("unphysical side")
-    for coll in getattr(hatch, "collections", [hatch]):
-        coll.set_edgecolor("#666666")
-        coll.set_linewidth(0.0)
+    ax.add_collection(hatch, autolim=False)
     m = np.ma.masked_invalid(np.where(np.isfinite(margin), margin, np.nan).T)
     finite = m.compressed()
     if finite.size and finite.min() < 0 < finite.max():
@@ -327,8 +358,9 @@ def chart_figure(ds, *, curves=(), panels=None, path=None, region: bool = True,
     fx, fy = axes.fine()
     extra = []
     if region:
-        margin, inside = region_grid(axes, *np.meshgrid(fx, fy, indexing="ij"), path=law_path)
-        drawn = [_draw_region(ax, axes, margin, inside, fx, fy) for ax in (ax_lam, ax_reg)]
+        margin, _ = region_grid(axes, *np.meshgrid(fx, fy, indexing="ij"), path=law_path)
+        outside = outside_cells(axes, path=law_path)
+        drawn = [_draw_region(ax, axes, margin, outside, fx, fy) for ax in (ax_lam, ax_reg)]
         if drawn[0]:
             extra.append(Line2D([], [], color="k", lw=1.6, label="physical region boundary"))
             extra.append(Patch(facecolor="#00000014", edgecolor="#555555", hatch="////",
