@@ -63,10 +63,26 @@ def cmd_laws(args) -> int:
         print(json.dumps([{"name": n, "summary": s, "status": k} for n, (s, k) in sorted(rows.items())],
                          indent=2))
         return 0
-    width = max(len(n) for n in rows) if rows else 0
-    for name, (summary, _kind) in sorted(rows.items()):
+    shown = {printable(n): printable(s) for n, (s, _kind) in rows.items()}
+    width = max(len(n) for n in shown) if shown else 0
+    for name, summary in sorted(shown.items()):
         print(f"{name:<{width}}  {summary}")
     return 0
+
+
+def printable(text: str) -> str:
+    """``text`` safe for a terminal: every control, format (bidirectional overrides ...) or
+    unassigned character written as its escape (``\\x1b``, ``\\u202e``), so that a summary
+    read from a generated folder cannot move the cursor, retitle the window or hide text."""
+    import unicodedata
+
+    out = []
+    for ch in str(text):
+        if unicodedata.category(ch)[0] in "CZ" and ch != " ":
+            out.append(ch.encode("unicode_escape").decode("ascii"))
+        else:
+            out.append(ch)
+    return "".join(out)
 
 
 # ---------------------------------------------------------------- derive
