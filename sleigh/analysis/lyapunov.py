@@ -46,6 +46,7 @@ import numpy as np
 
 from sleigh.analysis.stats import block_stderr, drift_test
 from sleigh.core.errors import SleighError
+from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
 from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPeriodMap: API)
 from sleigh.tangent.base import KMAX
@@ -170,6 +171,9 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     y0b, pb, shape = batch_of(system, y0)
     n = system.dimension
     N = int(np.prod(shape, dtype=int))
+    check_memory(memory_estimate(N, n, periods, blocks, record_states),
+                 f"lyapunov: {periods} periods" + (f" of {N} trajectories" if N > 1 else ""),
+                 "periods" if N == 1 else "periods or the number of trajectories")
     y = np.array(y0b.reshape(N, n))
     p = np.ascontiguousarray(pb.reshape(N, -1))
     per = np.broadcast_to(np.asarray(period_of(system, period, batch=True), dtype=float), shape).reshape(N)
@@ -293,6 +297,15 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         backend=pm.name, time_direction=time_direction,
         extra=extra,
         converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)))
+
+
+def memory_estimate(N: int, n: int, periods: int, blocks: int, record_states: bool) -> float:
+    """Bytes :func:`lyapunov_spectrum` allocates for ``N`` trajectories of ``n`` states: the
+    periods split into blocks (an index array of ``periods``), the tangent frames (``(n + 1)
+    x (n + 1)``, a few copies), the block sums and their sorted estimates, the block states."""
+    m = n + 1
+    per_row = blocks * (4 * m + 2 + (n if record_states else 0)) + 4 * m * m + 8 * m
+    return 8.0 * periods + 8.0 * N * per_row
 
 
 #: log of the contraction ratio over one period, between the largest and the smallest state

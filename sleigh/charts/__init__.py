@@ -47,8 +47,9 @@ def chart(system_or_law, *, x=None, y=None, fixed=None, y0=None, periods: int = 
     finish and a rerun resumes (other arguments into an existing store are refused, naming
     the one that differs; ``overwrite=True`` replaces it). ``scheduler``: ``"local"``
     (an embedded LocalCluster of ``workers`` processes, default: one per core),
-    ``"serial"`` (this process, ``threads_per_worker`` threads) or ``"tcp://HOST:PORT"``
-    (default: ``DASK_SCHEDULER_ADDRESS``, else local). ``block_cells``: cells per task.
+    ``"serial"`` (this process, ``threads_per_worker`` threads), ``"tcp://HOST:PORT"`` or
+    ``"dask"`` (the address in ``DASK_SCHEDULER_ADDRESS`` / dask's ``scheduler-address``,
+    read only when so named); default local. ``block_cells``: cells per task.
     ``progress``: True for a bar on stderr, or a callable ``(cells_done_now)``;
     ``announce(text)`` receives the dashboard address.
     """

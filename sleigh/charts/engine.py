@@ -1,7 +1,9 @@
 """Where the blocks of a chart run: in this process (``"serial"``), on an embedded dask
 ``LocalCluster`` sized to the machine (``"local"``, the default) or on an existing dask
-cluster (``"tcp://HOST:PORT"``, or ``DASK_SCHEDULER_ADDRESS``) (docs/architecture.md, "The
-parameter chart").
+cluster (``"tcp://HOST:PORT"``, or ``"dask"``: the address ``DASK_SCHEDULER_ADDRESS`` gives
+dask's configuration, read only when so named) (docs/architecture.md, "The parameter
+chart"). The address is parsed before use, the LocalCluster is made explicitly (it never
+picks up a configured address), and the run announces the scheduler it uses.
 
 A task is one block of cells, :func:`sleigh.charts.cells.compute_block`; the compiled kernel
 is built once (in this process before the tasks go out, so workers on this machine find it
@@ -13,8 +15,10 @@ not depend on where or with what it ran, so the order does not matter.
 
 from __future__ import annotations
 
+import ipaddress
 import logging
 import os
+import re
 import sys
 import time
 
@@ -23,18 +27,94 @@ from sleigh.core.errors import SleighError
 from .cells import CHUNK, compute_block
 
 SERIAL, LOCAL = "serial", "local"
+#: the word that takes the address from dask's configuration (``DASK_SCHEDULER_ADDRESS``, or
+#: ``scheduler-address`` in a dask config file): only when the user names it
+FROM_DASK = "dask"
+#: how long a connection to a scheduler is tried before the run is refused
+CONNECT_TIMEOUT = "5s"
+_LABEL = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)")
 
 
 def scheduler_of(scheduler) -> str:
-    """The scheduler asked for: ``serial``, ``local`` or a ``tcp://`` address (the default:
-    ``DASK_SCHEDULER_ADDRESS`` if set, else ``local``)."""
+    """The scheduler asked for, checked before use: ``"serial"``, ``"local"`` (the default:
+    an embedded LocalCluster), ``"tcp://HOST:PORT"`` (HOST a name, an IPv4 address or an
+    IPv6 address in brackets; PORT 1..65535; returned normalised) or ``"dask"`` (the address
+    of dask's configuration, ``DASK_SCHEDULER_ADDRESS``, checked the same way). dask's
+    configuration is read only when ``"dask"`` is named. One line for anything else."""
     if scheduler is None:
-        scheduler = os.environ.get("DASK_SCHEDULER_ADDRESS") or LOCAL
-    scheduler = str(scheduler)
-    if scheduler in (SERIAL, LOCAL) or "://" in scheduler:
-        return scheduler
-    raise SleighError(f"scheduler: expected serial, local or an address tcp://HOST:PORT, "
-                      f"got {scheduler!r}")
+        return LOCAL
+    text = str(scheduler).strip()
+    if text in (SERIAL, LOCAL):
+        return text
+    if text == FROM_DASK:
+        try:
+            import dask
+        except ImportError:
+            raise SleighError("scheduler: dask is not installed; install the 'dist' extra "
+                              "(pip install 'sleigh[dist]') or use --scheduler serial") from None
+        configured = dask.config.get("scheduler-address", None)
+        if not configured:
+            raise SleighError("scheduler: dask: no scheduler address in dask's configuration "
+                              "(set DASK_SCHEDULER_ADDRESS=tcp://HOST:PORT)")
+        return parse_address(str(configured), "scheduler: dask (DASK_SCHEDULER_ADDRESS)")
+    return parse_address(text, "scheduler")
+
+
+def parse_address(text: str, option: str = "scheduler") -> str:
+    """``"tcp://HOST:PORT"`` normalised, or one line naming ``option`` that says what is
+    wrong. ``tls://`` is refused (no certificates are passed to dask), as are ``inproc://``,
+    ``ws://`` and every other protocol."""
+    expected = ("expected serial, local, dask (the address in DASK_SCHEDULER_ADDRESS) or "
+                "tcp://HOST:PORT (HOST a name, IPv4 or [IPv6]; PORT 1..65535)")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        raise SleighError(f"{option}: {expected}, got {text!r}")
+    scheme = scheme.lower()
+    if scheme == "tls":
+        raise SleighError(f"{option}: {text!r}: tls:// is not supported (sleigh passes no TLS "
+                          "certificates to dask); reach the scheduler over tcp://, e.g. "
+                          "through an SSH tunnel to tcp://127.0.0.1:PORT")
+    if scheme != "tcp":
+        raise SleighError(f"{option}: {text!r}: protocol {scheme}:// is not supported; "
+                          f"{expected}")
+    if rest.startswith("["):
+        host, close, tail = rest[1:].partition("]")
+        if not close or not tail.startswith(":"):
+            raise SleighError(f"{option}: {text!r}: an IPv6 address is written [ADDRESS]:PORT")
+        port_text = tail[1:]
+        try:
+            host = str(ipaddress.IPv6Address(host))
+        except ValueError:
+            raise SleighError(f"{option}: {text!r}: {host!r} is not an IPv6 address") from None
+        shown = f"[{host}]"
+    else:
+        host, colon, port_text = rest.rpartition(":")
+        if not colon:
+            raise SleighError(f"{option}: {text!r}: no port; expected tcp://HOST:PORT")
+        if ":" in host:
+            raise SleighError(f"{option}: {text!r}: an IPv6 address is written "
+                              "tcp://[ADDRESS]:PORT")
+        if not _valid_host(host):
+            raise SleighError(f"{option}: {text!r}: {host!r} is not a host name or IPv4 "
+                              "address")
+        shown = host.lower()
+    if not (port_text.isascii() and port_text.isdigit()) or not 1 <= int(port_text) <= 65535:
+        raise SleighError(f"{option}: {text!r}: port {port_text!r}: expected a whole number "
+                          "from 1 to 65535")
+    return f"tcp://{shown}:{int(port_text)}"
+
+
+def _valid_host(host: str) -> bool:
+    """A dotted IPv4 address, or a DNS name of letters, digits and hyphens (RFC 1123)."""
+    if not host or len(host) > 253:
+        return False
+    if re.fullmatch(r"[0-9.]+", host):
+        try:
+            ipaddress.IPv4Address(host)
+            return True
+        except ValueError:
+            return False
+    return all(_LABEL.fullmatch(label) for label in host.removesuffix(".").split("."))
 
 
 def default_block_cells(cells: int, workers: int) -> int:
@@ -83,17 +163,26 @@ class Cluster:
                               "--scheduler serial") from None
         if self.scheduler == LOCAL:
             n = self.workers or os.cpu_count() or 1
-            dash = ":0" if _has_bokeh() else None
+            dash = "127.0.0.1:0" if _has_bokeh() else None
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=self.tpw or 1,
                                         processes=True, dashboard_address=dash,
-                                        silence_logs=logging.ERROR)
+                                        host="127.0.0.1", silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         else:
+            address = parse_address(self.scheduler)
             try:
-                self.client = Client(self.scheduler, timeout="5s")
-            except (OSError, TimeoutError) as exc:
-                raise SleighError(f"scheduler: cannot reach {self.scheduler} ({exc})") from None
+                self.client = Client(address, timeout=CONNECT_TIMEOUT)
+            except Exception as exc:  # OSError, TimeoutError, CommClosedError, ValueError ...
+                why = " ".join(str(exc).split()) or type(exc).__name__
+                raise SleighError(f"scheduler: cannot reach {address} "
+                                  f"({why[:200]})") from None
         return self
+
+    def describe(self) -> str:
+        """``"embedded LocalCluster (2 workers)"`` or ``"tcp://HOST:PORT (3 workers)"``."""
+        n = self.n_workers()
+        what = "embedded LocalCluster" if self.scheduler == LOCAL else self.scheduler
+        return f"{what} ({n} worker{'s' if n != 1 else ''})"
 
     @property
     def dashboard(self) -> str | None:
@@ -127,6 +216,9 @@ def run(spec, blocks, write, *, scheduler: str, workers=None, threads_per_worker
     if not blocks:
         return
     if scheduler == SERIAL:
+        if announce:
+            announce(f"scheduler: serial (this process, "
+                     f"{threads_per_worker or os.cpu_count() or 1} threads)")
         for a, b in blocks:
             write(a, b, compute_block(spec, a, b, threads=threads_per_worker, backend=backend))
             if progress:
@@ -135,6 +227,8 @@ def run(spec, blocks, write, *, scheduler: str, workers=None, threads_per_worker
     from dask.distributed import as_completed
 
     with Cluster(scheduler, workers, threads_per_worker) as cl:
+        if announce:
+            announce(f"scheduler: {cl.describe()}")
         if announce and cl.dashboard:
             announce(f"dask dashboard: {cl.dashboard}")
         futures = [cl.client.submit(compute_block, spec, a, b, threads=threads_per_worker or 1,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sleigh.core import registry
+from sleigh.core import limits, registry
 from sleigh.core.errors import ParameterError, SleighError
 
 #: the version of the cell computation: part of a store's arguments, so that a store written
@@ -237,11 +237,36 @@ def make_spec(system_or_law, *, x, y, fixed=None, y0=None, periods: int, transie
         str(Path(p).expanduser()) for p in ([path] if isinstance(path, (str, Path)) else path))
     if isinstance(system_or_law, System):
         folders = _entry_path(entry)
+    limits.check_memory(memory_estimate(ax.n * ay.n, n_state, periods, blocks),
+                        f"chart: {ax.n} x {ay.n} cells and {periods} periods",
+                        "the cells along x and y, or periods")
     return ChartSpec(law=entry.name, form=form, path=folders, x=ax, y=ay,
                      fixed=tuple(sorted(values.items())), y0=y0t, periods=periods,
                      transient=transient, steps=steps, blocks=blocks,
                      digest=inputs_digest(probe), time=probe.time, state=probe.state,
                      parameters=names)
+
+
+#: characters of a cell's reason (``sleigh.charts.cells.REASON_WIDTH``; a test checks they
+#: agree) and cells of one call of the spectrum (``cells.CHUNK``)
+_REASON_WIDTH, _CHUNK = 200, 256
+
+
+def cell_bytes(n_state: int) -> int:
+    """Bytes of one cell's results (``sleigh.charts.cells.empty``) and its ``done`` mark:
+    two spectra of ``n + 1`` exponents, the final state, six numbers, four small codes and
+    the reason (``<U200``: 4 bytes a character)."""
+    return 8 * (2 * (n_state + 1) + n_state + 6) + 1 + 2 + 1 + 1 + 1 + 4 * _REASON_WIDTH
+
+
+def memory_estimate(cells: int, n_state: int, periods: int, blocks: int) -> float:
+    """Bytes a chart needs in the process that holds it: its results twice (the store's
+    template or in-memory arrays, and the Dataset returned), and one call of the spectrum
+    (the periods split into blocks as an index array, in the spectrum and in the cell's
+    regime test, and the chunk's tangent frames, block sums and states)."""
+    m = n_state + 1
+    chunk = 8 * _CHUNK * (blocks * (3 * m + n_state) + 4 * m * m + (33 + 4) * n_state)
+    return 2.0 * cells * cell_bytes(n_state) + 2 * 8.0 * periods + chunk
 
 
 def default_blocks(periods: int) -> int:

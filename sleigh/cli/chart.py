@@ -18,6 +18,7 @@ from sleigh.core.errors import SleighError
 
 _number = options.number_option
 PAPER_Y0 = (5.0, 0.0)  # the chart figure of the paper: Z1 = 5, Z2 = 0, tau = 0
+_LOWER_API = "the cells along x and y, or periods"  # the end of make_spec's memory refusal
 
 
 def cmd_chart(args) -> int:
@@ -49,6 +50,8 @@ def cmd_chart(args) -> int:
         text = str(exc)
         if text.startswith("fixed: "):
             raise type(exc)("-p: " + text[len("fixed: "):].replace("give ", "give -p ")) from None
+        if text.startswith("chart: ") and text.endswith(_LOWER_API):
+            raise type(exc)(text[:-len(_LOWER_API)] + "N of --x and --y, or --periods") from None
         raise
     check_out(args.out)
     scheduler_of(args.scheduler)
@@ -181,8 +184,10 @@ def register(sub) -> None:
                    help="a cell whose period-map iterations are drawn in a panel, e.g. "
                         "mu=0.64,alpha=0.5, lettered in order or by its prefix "
                         "(d:mu=0.1,alpha=0.95) (repeatable)")
-    p.add_argument("--scheduler", help="local (a LocalCluster, default), serial, or "
-                   "tcp://HOST:PORT (default: $DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--scheduler", help="local (an embedded LocalCluster, default), serial, "
+                   "tcp://HOST:PORT (HOST a name, IPv4 or [IPv6]; PORT 1..65535), or dask "
+                   "(the address in $DASK_SCHEDULER_ADDRESS, used only when so named); "
+                   "the run says which on stderr")
     p.add_argument("--workers", type=_number("--workers", positive=True, whole=True),
                    help="workers of the local cluster (default: one per core)")
     p.add_argument("--threads-per-worker", type=_number("--threads-per-worker", positive=True,

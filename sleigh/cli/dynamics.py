@@ -60,6 +60,7 @@ def cmd_simulate(args) -> int:
     T = _period(system, args, map_based=False)   # a trajectory: --periods counts time
     t1 = args.periods * T
     n_samples = args.periods * args.samples_per_period
+    _check_simulate_memory(system, args, n_samples)
     grid = np.linspace(0.0, t1, n_samples + 1)
     bar = options.Progress(args.periods, "simulate")
     try:
@@ -112,6 +113,31 @@ def cmd_simulate(args) -> int:
     print("max " + ", ".join(f"|{n}| = {v:.6g}" for n, v in zip(system.state, max_abs,
                                                                   strict=True)))
     return 0
+
+
+def simulate_memory(n: int, nq: int, samples: int, method: str, out: bool) -> float:
+    """Bytes ``simulate`` needs for a time series of ``samples`` samples of ``n`` states and
+    ``nq`` configuration coordinates: the output times, the integrator's output (solve_ivp:
+    its own, the full array and the stack; rk8: a list of snapshots and their stack;
+    CVODES: the output and its samples), ``|y|`` for the maxima and, with ``--out``, the
+    table written."""
+    w = n + nq
+    per = {"rk8": 148 + 16 * w, "cvodes": 32 * w + 24}.get(method, 24 * w)
+    return float(samples + 1) * (8 + 8 * n + per + (16 * (1 + w) if out else 0))
+
+
+def _check_simulate_memory(system, args, n_samples: int) -> None:
+    """Refuse, before the output times are made, a time series over the memory limit."""
+    from sleigh.core.limits import check_memory
+
+    samples = n_samples
+    if args.method == "rk8":
+        every = max(1, args.steps_per_period // args.samples_per_period)
+        samples = args.periods * args.steps_per_period // every
+    check_memory(simulate_memory(system.dimension, len(system.configuration_names), samples,
+                                 args.method, bool(args.out)),
+                 f"simulate: {args.periods} periods x {args.samples_per_period} samples a "
+                 f"period ({samples + 1} samples)", "--periods or --samples-per-period")
 
 
 # ---------------------------------------------------------------------- lyapunov

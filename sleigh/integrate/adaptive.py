@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from sleigh.core.errors import SleighError
+from sleigh.core.limits import check_memory
 from sleigh.integrate.base import (
     ATOL,
     BLOWUP,
@@ -166,6 +167,11 @@ def solve(system, y0, t_span, *, method: str = METHOD, rtol: float = RTOL,
     grid = None if t_eval is None else np.asarray(t_eval, dtype=float)
     use_jac = method in IMPLICIT and not configuration
     width = n + (q0b.shape[-1] if configuration else 0)
+    if grid is not None:  # solve_ivp's output, its full copy per trajectory, and the stack
+        B = int(np.prod(shape, dtype=int))
+        check_memory(8.0 * grid.size * width * (2 * B + 1),
+                     f"solve: {grid.size} output times of {B} trajector"
+                     f"{'y' if B == 1 else 'ies'}", "the output times (t_eval)")
 
     ys, status, messages, tfin, nfev = [], [], [], [], []
     sol_dense = None
@@ -326,6 +332,10 @@ def solve_casadi(system, y0, t_grid, *, rtol: float = RTOL, atol: float = ATOL,
     n = system.dimension
     q0b = _configuration_start(system, shape, q0) if configuration else None
     width = n + (q0b.shape[-1] if configuration else 0)
+    B = int(np.prod(shape, dtype=int))  # the output, and CVODES's samples of one trajectory
+    check_memory(8.0 * grid.size * (width * B + 3 * (width + 1)),
+                 f"solve_casadi: {grid.size} output times of {B} trajector"
+                 f"{'y' if B == 1 else 'ies'}", "the output times (t_grid)")
     F = _cvodes(system, grid[0], grid[1:], rtol, atol, max_steps, configuration)
     out = np.full(shape + (grid.size, width), np.nan)
     status = np.zeros(shape, dtype=int)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sleigh.core.errors import SleighError
+from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, Solution, batch_of, module_of, period_of
 
 
@@ -106,6 +107,14 @@ def integrate(fun, y0, t_span, steps: int, *, tableau: Tableau | str = RK8,
     every = steps if save_every is None else int(save_every)
     if every < 1:
         raise SleighError("save_every: expected a positive number of steps")
+    saves = steps // every + 2
+    # per saved step: its index in a list, its time, the snapshot (an array of the batch)
+    # and its copy in the stacked output
+    check_memory(saves * (36.0 + 112 + 8 * max(t0.size, 1) + 16.0 * y.size),
+                 f"ensemble: {steps} steps saved every {every} ({saves - 1} samples) of "
+                 f"{max(int(np.prod(batch, dtype=int)), 1)} trajector"
+                 f"{'y' if int(np.prod(batch, dtype=int)) <= 1 else 'ies'}",
+                 "the periods or the samples (save_every larger)")
     marks = list(range(0, steps + 1, every))
     if marks[-1] != steps:
         marks.append(steps)

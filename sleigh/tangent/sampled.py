@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sleigh.core.errors import SleighError
+from sleigh.core.limits import check_memory
 from sleigh.integrate.base import (
     ATOL,
     BLOWUP,
@@ -146,6 +147,12 @@ def sample_flow(system, y0, *, periods: int, T: float, p=None, samples_per_perio
         q0 = np.array(np.broadcast_to(np.asarray(q0, dtype=float),
                                       (m, len(system.configuration_names))))
     K = periods * spp
+    width = n + (q0.shape[1] if configuration else 0)
+    # the sample times, the samples and one more copy of them (the numpy path stacks its
+    # saved steps, the adaptive ones fill a full array from the solver's output)
+    check_memory(8.0 * (K + 1) * (2 + 2 * m * width),
+                 f"{periods} periods x {spp} samples a period of {m} trajector"
+                 f"{'y' if m == 1 else 'ies'}", "periods (or the samples a period)")
     tau = t0 + T * np.arange(K + 1) / spp
     if method == "rk8":
         steps = steps_for(spp, steps_per_period)
