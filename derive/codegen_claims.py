@@ -24,6 +24,7 @@ import re
 import sympy as sp
 
 from . import printers
+from .names import doc_text
 
 _KEYS = {"": "value", "_derivative": "derivative", "_map": "map", "_assume": "assume"}
 
@@ -157,8 +158,10 @@ def casadi_lines(system, results, printer, body) -> list[str]:
 
 
 def _doc(text: str) -> str:
-    text = " ".join(text.split()).replace('"""', "'''").replace("\\", "\\\\")
-    return text if len(text) <= 300 else text[:297] + "..."
+    """Free text (a claim's id, paper label and description) for a docstring: one line of
+    at most 300 characters, escaped (derive.names.doc_text) so it cannot end the string."""
+    text = " ".join(text.split())
+    return doc_text(text if len(text) <= 300 else text[:297] + "...")
 
 
 def tables(system, results, sp_list) -> list[str]:

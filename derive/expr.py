@@ -59,6 +59,15 @@ MAX_NODES = 1500
 MAX_LENGTH = 20000
 MAX_DEPTH = 32
 MAX_POWER = 64
+#: limits on numbers (docs/laws.md, "Numbers"): a literal integer has at most MAX_DIGITS
+#: digits; every number, written or folded from numbers while reading (2**64, 1e20*1e20),
+#: is 0 or between 1/MAX_MAGNITUDE and MAX_MAGNITUDE in absolute value, and as a fraction
+#: has a numerator and a denominator of at most MAX_FRACTION_DIGITS digits. A power of
+#: numbers is estimated before it is evaluated. Exact arithmetic on larger numbers makes
+#: the later stages (factoring, the report) take unbounded time.
+MAX_DIGITS = 30
+MAX_MAGNITUDE = 10**30
+MAX_FRACTION_DIGITS = 40
 _SHOW_TEXT = 60
 
 
@@ -73,8 +82,43 @@ def parse_expr(text: object, symbols: Mapping[str, sp.Expr], *, where: str) -> s
     if isinstance(text, (int, float)):
         return _number(text, where, text)
     tree = _checked_tree(text, where)
-    return _Builder(_SympyAlgebra(symbols, where, text), where, text,
-                    "undeclared symbol {name} (declare it in [parameters])").build(tree, 0)
+    e = _Builder(_SympyAlgebra(symbols, where, text), where, text,
+                 "undeclared symbol {name} (declare it in [parameters])").build(tree, 0)
+    _check_numbers(e, where)
+    return e
+
+
+def _digits(n: int) -> int:
+    """The number of decimal digits of ``n`` (without converting it to a string)."""
+    n = abs(int(n))
+    return 1 if n < 10 else int(math.log10(n)) + 1
+
+
+def _magnitude_ok(value) -> bool:
+    """0, or |value| in [1/MAX_MAGNITUDE, MAX_MAGNITUDE] (exact for rationals)."""
+    if value == 0:
+        return True
+    if isinstance(value, float):
+        return 1 / MAX_MAGNITUDE <= abs(value) <= float(MAX_MAGNITUDE)
+    r = abs(sp.Rational(value))
+    return sp.Rational(1, MAX_MAGNITUDE) <= r <= MAX_MAGNITUDE
+
+
+def _check_numbers(e: sp.Expr, where: str) -> None:
+    """Every exact number of ``e`` within the limits (after folding)."""
+    for r in e.atoms(sp.Rational):
+        if max(_digits(r.p), _digits(r.q)) > MAX_FRACTION_DIGITS:
+            raise LawError(f"{where}: a number of more than {MAX_FRACTION_DIGITS} digits "
+                           "results from the numbers of the expression (see docs/laws.md)")
+        if not _magnitude_ok(r):
+            raise LawError(f"{where}: a number of magnitude about 1e{_log10(r):+.0f} results "
+                           f"from the numbers of the expression (between 1e-30 and 1e30 or "
+                           "0; see docs/laws.md)")
+
+
+def _log10(r) -> float:
+    r = sp.Rational(r)
+    return math.log10(abs(r.p)) - math.log10(r.q)
 
 
 class NumericExpr:
@@ -155,13 +199,26 @@ def _show(value: object) -> str:
     return s if len(s) <= _SHOW_TEXT else s[: _SHOW_TEXT - 3] + "..."
 
 
+def _literal_problem(value: int | float) -> str | None:
+    """Why a literal number is refused (docs/laws.md, "Numbers"), or None."""
+    if isinstance(value, int) and _digits(value) > MAX_DIGITS:
+        return f"a number of {_digits(value)} digits is too long (at most {MAX_DIGITS})"
+    if not _magnitude_ok(value):
+        return (f"the number {value:.3g} is out of range (0 or between 1e-30 and 1e30 in "
+                "absolute value)")
+    return None
+
+
 def _number(value: int | float, where: str, text: object) -> sp.Expr:
     if isinstance(value, bool):
         raise LawError(f"{where}: booleans are not numbers: {_show(text)}")
+    if isinstance(value, float) and (value != value or value in (float("inf"), float("-inf"))):
+        raise LawError(f"{where}: non-finite number in {_show(text)}")
+    problem = _literal_problem(value)
+    if problem:
+        raise LawError(f"{where}: {problem} (see docs/laws.md)")
     if isinstance(value, int):
         return sp.Integer(value)
-    if value != value or value in (float("inf"), float("-inf")):
-        raise LawError(f"{where}: non-finite number in {_show(text)}")
     # exact: 0.1 means one tenth, so proofs stay exact
     return sp.Rational(repr(value))
 
@@ -188,6 +245,11 @@ class _SympyAlgebra:
     def value(self, e):
         """The number ``e`` is, or None (for the limit on exponents)."""
         return e if e.is_number else None
+
+    def log_size(self, e):
+        """The largest log10 of a numerator or denominator of the numbers in ``e``."""
+        sizes = [math.log10(max(abs(r.p), r.q)) for r in e.atoms(sp.Rational) if r.p]
+        return max(sizes, default=0.0)
 
     def power(self, a, b):
         return a**b
@@ -247,6 +309,11 @@ class _NumericAlgebra:
 
     def value(self, e):
         return e.value if isinstance(e, _Const) else None
+
+    def log_size(self, e):
+        if isinstance(e, _Const) and isinstance(e.value, float) and e.value:
+            return abs(math.log10(abs(e.value)))
+        return 0.0
 
     @staticmethod
     def _fold(node, *parts):
@@ -309,8 +376,11 @@ class _Builder:
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 raise self.fail(f"only numbers are allowed as constants, not {_show(node.value)}")
-            if not math.isfinite(node.value):
+            if isinstance(node.value, float) and not math.isfinite(node.value):
                 raise self.fail("non-finite number")
+            problem = _literal_problem(node.value)
+            if problem:
+                raise LawError(f"{self.where}: {problem} (see docs/laws.md)")
             return alg.number(node.value)
         if isinstance(node, ast.Name):
             name = node.id
@@ -331,6 +401,13 @@ class _Builder:
                 value = alg.value(right)
                 if value is not None and abs(value) > MAX_POWER:
                     raise self.fail(f"exponent {value} is too large (at most {MAX_POWER})")
+                if value is not None:
+                    # the numbers of left**value, estimated before they are computed
+                    size = alg.log_size(left) * float(abs(value))
+                    if size > MAX_FRACTION_DIGITS:
+                        raise LawError(f"{self.where}: a power gives a number of about "
+                                       f"{size:.0f} digits (at most {MAX_FRACTION_DIGITS}; "
+                                       "see docs/laws.md)")
                 return alg.power(left, right)
             return self.chain(node, depth)
         if isinstance(node, ast.UnaryOp):

@@ -8,7 +8,7 @@ docs/claims.md).
 
 from __future__ import annotations
 
-import keyword
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +17,7 @@ import sympy as sp
 
 from .errors import LawError
 from .expr import CONSTANTS, FUNCTIONS, parse_expr
+from .names import control_problem, display_text, name_problem, shown
 
 LAWS_DIR = Path(__file__).resolve().parent / "laws"
 
@@ -39,6 +40,8 @@ CLAIM_KINDS = (
     "involution", "average", "equation",
 )
 FORMS = ("dimensional", "dimensionless")
+#: the longest claim id (it names generated functions)
+MAX_CLAIM_ID = 64
 _ASSUMPTIONS = ("positive", "nonnegative", "negative", "nonzero", "real")
 _PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc"}
 _TOP_TABLES = {"law", "parameters", "platform", "points", "rotors", "bodies", "dissipation",
@@ -139,6 +142,9 @@ def shipped_laws() -> list[str]:
 def law_path(name_or_path: str | Path) -> Path:
     """Resolve a shipped law name or a path to a ``.toml`` file."""
     s = str(name_or_path)
+    problem = control_problem(s)
+    if problem:   # every message starts with the file's name: it must print as one line
+        raise LawError(f"{display_text(s)}: the file name holds a {problem.split(' (')[0]}")
     if s.endswith(".toml") or "/" in s or "\\" in s:
         p = Path(s)
         if not p.is_file():
@@ -166,13 +172,9 @@ def load_law(name_or_path: str | Path) -> Law:
     return _Reader(path, data, raw).read()
 
 
-#: names the generated modules use for themselves
-_CODE_NAMES = {"numpy", "casadi", "math"}
-
-
-def _identifier(name: str) -> bool:
-    return (name.isidentifier() and not name.startswith("_") and name.isascii()
-            and not keyword.iskeyword(name) and name not in _CODE_NAMES)
+#: pairs of assumptions no parameter can have together
+_CONTRADICTIONS = (("positive", "negative"), ("positive", "nonpositive"),
+                   ("nonnegative", "negative"))
 
 
 class _Reader:
@@ -205,9 +207,22 @@ class _Reader:
             raise self.err(f"[{tname}] {key}", f"expected a string, got {type(value).__name__}")
         return value
 
+    def name(self, name, where: str) -> None:
+        """Refuse a name that cannot reach generated code (derive.names)."""
+        problem = name_problem(name)
+        if problem:
+            shown_name = shown(name) if isinstance(name, str) else "the name"
+            raise self.err(where, f"{shown_name} is not a valid name ({problem}; see "
+                           "docs/laws.md)")
+
+    def text(self, value: str, where: str) -> None:
+        """Refuse free text with control characters (escape sequences, line breaks)."""
+        problem = control_problem(value)
+        if problem:
+            raise self.err(where, problem)
+
     def define(self, name: str, where: str) -> None:
-        if not _identifier(name):
-            raise self.err(where, f"{name!r} is not a valid name (letters, digits, underscore)")
+        self.name(name, where)
         if name in RESERVED or name in FUNCTIONS or name in CONSTANTS:
             raise self.err(where, f"{name!r} is a reserved name and cannot be redefined")
         if name in self.names:
@@ -226,9 +241,9 @@ class _Reader:
         if unknown:
             raise self.err("[law]", f"unknown key(s) {', '.join(sorted(unknown))}")
         name = self.string(head, "law", "name", required=True)
-        if not _identifier(name):
-            raise self.err("[law] name", f"expected a name of letters, digits and underscores, got {name!r}")
+        self.name(name, "[law] name")
         summary = self.string(head, "law", "summary", required=True)
+        self.text(summary, "[law] summary")
 
         params = self.read_parameters()
         scope = {p.name: p.expr for p in params}
@@ -299,6 +314,7 @@ class _Reader:
             doc = spec.get("doc", "")
             if not isinstance(doc, str):
                 raise self.err(f"{where} doc", "expected a string")
+            self.text(doc, f"{where} doc")
             flags = []
             for a in _ASSUMPTIONS:
                 if a in spec:
@@ -306,18 +322,28 @@ class _Reader:
                         raise self.err(f"{where} {a}", f"expected true or false, got {spec[a]!r}")
                     if spec[a]:
                         flags.append(a)
+            for a, b in _CONTRADICTIONS:
+                if a in flags and b in flags:
+                    raise self.err(where, f"contradictory assumptions: {a} and {b}")
             if "value" in spec:
                 v = spec["value"]
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise self.err(f"{where} value", f"expected a number, got {v!r}")
                 value = parse_expr(v, {}, where=f"{self.path}: {where} value")
+                wrong = [a for a in flags if getattr(value, f"is_{a}") is not True]
+                if wrong:
+                    raise self.err(where, f"the value {v!r} is not {' and '.join(wrong)}")
                 out.append(Parameter(name, None, value, tuple(flags), doc))
                 continue
             if not flags:
                 raise self.err(where, "state an assumption: positive, nonnegative, negative, nonzero or real = true")
             kw = {a: True for a in flags}
             kw.setdefault("real", True)
-            out.append(Parameter(name, sp.Symbol(name, **kw), None, tuple(flags), doc))
+            try:
+                symbol = sp.Symbol(name, **kw)
+            except sp.core.assumptions.InconsistentAssumptions:
+                raise self.err(where, f"contradictory assumptions: {', '.join(flags)}") from None
+            out.append(Parameter(name, symbol, None, tuple(flags), doc))
         return tuple(out)
 
     def read_points(self, scope, scope_t) -> tuple[Point, ...]:
@@ -355,9 +381,7 @@ class _Reader:
         for key, parts in (("points", points), ("rotors", rotors), ("bodies", bodies)):
             for i, part in enumerate(parts):
                 where = f"[[{key}]][{i}] name"
-                if not (part.name.isidentifier() and part.name.isascii()):
-                    raise self.err(where, f"expected letters, digits and underscores, got "
-                                   f"{part.name!r}")
+                self.name(part.name, where)
                 if part.name in seen:
                     raise self.err(where, f"duplicated name {part.name!r} (already used by "
                                    f"{seen[part.name]})")
@@ -524,6 +548,20 @@ class _Reader:
             if cid in seen:
                 raise self.err(f"{where} id", f"duplicated claim id {cid!r}")
             seen.add(cid)
+            if len(cid) > MAX_CLAIM_ID:
+                raise self.err(f"{where} id", f"a claim id has at most {MAX_CLAIM_ID} "
+                               f"characters, got {len(cid)}")
+            for key in ("id", "paper", "note"):
+                if isinstance(c.get(key), str):
+                    self.text(c[key], f"{where} {key}")
+            symbols = c.get("symbols")
+            if isinstance(symbols, dict):
+                # the names become arguments of the generated claim functions
+                for sname, value in symbols.items():
+                    self.name(sname, f"{where} symbols")
+                    if isinstance(value, float) and not math.isfinite(value):
+                        raise self.err(f"{where} symbols.{sname}", f"expected a finite number, "
+                                       f"got {value!r}")
             if c.get("kind") not in CLAIM_KINDS:
                 raise self.err(f"{where} kind", f"expected one of {', '.join(CLAIM_KINDS)}, got {c.get('kind')!r}")
             if c.get("form", "dimensionless") not in FORMS:

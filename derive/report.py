@@ -21,10 +21,23 @@ from .model import Model, System
 _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 
 
+#: presentation only: an expression is factored for the report only when it has fewer than
+#: ``small`` operations and no number of more than this many digits (factoring large
+#: integers has no useful time bound); otherwise it is shown as derived
+PRESENT_DIGITS = 40
+
+
+def _presentable(e, small: int) -> bool:
+    """Whether factoring ``e`` for presentation is within the budget."""
+    if sp.count_ops(e) >= small:
+        return False
+    return all(max(abs(r.p), r.q) < 10**PRESENT_DIGITS for r in e.atoms(sp.Rational))
+
+
 def _tex(e, *, small=60) -> str:
-    """LaTeX of ``e``, in factored rational normal form when it is small."""
+    """LaTeX of ``e``, in factored rational normal form when it is small (``_presentable``)."""
     e = sp.sympify(e)
-    if sp.count_ops(e) < small:
+    if _presentable(e, small):
         try:
             e = sp.factor(sp.cancel(sp.together(e)))
         except (sp.PolynomialError, NotImplementedError):
