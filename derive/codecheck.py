@@ -275,6 +275,25 @@ class _Checker:
             raise self.fail(node, f"expression {type(node).__name__}")
 
 
+def unbound_names(text: str) -> list[tuple[str, list[str]]]:
+    """(function, names) for each function of ``text`` that reads names it neither takes,
+    assigns nor finds at module level: a function that would raise NameError when called
+    (not part of :func:`check_module`, which checks what a module may contain)."""
+    tree = ast.parse(text)
+    top = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)} | {
+        t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets
+        if isinstance(t, ast.Name)} | {"numpy", "casadi", "float"}
+    out = []
+    for fn in (n for n in tree.body if isinstance(n, ast.FunctionDef)):
+        bound = {a.arg for a in fn.args.args + fn.args.kwonlyargs} | top | {
+            n.id for n in ast.walk(fn) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+        free = sorted({n.id for n in ast.walk(fn) if isinstance(n, ast.Name)
+                       and isinstance(n.ctx, ast.Load)} - bound)
+        if free:
+            out.append((fn.name, free))
+    return out
+
+
 def check_registry(text: str, *, where: str) -> None:
     """``registry.py``: a docstring and ``LAWS = <literal>``, nothing else."""
     c = _Checker("numpy", (), where)
@@ -291,4 +310,4 @@ def check_registry(text: str, *, where: str) -> None:
 
 
 __all__ = ["CASADI_ATTRIBUTES", "EMITTER_NAMES", "EmitterError", "NUMPY_ATTRIBUTES",
-           "check_module", "check_registry"]
+           "check_module", "check_registry", "unbound_names"]

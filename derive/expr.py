@@ -9,8 +9,9 @@ Nothing is ever passed to ``eval``, ``exec``, ``sympify`` or ``parse_expr``.
 One walk of the tree does the checking; what it builds is chosen by an *algebra*:
 :func:`parse_expr` builds sympy expressions, :func:`numeric_expr` a tree of closures that
 evaluates the expression on numbers or arrays (the curves of a parameter chart,
-docs/architecture.md). Both accept exactly the same texts and refuse the others with the
-same one-line messages.
+docs/architecture.md). Both accept the same texts and refuse the others with the same
+one-line messages, with one exception: :func:`parse_expr` also bounds the exact numbers
+sympy folds from several literals (``1e30*(b + 1e30)`` holds 10**60), which floats need not.
 """
 
 from __future__ import annotations

@@ -424,3 +424,32 @@ def test_presentation_skips_factoring_huge_numbers():
     big = 10**50 + 1
     assert report._tex(big * x + big) == sp.latex(big * x + big)     # not factored
     assert report._tex(2 * x + 2) == sp.latex(sp.factor(2 * x + 2))  # small: factored
+
+
+VELOCITY_CLAIM = """
+[[claims]]
+id = "eq02"
+kind = "equation"
+form = "dimensional"
+over = "velocities"
+lhs = ["P", "M"]
+rhs = ["m*(v1 - c2*omega + c1_t)", "I*omega - m*c2*v1 + k"]
+"""
+
+
+def test_unbound_names_finds_a_function_that_cannot_run():
+    text = _GOOD.replace("numpy.sin(a)", "numpy.sin(a + b)")
+    assert codecheck.unbound_names(text) == [("rhs", ["b"])]
+    assert codecheck.unbound_names(_GOOD) == []
+
+
+@pytest.mark.xfail(strict=True, reason="emitter bug: a proved equation claim with over = "
+                   "\"velocities\" gets claim functions that read v1, v2, omega without "
+                   "binding them (NameError when called; eq001/eq02 of the shipped laws)")
+def test_claim_functions_bind_every_name(tmp_path):
+    path = tmp_path / "law.toml"
+    path.write_text(TINY + VELOCITY_CLAIM)
+    files, entry = codegen.render_law(derive.load_law(path))
+    assert entry["claims"]["eq02"] == "proved"
+    for rel, text in _modules(files).items():
+        assert codecheck.unbound_names(text) == [], rel
