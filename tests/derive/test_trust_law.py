@@ -453,3 +453,20 @@ def test_claim_functions_bind_every_name(tmp_path):
     assert entry["claims"]["eq02"] == "proved"
     for rel, text in _modules(files).items():
         assert codecheck.unbound_names(text) == [], rel
+
+
+def test_the_validator_knows_every_module_level_name_the_emitters_write(tiny):
+    """CODE_NAMES stays in step with the emitters: every name a generated module defines at
+    module level (other than the helpers with an underscore and the claim_<id> functions,
+    which no law name can shadow) is refused as a law name."""
+    law, model, results = tiny
+    files, _ = codegen.render_law(law, model, results=results)
+    defined = set()
+    for text in _modules(files).values():
+        for node in ast.parse(text).body:
+            if isinstance(node, ast.FunctionDef):
+                defined.add(node.name)
+            elif isinstance(node, ast.Assign):
+                defined |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    public = {n for n in defined if not n.startswith(("_", "claim_"))}
+    assert public and public <= names.CODE_NAMES, public - names.CODE_NAMES
