@@ -80,7 +80,7 @@ def main() -> int:
                   f"{row['note']}", flush=True)
 
     t0 = time.perf_counter()
-    r = optimize_gait(LAW, vary=VARY, fixed=FIXED, objective="mean-speed")
+    r = optimize_gait(LAW, vary=VARY, fixed=FIXED, objective="mean-speed", starts=1)
     report({"method": "IPOPT (sleigh.optimize_gait)", "seconds": time.perf_counter() - t0,
             "evaluations": r.iterations, "optimum": r.optimum, "reported": r.value,
             "note": f"{r.status}; re-simulated {r.resimulated:.10g}"})

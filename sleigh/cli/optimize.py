@@ -127,7 +127,8 @@ def cmd_gait(args) -> int:
     try:
         r = optimize_gait(args.law, vary=vary, fixed=fixed, objective=args.objective,
                           periods=args.periods, y0=y0, limits=limits, form=args.form,
-                          path=args.path, allow_unphysical=args.allow_unphysical)
+                          path=args.path, starts=args.starts, seed=args.seed,
+                          allow_unphysical=args.allow_unphysical)
     except OptimizationFailed as exc:
         print(f"sleigh optimize gait: {exc}", file=sys.stderr)
         return 1
@@ -135,13 +136,22 @@ def cmd_gait(args) -> int:
         return 0
     unit = "mean v1 over the limit cycle" if r.objective == "mean-speed" else \
         f"distance in {r.periods} period(s)"
-    print(f"{r.law} ({r.form}): optimal gait, {unit}")
+    what = "optimal gait" if r.optimal else "best gait found, not shown optimal"
+    print(f"{r.law} ({r.form}): {what}, {unit}")
     for k, v in r.optimum.items():
         print(f"  {k} = {v:.10g}   d({r.objective})/d{k} = {r.sensitivity[k]:.6g}")
-    print(f"  objective {r.value:.10g} (IPOPT: {r.status}, {r.iterations} iterations, "
+    best = " in the best start" if len(r.values) > 1 else ""
+    print(f"  objective {r.value:.10g} (IPOPT: {r.status}, {r.iterations} iterations{best}, "
           f"{r.seconds:.2f} s)")
+    print(f"  {r.optimality}")
     print(f"  re-simulated (adaptive DOP853): {r.resimulated:.10g} "
           f"(difference {abs(r.resimulated - r.value):.2g})")
+    if r.multipliers:
+        print(f"  the cycle's |multipliers|: {', '.join(f'{m:.4g}' for m in r.multipliers)}")
+    if len(r.values) > 1:
+        done = sorted((v for v in r.values if v is not None), reverse=True)
+        print(f"  {len(r.values)} starts, {len(done)} solved ({r.total_iterations} iterations); "
+              f"their objectives {', '.join(f'{v:.6g}' for v in done)}")
     if r.active:
         print(f"  active: {'; '.join(r.active)}")
     return 0
@@ -193,6 +203,8 @@ def cmd_steer(args) -> int:
 
 def register(sub) -> None:
     """Add ``optimize`` (with ``gait`` and ``steer``) to the ``sleigh`` parser."""
+    from sleigh.optimize.gait import STARTS  # numpy only; casadi is imported on use
+
     p = sub.add_parser("optimize", help="optimal gaits and manoeuvres on the generated CasADi "
                        "model (IPOPT)",
                        description="Optimal periodic excitation, and least-effort manoeuvres "
@@ -201,9 +213,12 @@ def register(sub) -> None:
     osub = p.add_subparsers(dest="what", metavar="{gait,steer}", required=True)
     g = osub.add_parser("gait", help="the parameters of the fastest gait",
                         description="Maximise the mean forward speed over the limit cycle "
-                        "(mean-speed, a dissipative law) or the distance travelled in N "
-                        "periods (displacement) over the varied parameters. Exit 1 if IPOPT "
-                        "does not accept a point.")
+                        "(mean-speed: a dissipative law, or one whose speed settles on a "
+                        "stable cycle) or the distance travelled in N periods (displacement) "
+                        "over the varied parameters, from several starts; the best point is "
+                        "checked to second order and reported with what it is (optimal, "
+                        "on the bounds, a saddle, a stationary point). Exit 1 if IPOPT "
+                        "accepts no point.")
     options.add_system_args(g, default_law="reaction_wheel", periods=None)
     g.add_argument("--vary", required=True, metavar="NAME:LO:HI[,...]",
                    help="the varied parameters and their bounds")
@@ -214,6 +229,13 @@ def register(sub) -> None:
     g.add_argument("--limit", action="append", metavar="NAME=VALUE",
                    help="a limit on |v1|, |omega| or an actuator (wheel.torque, p1.speed, "
                    "p1.acceleration, NAME.angle, NAME.rate; repeatable)")
+    g.add_argument("--starts", type=options.number_option("--starts", positive=True,
+                                                          whole=True), default=STARTS,
+                   help="solve from this many initial points (the middle of the bounds, then "
+                   f"random ones) and keep the best (default {STARTS})")
+    g.add_argument("--seed", type=options.number_option("--seed", positive=True, whole=True,
+                                                        zero=True),
+                   default=0, help="seed of the random initial points (default 0)")
     g.set_defaults(func=cmd_gait)
     st = osub.add_parser("steer", help="a least-effort manoeuvre of piecewise gaits",
                          description="One set of the varied parameters per excitation "

@@ -3,10 +3,11 @@ IPOPT (``casadi.Opti``) on the generated CasADi right-hand side (docs/optimize.m
 
 Two objectives:
 
-* ``"mean-speed"`` (a dissipative law): the periodic orbit of the period map (the limit
-  cycle) is found by multiple shooting over one excitation period, with the periodicity
-  constraint on the state, and the mean forward speed of the contact point over the cycle,
-  ``<v1> = (1/T) integral of v1 dt``, is maximised;
+* ``"mean-speed"`` (a law with resistance, the generated ``DISSIPATIVE``; or one whose
+  orbit settles on a stable cycle, :func:`settle_on_cycle`): the periodic orbit of the
+  period map (the limit cycle) is found by multiple shooting over one excitation period,
+  with the periodicity constraint on the state, and the mean forward speed of the contact
+  point over the cycle, ``<v1> = (1/T) integral of v1 dt``, is maximised;
 * ``"displacement"`` (any periodic law): the distance ``|(x, y)(N T) - (x, y)(0)|`` that the
   contact point travels in ``N`` periods from a given state.
 
@@ -16,9 +17,12 @@ The shooting intervals are integrated by the RK8 step that
 with ``T`` the generated period, so that the period may depend on a varied parameter.
 Constraints: the bounds, the derived physical region (the generated ``REGION``) and optional
 limits on the platform's velocities and on the actuators (:mod:`sleigh.optimize.actuators`,
-at every RK step). The optimum is
-re-simulated by the adaptive integrator (:func:`sleigh.integrate.adaptive.solve`) and the
-objective recomputed from that run.
+at every RK step). IPOPT starts from the middle of the bounds and from random points
+in them, and the best point is kept. That point is checked to second order (the reduced
+Hessian of the Lagrangian, :meth:`GaitProblem.second_order`) and reported for what it is
+(:func:`second_order_status`): optimal only where that was shown. It is re-simulated by the
+adaptive integrator (:func:`sleigh.integrate.adaptive.solve`) and the objective recomputed
+from that run.
 """
 
 from __future__ import annotations
@@ -69,15 +73,26 @@ class GaitResult:
     history: list = field(default_factory=list)  # objective per IPOPT iteration
     trajectory: dict = field(default_factory=dict)  # the re-simulated run (t, y, q, v1)
     periodicity_defect: float | None = None
+    optimality: str = ""         # what the point is, as shown (second_order_status)
+    optimal: bool = False        # True only where optimality was shown
+    second_order: dict = field(default_factory=dict)  # the reduced Hessian at the point
+    multipliers: list | None = None  # mean-speed: |multipliers| of the cycle, descending
+    values: list = field(default_factory=list)    # each start's objective (None: failed)
+    starts: list = field(default_factory=list)    # each start's varied parameters
+    total_iterations: int = 0                     # over every start
 
     def to_dict(self) -> dict:
         return {"law": self.law, "form": self.form, "objective": self.objective,
                 "optimum": self.optimum, "fixed": self.fixed, "value": self.value,
                 "sensitivity": self.sensitivity, "status": self.status,
+                "optimality": self.optimality, "optimal": self.optimal,
+                "second_order": self.second_order, "multipliers": self.multipliers,
                 "iterations": self.iterations, "seconds": self.seconds,
                 "resimulated": self.resimulated, "periods": self.periods,
                 "y0": self.y0, "period": self.period, "active": self.active,
-                "history": self.history, "periodicity_defect": self.periodicity_defect}
+                "history": self.history, "periodicity_defect": self.periodicity_defect,
+                "values": self.values, "starts": self.starts,
+                "total_iterations": self.total_iterations}
 
 
 # ------------------------------------------------------------------ generated strings
@@ -191,6 +206,90 @@ def friction_parameters(system) -> list[str]:
     return out
 
 
+def dissipation_of(system) -> tuple[bool, list[str]]:
+    """``(dissipative, names)``: whether the law has a ``[dissipation]`` table with a nonzero
+    coefficient, and this form's parameters that scale the resistance, as the generated
+    module states them (``DISSIPATIVE``, ``DISSIPATION``). A module generated before those
+    constants falls back on :func:`friction_parameters`' reading of the generated code."""
+    mod = system.casadi
+    if hasattr(mod, "DISSIPATIVE") and hasattr(mod, "DISSIPATION"):
+        return bool(mod.DISSIPATIVE), list(mod.DISSIPATION)
+    names = friction_parameters(system)
+    return bool(names), names
+
+
+#: the stable-cycle test of a law without resistance: periods in all, per block
+CYCLE_PERIODS = 2000
+CYCLE_BLOCK = 200
+
+
+@dataclass
+class CycleTest:
+    """What :func:`settle_on_cycle` found: ``point`` (the stable fixed point of the period
+    map, or None), ``multipliers`` (their moduli, descending), ``periods`` iterated, and
+    ``reason`` in words."""
+
+    point: np.ndarray | None
+    multipliers: list
+    periods: int
+    reason: str
+
+
+def settle_on_cycle(system, y0, *, periods=CYCLE_PERIODS, block=CYCLE_BLOCK) -> CycleTest:
+    """Iterate the period map from ``y0`` in blocks of ``block`` periods (at most
+    ``periods``); after each block, Newton's method from the last iterate
+    (:func:`sleigh.analysis.poincare.find_periodic_point`) for a fixed point. The orbit
+    settles on a limit cycle when that point is stable (every multiplier inside the unit
+    circle) and the block's iterates approach it (the last is nearer than the first, or
+    within 1e-8 of it)."""
+    from sleigh.analysis.poincare import find_periodic_point, stroboscopic_map
+
+    y = np.asarray(y0, dtype=float).copy()
+    size0 = float(np.linalg.norm(y))
+    sizes = [size0]
+    last = None
+    done = 0
+    while done < periods:
+        k = min(block, periods - done)
+        orb = stroboscopic_map(system, y, periods=k, threshold=1e8)
+        pts = np.asarray(orb.points).reshape(k + 1, -1)
+        ok = np.all(np.isfinite(pts), axis=1)
+        if not np.all(ok):
+            good = int(np.argmin(ok))            # the first iterate lost
+            sizes.extend(np.linalg.norm(pts[1:good], axis=1))
+            grown = sizes[-1] > 1.1 * max(sizes[: max(len(sizes) // 2, 1)])
+            return CycleTest(None, [], done + good - 1,
+                             (f"it grows: |y| = {sizes[-1]:.3g} after {done + good - 1} "
+                              "periods, where the period map fails") if grown else
+                             f"the period map fails after {done + good - 1} periods")
+        done += k
+        sizes.extend(np.linalg.norm(pts[1:], axis=1))
+        y = pts[-1].copy()
+        fp = find_periodic_point(system, y, maxiter=20)
+        if bool(fp.converged):
+            point = np.asarray(fp.point, dtype=float).reshape(-1)
+            mods = sorted((float(abs(m)) for m in np.ravel(fp.multipliers)), reverse=True)
+            last = (str(fp.stability), mods)
+            d = np.linalg.norm(pts - point, axis=1)
+            near = d[-1] <= 1e-8 * (1 + np.linalg.norm(point))
+            if fp.stability == "stable" and (near or d[-1] < d[0]):
+                return CycleTest(point, mods, done,
+                                 f"settles on a stable cycle (|multipliers| "
+                                 f"{', '.join(f'{m:.4g}' for m in mods)})")
+    sizes = np.asarray(sizes)
+    half = sizes[: len(sizes) // 2]
+    if sizes[-1] > 1.1 * max(np.max(half), 1e-12) and sizes[-1] >= np.max(sizes) * 0.9:
+        why = f"it grows: |y| = {sizes[-1]:.3g} after {done} periods"
+    elif last is not None:
+        kind = {"saddle": "a saddle", "stable": "stable, but the orbit does not approach it"}
+        why = (f"the fixed point of the period map nearest its iterates is "
+               f"{kind.get(last[0], last[0])} (|multipliers| "
+               f"{', '.join(f'{m:.4g}' for m in last[1])})")
+    else:
+        why = "its iterates approach no fixed point of the period map"
+    return CycleTest(None, [], done, why)
+
+
 class GaitProblem:
     """The NLP of :func:`optimize_gait`, built once: ``opti``, its decision variables and
     the functions the tests and the sensitivities use."""
@@ -221,19 +320,13 @@ class GaitProblem:
         if mod.PERIOD is None:
             raise ParameterError(f"{self.law} ({self.form}) has no excitation period: a gait "
                                  "needs a periodic law")
+        self.cycle = None
         if objective == "mean-speed":
-            fr = friction_parameters(s)
-            if not fr:
-                raise ParameterError(f"mean-speed needs a dissipative law: {self.law} has no "
-                                     "[dissipation] (its speed has no limit cycle); use "
-                                     "--objective displacement")
-            if all(self.fixed.get(n, 1.0) == 0.0 for n in fr if n not in self.vary):
-                if not any(n in self.vary for n in fr):
-                    raise ParameterError(f"mean-speed needs a dissipative law: {self.law} with "
-                                         f"{' = '.join(fr)} = 0 has no resistance")
+            self.cycle = self._check_mean_speed(y0)
         n, names = s.dimension, s.parameters
         self.n = n
         self.limits = actuators.check_limits(s, limits)
+        self._hessian = None
 
         # the RK8 step with (phi, x, y) and the integral of (v1, omega) alongside
         t_, y_, p_ = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("p", len(names))
@@ -279,6 +372,8 @@ class GaitProblem:
                 self.y_guess = np.asarray(y0, dtype=float).reshape(-1)
                 if self.y_guess.shape != (n,) or not np.all(np.isfinite(self.y_guess)):
                     raise ParameterError(f"y0: expected {n} finite numbers ({', '.join(s.state)})")
+            if self.cycle is not None:   # the stable cycle found at the middle of the box
+                self.y_guess = self.cycle.point.copy()
         else:
             y0 = np.zeros(n) if y0 is None else np.asarray(y0, dtype=float).reshape(-1)
             if y0.shape != (n,) or not np.all(np.isfinite(y0)):
@@ -311,14 +406,55 @@ class GaitProblem:
                 else:
                     opti.subject_to(V[i, :] <= limit_hi[i])
 
+    def _check_mean_speed(self, y0):
+        """mean-speed needs a limit cycle of the speed: a law with resistance (its
+        ``[dissipation]``, some coefficient not fixed at 0), or else one whose orbit from
+        ``y0`` (default rest), at the middle of the box, settles on a stable fixed point of
+        the period map (:func:`settle_on_cycle`). Returns that test (None for a law with
+        resistance); refuses otherwise."""
+        s = self.system
+        dissipative, names = dissipation_of(s)
+        resisting = dissipative and (any(n in self.vary for n in names) or any(
+            float(np.max(np.abs(np.asarray(s.values.get(n, 0.0), dtype=float)))) != 0.0
+            for n in names))
+        if resisting:
+            return None
+        if y0 is None:
+            start, where = np.zeros(s.dimension), "from rest"
+        else:
+            start = np.asarray(y0, dtype=float).reshape(-1)
+            if start.shape != (s.dimension,) or not np.all(np.isfinite(start)):
+                raise ParameterError(f"y0: expected {s.dimension} finite numbers "
+                                     f"({', '.join(s.state)})")
+            where = f"from y0 = ({', '.join(f'{v:g}' for v in start)})"
+        test = settle_on_cycle(s, start)
+        if test.point is not None:
+            return test
+        if not dissipative:
+            what = f"{self.law} has no [dissipation]"
+        else:
+            what = f"{self.law} with {' = '.join(names)} = 0 has no resistance"
+        mid = ", ".join(f"{k} = {0.5 * (lo + hi):g}" for k, (lo, hi) in self.vary.items())
+        raise ParameterError(f"mean-speed needs a stable limit cycle of the speed: {what}, "
+                             f"and {where} at the middle of the box ({mid}) its speed does "
+                             f"not settle within {test.periods} periods ({test.reason}); "
+                             "use --objective displacement")
+
     # -------------------------------------------------------------- start and solve
-    def start(self):
-        """The initial guess: the middle of the bounds, the orbit from ``y0`` (mean-speed:
-        from ``y0``, default rest, run until the period samples settle, at most 400
-        periods)."""
-        w0 = np.array([0.5 * (lo + hi) for lo, hi in self.vary.values()])
-        p0 = self.system.p.astype(float)
-        T = float(self.system.period)
+    def start(self, w0=None):
+        """The initial guess: the varied parameters ``w0`` (default the middle of the
+        bounds) and the orbit from ``y0`` at those parameters (mean-speed: from ``y0``,
+        default rest, or the stable cycle found for a law without resistance, run until the
+        period samples settle, at most 400 periods). Returns ``w0``."""
+        if w0 is None:
+            w0 = np.array([0.5 * (lo + hi) for lo, hi in self.vary.values()])
+        w0 = np.asarray(w0, dtype=float).reshape(-1)
+        p0 = np.array(self.system.p, dtype=float).reshape(-1).copy()
+        names = list(self.system.parameters)
+        for k, v in zip(self.vary, w0, strict=True):
+            p0[names.index(k)] = v
+        T = float(np.ravel(self.system.with_parameters(
+            **dict(zip(self.vary, (float(v) for v in w0), strict=True))).period)[0])
         h = T * self.periods / (self.K * self.steps)
         y = self.y_start if self.y_start is not None else self.y_guess
         y = np.zeros(self.n) if y is None else y.copy()
@@ -336,13 +472,21 @@ class GaitProblem:
             return np.array(ys), np.array(qs)
 
         if self.objective == "mean-speed":
-            for _ in range(400):
-                y_new = one_period(y)[0][-1]
-                if not np.all(np.isfinite(y_new)):
+            # the compiled period map with the NLP's steps (the same RK8 step)
+            from sleigh.integrate.flow import broadcast_states
+            from sleigh.tangent.sampled import sample_flow
+
+            s0 = self.system.with_parameters(**dict(zip(self.vary, (float(v) for v in w0),
+                                                        strict=True)))
+            for _ in range(8):
+                rows, p_rows, _ = broadcast_states(s0, y)
+                smp = sample_flow(s0, rows, periods=50, T=T, p=p_rows,
+                                  steps_per_period=self.K * self.steps)
+                pts = np.asarray(smp.y)[:, 0]
+                if smp.failed[0] or not np.all(np.isfinite(pts)):
                     break
-                done = np.max(np.abs(y_new - y)) < 1e-10 * (1 + np.max(np.abs(y_new)))
-                y = y_new
-                if done:
+                y = pts[-1].copy()
+                if np.max(np.abs(pts[-1] - pts[-2])) < 1e-10 * (1 + np.max(np.abs(y))):
                     break
         ys, qs = one_period(y)
         if not (np.all(np.isfinite(ys)) and np.all(np.isfinite(qs))):
@@ -350,6 +494,7 @@ class GaitProblem:
         self.opti.set_initial(self.w, w0)
         self.opti.set_initial(self.Y, ys.T)
         self.opti.set_initial(self.Q, qs.T)
+        self.opti.set_initial(self.opti.lam_g, np.zeros(self.opti.ng))
         return w0
 
     def nlp_functions(self):
@@ -404,6 +549,131 @@ class GaitProblem:
         return (Jw + JZ @ dZ).ravel()
 
 
+    def second_order(self, sol):
+        """The reduced Hessian at IPOPT's point: the Hessian of the Lagrangian (CasADi's AD)
+        on the null space of the equality constraints (shooting, periodicity or the start)
+        and of the strongly active inequalities (a bound, region or limit that holds with
+        equality and a nonzero multiplier), expressed in the box-scaled varied parameters
+        ``(p - lo) / (hi - lo)`` that move along it. Returns a dict for
+        :func:`second_order_status` (see there)."""
+        import casadi as ca
+
+        opti = self.opti
+        Z = ca.vertcat(ca.vec(self.Y), ca.vec(self.Q))
+        x = ca.vertcat(self.w, Z)
+        nw = len(self.vary)
+        lam = ca.MX.sym("lam", opti.ng)
+        g = opti.g
+        L = opti.f + ca.dot(lam, g)
+        if self._hessian is None:
+            self._hessian = ca.Function("lagrangian_hessian", [self.w, Z, lam],
+                                        [ca.hessian(L, x)[0], ca.jacobian(g, x), g])
+        H, Jg, gv = (np.array(v, dtype=float) for v in self._hessian(
+            np.atleast_1d(sol.value(self.w)), sol.value(Z), sol.value(opti.lam_g)))
+        gv, lam_v = gv.ravel(), np.atleast_1d(sol.value(opti.lam_g)).ravel()
+        lbg = np.atleast_1d(sol.value(opti.lbg)).ravel()
+        ubg = np.atleast_1d(sol.value(opti.ubg)).ravel()
+        f = float(sol.value(opti.f))
+        eq = np.isfinite(lbg) & (lbg == ubg)
+        slack = np.minimum(np.where(np.isfinite(lbg), gv - lbg, np.inf),
+                           np.where(np.isfinite(ubg), ubg - gv, np.inf))
+        bound = np.where(np.abs(gv - lbg) < np.abs(ubg - gv), lbg, ubg)
+        with np.errstate(invalid="ignore"):
+            at = ~eq & (slack <= 1e-6 * (1 + np.abs(np.where(np.isfinite(bound), bound, 0))))
+        lam_tol = 1e-7 * (1 + abs(f))
+        strong = at & (np.abs(lam_v) > lam_tol)
+        weak = at & ~strong
+        A = Jg[eq | strong]
+        # the null space of the active constraints, in the full NLP space
+        if A.shape[0]:
+            _, sv, Vt = np.linalg.svd(A, full_matrices=True)
+            rank = int(np.sum(sv > 1e-10 * max(sv[0], 1.0)))
+            N = Vt[rank:].T
+        else:
+            N = np.eye(x.shape[0])
+        widths = np.array([hi - lo for lo, hi in self.vary.values()])
+        out = {"dimension": int(N.shape[1]), "weak": int(np.sum(weak)), "eigenvalues": [],
+               "hessian": None, "free": [], "determined": True}
+        # which rows are the bounds of the varied parameters (the only rows on w alone)
+        rows_w = np.flatnonzero(np.all(Jg[:, nw:] == 0, axis=1) & (np.count_nonzero(
+            Jg[:, :nw], axis=1) == 1))
+        fixed_w = set()
+        for r in rows_w:
+            if strong[r]:
+                fixed_w.add(int(np.flatnonzero(Jg[r, :nw])[0]))
+        out["free"] = [k for i, k in enumerate(self.vary) if i not in fixed_w]
+        out["at_bound"] = [k for i, k in enumerate(self.vary) if i in fixed_w]
+        out["other_active"] = int(np.sum(strong)) - len(fixed_w)
+        if N.shape[1] == 0:
+            return out
+        Hr = N.T @ H @ N
+        W = N[:nw] / widths[:, None]          # how the box-scaled parameters move
+        Q, R = np.linalg.qr(W)
+        if np.linalg.matrix_rank(R, tol=1e-9 * max(1.0, np.max(np.abs(R)))) < N.shape[1]:
+            # a direction of the null space that moves no parameter: the orbit is not
+            # determined by the parameters (a multiplier 1 of the cycle)
+            out["determined"] = False
+            return out
+        Ri = np.linalg.inv(R)
+        Hu = Ri.T @ Hr @ Ri                   # in orthonormal box-scaled directions
+        Hu = -0.5 * (Hu + Hu.T)               # of the maximised objective
+        if self.objective == "displacement":  # of the distance, not of its square
+            Hu = Hu / (2 * max(float(sol.value(self.J)), 1e-300))
+        out["eigenvalues"] = [float(v) for v in np.linalg.eigvalsh(Hu)]
+        if out["other_active"] == 0:          # the reduced space is the free parameters
+            free = [i for i in range(nw) if i not in fixed_w]
+            B = Q.T[:, free] / widths[free][None, :]   # d(coordinates)/d(free parameters)
+            Hp = B.T @ Hu @ B
+            out["hessian"] = [[float(v) for v in row] for row in 0.5 * (Hp + Hp.T)]
+        return out
+
+
+#: a reduced-Hessian eigenvalue within this fraction of the largest (or of the objective's
+#: scale) counts as zero: the second-order condition is then undecided
+EIGEN_TOL = 1e-7
+
+
+def second_order_status(so: dict, *, value: float, bounds: dict) -> tuple[str, bool]:
+    """``(words, shown)``: what the point is, from :meth:`GaitProblem.second_order`'s
+    ``so`` (the eigenvalues of the reduced Hessian of the maximised objective), ``value``
+    the objective and ``bounds`` ``{name: "lower" | "upper"}`` for the varied parameters at
+    a bound. ``shown`` is True only for "optimal (second-order condition holds)" and for a
+    vertex held by nonzero marginal values ("on the bounds: ...")."""
+    on = ", ".join(f"{k} at its {bounds[k]} bound" for k in so.get("at_bound", []) if k in bounds)
+    if not so.get("determined", True):
+        return ("stationary point, second-order condition not checked: the orbit is not "
+                "determined by the parameters (a multiplier 1)"), False
+    if so["dimension"] == 0:
+        if so.get("weak"):
+            return (f"on the bounds: {on or 'the active constraints'}, with a zero marginal "
+                    "value (not shown optimal)"), False
+        return f"on the bounds: {on or 'held by the active constraints'}", True
+    eig = np.asarray(so["eigenvalues"], dtype=float)
+    tol = EIGEN_TOL * max(float(np.max(np.abs(eig))), abs(value), 1e-300) + 1e-14
+    text = ", ".join(f"{v:.4g}" for v in eig)
+    free = ", ".join(so.get("free", [])) or "the free directions"
+    if np.all(eig < -tol):
+        return "optimal (second-order condition holds)", True
+    if np.any(eig > tol) and np.any(eig < -tol):
+        return (f"saddle point: the objective rises along some free direction and falls "
+                f"along another (reduced Hessian eigenvalues {text})"), False
+    if np.all(eig > tol):
+        return (f"stationary point, not a maximum: a minimum in {free} (reduced Hessian "
+                f"eigenvalues {text})"), False
+    if np.any(eig > tol):
+        return (f"stationary point, not a maximum: the objective rises along some free "
+                f"direction (reduced Hessian eigenvalues {text})"), False
+    return (f"stationary point, second-order condition undecided: the reduced Hessian is "
+            f"singular (eigenvalues {text})"), False
+
+
+def _status_words(so, *, value, bounds):
+    words, shown = second_order_status(so, value=value, bounds=bounds)
+    if not shown and so.get("weak") and so["dimension"] > 0:
+        words += ("; a bound or limit holds with a zero marginal value, which the check "
+                  "leaves free")
+    return words, shown
+
 def _words(status) -> str:
     return str(status or "unknown status").replace("_", " ").lower()
 
@@ -454,45 +724,90 @@ def _cycle_mean(s, y, t0, samples, rtol, atol):
 
 
 # ------------------------------------------------------------------ the API
+#: initial guesses of optimize_gait: the middle of the bounds and random points
+STARTS = 4
+
+
 def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y0=None,
                   limits=None, form=None, path=None, intervals=INTERVALS, steps=STEPS,
-                  max_iter=300, allow_unphysical=False) -> GaitResult:
+                  max_iter=300, starts=STARTS, seed=0, allow_unphysical=False) -> GaitResult:
     """Maximise ``objective`` over the parameters of ``vary`` (``{name: (lo, hi)}``), the
     others ``fixed``. ``limits``: ``{name: bound}`` at every RK step, ``name`` one of
     :func:`sleigh.optimize.actuators.available` (``v1``, ``omega``, ``wheel.torque``,
-    ``p1.speed``, ...). Raises :class:`OptimizationFailed` when IPOPT does not accept a point,
-    :class:`ParameterError` for bad input (a law without dissipation asked for mean-speed
-    among them). See the module's docstring and docs/optimize.md."""
+    ``p1.speed``, ...). IPOPT starts from the middle of the bounds and from ``starts`` - 1
+    points drawn uniformly in them (``seed``); the best point is kept and checked to second
+    order (:meth:`GaitProblem.second_order`): ``optimality`` says what it is, ``optimal``
+    whether that was shown. Raises :class:`OptimizationFailed` when IPOPT accepts no point
+    from any start, :class:`ParameterError` for bad input (mean-speed on a law without a
+    stable limit cycle among them). See the module's docstring and docs/optimize.md."""
     from sleigh.integrate.adaptive import solve
+    from sleigh.integrate.flow import broadcast_states
+    from sleigh.tangent import variational
 
+    if isinstance(starts, bool) or int(starts) != starts or starts < 1:
+        raise ParameterError(f"starts: expected a whole number >= 1, got {starts!r}")
     prob = GaitProblem(law, vary=vary, fixed=fixed, objective=objective, periods=periods,
                        y0=y0, limits=limits, form=form, path=path, intervals=intervals,
                        steps=steps, allow_unphysical=allow_unphysical)
+    rng = np.random.default_rng(seed)
+    guesses = [np.array([0.5 * (lo + hi) for lo, hi in prob.vary.values()])]
+    guesses += [np.array([rng.uniform(lo, hi) for lo, hi in prob.vary.values()])
+                for _ in range(int(starts) - 1)]
     t0 = time.perf_counter()
-    prob.start()
-    sol, stats, _, history = prob.solve(max_iter=max_iter)
+    best, values, failures, total = None, [], [], 0
+    for w0 in guesses:
+        prob.start(w0)
+        try:
+            sol, stats, _, history = prob.solve(max_iter=max_iter)
+        except OptimizationFailed as exc:
+            values.append(None)
+            failures.append(str(exc))
+            continue
+        total += int(stats.get("iter_count", 0))
+        J = float(sol.value(prob.J))
+        values.append(J)
+        if best is None or J > best[0]:
+            so = prob.second_order(sol)     # while sol is this start's
+            w = np.atleast_1d(sol.value(prob.w)).astype(float)
+            Y = np.array(sol.value(prob.Y)).reshape(prob.n, -1)
+            best = (J, w, Y, stats, history, prob.sensitivity(sol), so)
     seconds = time.perf_counter() - t0
-    w = np.atleast_1d(sol.value(prob.w)).astype(float)
+    if best is None:
+        if len(guesses) == 1:
+            raise OptimizationFailed(failures[0])
+        raise OptimizationFailed(f"optimisation of {prob.law} failed from all {len(guesses)} "
+                                 f"starts; the first: {failures[0].split(': ', 1)[1]}")
+    value, w, Y, stats, history, sens_v, so = best
     optimum = {k: float(v) for k, v in zip(prob.vary, w, strict=True)}
-    value = float(sol.value(prob.J))
-    sens = dict(zip(prob.vary, (float(v) for v in prob.sensitivity(sol)), strict=True))
-    active = []
+    sens = dict(zip(prob.vary, (float(v) for v in sens_v), strict=True))
+    active, at = [], {}
     for k, (lo, hi) in prob.vary.items():
         tol = 1e-7 * (1 + abs(hi - lo))
         if abs(optimum[k] - lo) < tol:
             active.append(f"{k} = {lo:g} (lower bound)")
+            at[k] = "lower"
         elif abs(optimum[k] - hi) < tol:
             active.append(f"{k} = {hi:g} (upper bound)")
+            at[k] = "upper"
     params = dict(prob.fixed, **optimum)
     s = load(law, form=prob.form, path=path, allow_unphysical=allow_unphysical, **params)
-    Y = np.array(sol.value(prob.Y)).reshape(prob.n, -1)
     y_start = Y[:, 0]
     T = float(s.period)
     defect = None
+    multipliers = None
+    optimality, shown = _status_words(so, value=value, bounds=at)
     if objective == "mean-speed":
         resim, _, traj = _cycle_mean(s, y_start, 0.0, 512, 1e-11, 1e-12)
         end = solve(s, y_start, (0.0, T), rtol=1e-11, atol=1e-12, t_eval=[T]).y[-1]
         defect = float(np.max(np.abs(end - y_start)))
+        rows, p_rows, _ = broadcast_states(s, y_start)
+        M = variational.monodromy(s, rows, p_rows, t0=0.0, T=T, k=1)[1][0]
+        multipliers = sorted((float(abs(m)) for m in np.linalg.eigvals(np.asarray(M))),
+                             reverse=True)
+        if not np.all(np.isfinite(multipliers)) or multipliers[0] >= 1.0:
+            optimality += (f"; the cycle is not stable (largest |multiplier| "
+                           f"{multipliers[0]:.6g}): the sleigh does not settle on it")
+            shown = False
     else:
         resim, _, traj = simulate_objective(law, params, objective=objective, periods=prob.periods,
                                             y0=y_start, form=prob.form, path=path)
@@ -505,4 +820,8 @@ def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y
                       iterations=int(stats.get("iter_count", 0)), seconds=seconds,
                       resimulated=float(resim), periods=prob.periods, y0=y_start, period=T,
                       active=active, history=history, trajectory=traj,
-                      periodicity_defect=defect)
+                      periodicity_defect=defect, optimality=optimality, optimal=bool(shown),
+                      second_order=so, multipliers=multipliers, values=values,
+                      starts=[{k: float(v) for k, v in zip(prob.vary, g, strict=True)}
+                              for g in guesses],
+                      total_iterations=total)

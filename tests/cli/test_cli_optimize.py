@@ -22,6 +22,8 @@ def test_gait_json_data_and_picture(tmp_path, capsys):
     assert rc == 0, err
     r = json.loads(stdout)
     assert r["status"] == "solve succeeded" and r["objective"] == "mean-speed"
+    assert r["optimality"] == "optimal (second-order condition holds)" and r["optimal"]
+    assert len(r["values"]) == 4 and r["second_order"]["free"] == ["b"]
     assert r["optimum"]["A"] == pytest.approx(45.0, abs=1e-6)
     assert 0.005 < r["optimum"]["b"] < 0.05
     assert r["resimulated"] == pytest.approx(r["value"], rel=1e-6)
@@ -35,12 +37,15 @@ def test_gait_summary_text(capsys):
     rc, stdout, err = run(BASE, capsys)
     assert rc == 0, err
     assert "IPOPT: solve succeeded" in stdout and "active: A = 45 (upper bound)" in stdout
+    assert "optimal gait" in stdout and "optimal (second-order condition holds)" in stdout
+    assert "4 starts, 4 solved" in stdout
 
 
 @pytest.mark.parametrize("args, message", [
     (["optimize", "gait", "transverse", "--vary", "alpha:0.2:0.8", "-p", "delta=0.3",
       "-p", "mu=0.64", "-p", "J=0.25"],
-     "mean-speed needs a dissipative law: transverse has no [dissipation]"),
+     "mean-speed needs a stable limit cycle of the speed: transverse has no [dissipation]"),
+    (BASE + ["--starts", "0"], "--starts"),
     (["optimize", "gait", "reaction_wheel", "--vary", "b:0.05:0.01", *FIXED, "-p", "A=45"],
      "--vary b: expected finite LO < HI"),
     (["optimize", "gait", "reaction_wheel", "--vary", "b", *FIXED, "-p", "A=45"],

@@ -89,6 +89,23 @@ def test_sensitivities_match_finite_differences_of_the_simulator(optimum):
     assert optimum.sensitivity["A"] > 0
 
 
+def test_optimum_is_checked_to_second_order(optimum):
+    """b is free and A on its bound: the reduced Hessian is d2<v1>/db2, negative, and agrees
+    with the second difference of the independent simulator; the cycle is stable."""
+    assert optimum.optimality == "optimal (second-order condition holds)" and optimum.optimal
+    so = optimum.second_order
+    assert so["free"] == ["b"] and so["at_bound"] == ["A"] and so["dimension"] == 1
+    b, A = optimum.optimum["b"], optimum.optimum["A"]
+    hb = 2e-4
+    u = cycle_speed(np.array([b - hb, b, b + hb]), np.full(3, A))
+    fd = (u[0] - 2 * u[1] + u[2]) / hb ** 2
+    assert so["hessian"][0][0] < 0
+    assert so["hessian"][0][0] == pytest.approx(fd, rel=1e-3)
+    assert max(optimum.multipliers) < 1
+    assert len(optimum.values) == len(optimum.starts) > 1
+    assert max(v for v in optimum.values if v is not None) == optimum.value
+
+
 def test_resimulated_objective_agrees(optimum):
     assert optimum.resimulated == pytest.approx(optimum.value, rel=1e-6)
     assert optimum.periodicity_defect < 1e-6
@@ -101,11 +118,12 @@ def test_displacement_resimulated_on_a_conservative_law():
     assert r.status == "solve succeeded"
     assert r.resimulated == pytest.approx(r.value, rel=1e-6)
     assert r.value > 0
+    assert r.optimality and r.multipliers is None
 
 
 def test_mean_speed_refused_without_dissipation():
-    with pytest.raises(ParameterError, match=r"mean-speed needs a dissipative law: transverse "
-                       r"has no \[dissipation\]"):
+    with pytest.raises(ParameterError, match=r"mean-speed needs a stable limit cycle of the "
+                       r"speed: transverse has no \[dissipation\]"):
         optimize_gait("transverse", vary={"alpha": (0.2, 0.8)},
                       fixed=dict(delta=0.3, mu=0.64, J=0.25), objective="mean-speed")
     with pytest.raises(ParameterError, match="c_s = c_w = 0 has no resistance"):
