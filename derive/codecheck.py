@@ -70,6 +70,11 @@ def check_module(text: str, backend: str, names: Iterable[str], *, where: str) -
     are the law's validated names) unless it is of the form the emitters produce. Raises
     :class:`EmitterError` naming ``where`` (the module's path) and the node."""
     _Checker(backend, names, where).module(text)
+    unbound = unbound_names(text)
+    if unbound:
+        fn, free = unbound[0]
+        raise EmitterError(f"bug in the code emitter: {where}: function {fn} reads "
+                           f"{', '.join(free)} without binding them; please report")
 
 
 class _Checker:
@@ -278,7 +283,7 @@ class _Checker:
 def unbound_names(text: str) -> list[tuple[str, list[str]]]:
     """(function, names) for each function of ``text`` that reads names it neither takes,
     assigns nor finds at module level: a function that would raise NameError when called
-    (not part of :func:`check_module`, which checks what a module may contain)."""
+    (:func:`check_module` refuses such a module)."""
     tree = ast.parse(text)
     top = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)} | {
         t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets

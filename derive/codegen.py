@@ -268,9 +268,8 @@ def law_summary(law: Law) -> str:
 def law_names(law: Law, system: System) -> set[str]:
     """The names of ``law`` that may stand in the generated modules of ``system``: the
     reserved names, the parameters, the dimensionless names, the form's time, state,
-    parameters and configuration, and the claims' symbols (all validated by derive.law);
-    and v2, the free velocity of the claims ``over = "velocities"``."""
-    names = set(RESERVED) | {"v2"} | {p.name for p in law.parameters}
+    parameters and configuration, and the claims' symbols (all validated by derive.law)."""
+    names = set(RESERVED) | {p.name for p in law.parameters}
     names |= {str(s) for s in (system.time, *system.state, *system.parameters,
                                 *system.configuration_state)}
     if law.dimensionless is not None:

@@ -54,7 +54,7 @@ def specs(system, results) -> list[dict]:
         base = function_name(r.id, taken)
         symbols = dict(r.meta.get("symbols", {}))
         for suffix, exprs, doc, takes_q in r.functions:
-            exprs = [sp.sympify(e) for e in exprs]
+            exprs = [in_state(system, sp.sympify(e)) for e in exprs]
             tail = () if len(exprs) == 1 and suffix in ("", "_derivative") and \
                 r.kind != "equation" else (len(exprs),)
             out.append({"claim": r, "name": base + suffix, "suffix": suffix,
@@ -62,6 +62,17 @@ def specs(system, results) -> list[dict]:
                         "exprs": exprs, "takes_q": takes_q, "tail": tail,
                         "symbols": symbols})
     return out
+
+
+def in_state(system, expr):
+    """``expr`` with the platform's velocities written in the form's state: v1 and omega
+    by ``system.velocities`` (eq004 (1.8)) and v2 = 0 (the constraint), so that a claim
+    stated over the velocities (an equation ``over = "velocities"``, such as eq02 (1.6))
+    becomes a function of (t, y, p) like every other generated function."""
+    sub = {s: system.velocities[s.name] for s in expr.free_symbols
+           if s.name in system.velocities and s not in system.state}
+    sub.update({s: 0 for s in expr.free_symbols if s.name == "v2"})
+    return expr.xreplace(sub) if sub else expr
 
 
 def _unpack(system, spec, casadi: bool) -> list[str]:

@@ -441,18 +441,36 @@ def test_unbound_names_finds_a_function_that_cannot_run():
     text = _GOOD.replace("numpy.sin(a)", "numpy.sin(a + b)")
     assert codecheck.unbound_names(text) == [("rhs", ["b"])]
     assert codecheck.unbound_names(_GOOD) == []
+    with pytest.raises(codecheck.EmitterError, match="rhs reads b without binding"):
+        codecheck.check_module(text, "numpy", {"a", "b"}, where="law/dimensional_numpy.py")
 
 
-@pytest.mark.xfail(strict=True, reason="emitter bug: a proved equation claim with over = "
-                   "\"velocities\" gets claim functions that read v1, v2, omega without "
-                   "binding them (NameError when called; eq001/eq02 of the shipped laws)")
-def test_claim_functions_bind_every_name(tmp_path):
+def test_claim_functions_over_the_velocities_run_and_agree(tmp_path):
+    """A proved equation claim over the velocities (eq02 (1.6): P and M from v1, omega) gets
+    functions of the state: v1 and omega are the generated velocities, and the printed
+    right-hand sides give back (P, M) at any state."""
+    import numpy as np
+
+    import sleigh
+    from sleigh.core.registry import find
+
     path = tmp_path / "law.toml"
-    path.write_text(TINY + VELOCITY_CLAIM)
+    path.write_text(TINY + POINT + VELOCITY_CLAIM)
     files, entry = codegen.render_law(derive.load_law(path))
     assert entry["claims"]["eq02"] == "proved"
     for rel, text in _modules(files).items():
         assert codecheck.unbound_names(text) == [], rel
+    out = tmp_path / "gen"
+    codegen.generate([str(path)], out)
+    law = derive.load_law(path)
+    dim = derive.derive(law).dimensional
+    params = {str(s): 0.3 + 0.1 * i for i, s in enumerate(dim.parameters)}
+    sleigh.load(law.name, form="dimensional", path=out, allow_unphysical=True, **params)
+    mod = find(law.name, path=out).module("dimensional", "claims_numpy")
+    y = np.array([[0.7, -0.2], [1.1, 0.4]])
+    p = np.array([params[n] for n in mod.PARAMETERS])
+    got = mod.claim_eq02(0.37, y, p)
+    assert np.allclose(got, y, rtol=1e-12, atol=1e-12), got
 
 
 def test_the_validator_knows_every_module_level_name_the_emitters_write(tiny):
