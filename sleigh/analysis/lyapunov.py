@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr, drift_test
+from sleigh.analysis.stats import block_sizes, block_stderr, drift_test
 from sleigh.core.errors import SleighError
 from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
@@ -190,7 +190,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     t0v = np.full(N, float(t0))
     status = np.where(np.all(np.isfinite(y), axis=-1), OK, NAN)
     fail_period = np.where(status == OK, -1, 0)
-    sizes = [len(b) for b in np.array_split(np.arange(periods), blocks)]
+    sizes = block_sizes(periods, blocks)
     total = transient + periods
     done = 0
 
@@ -301,11 +301,12 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
 
 def memory_estimate(N: int, n: int, periods: int, blocks: int, record_states: bool) -> float:
     """Bytes :func:`lyapunov_spectrum` allocates for ``N`` trajectories of ``n`` states: the
-    periods split into blocks (an index array of ``periods``), the tangent frames (``(n + 1)
-    x (n + 1)``, a few copies), the block sums and their sorted estimates, the block states."""
+    tangent frames (``(n + 1) x (n + 1)``, a few copies), the block sums and their sorted
+    estimates, the block states (nothing grows with ``periods``: the block lengths are
+    counted, :func:`sleigh.analysis.stats.block_sizes`)."""
     m = n + 1
     per_row = blocks * (4 * m + 2 + (n if record_states else 0)) + 4 * m * m + 8 * m
-    return 8.0 * periods + 8.0 * N * per_row
+    return 8.0 * N * per_row
 
 
 #: log of the contraction ratio over one period, between the largest and the smallest state

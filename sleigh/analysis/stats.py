@@ -22,6 +22,14 @@ def t_quantile(q: float, dof: int) -> float:
     return float(stats.t.ppf(q, dof))
 
 
+def block_sizes(n: int, blocks: int) -> list[int]:
+    """The lengths of ``blocks`` consecutive blocks of ``n`` items, as even as they can be
+    (the first ``n % blocks`` one longer), as ``numpy.array_split`` would cut them, without
+    making an array of ``n`` indices (a run of 10**9 periods needs none)."""
+    q, r = divmod(int(n), int(blocks))
+    return [q + 1] * r + [q] * (int(blocks) - r)
+
+
 def block_stderr(estimates, axis: int = -1) -> np.ndarray:
     """Standard error of the mean of block estimates along ``axis``: their standard
     deviation (ddof 1) over ``sqrt(blocks)`` (blocks much longer than the correlation time

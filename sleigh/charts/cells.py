@@ -50,7 +50,7 @@ import numpy as np
 
 from sleigh.analysis.lyapunov import lyapunov_spectrum
 from sleigh.analysis.poincare import exponent_verdict, return_period
-from sleigh.analysis.stats import drift_test, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_sizes, drift_test, power_law_fit, t_quantile
 from sleigh.integrate.base import DEFAULT_BLOWUP, OK
 from sleigh.tangent import period_map
 from sleigh.tangent.base import KMAX
@@ -129,7 +129,7 @@ def _chunk(spec, a, b, threads, backend):
     out["physical"][:] = inside_region(system)
     trace = _trace(system, r, spec, threads, backend)
     per = np.asarray(system.period, dtype=float)
-    sizes = [len(s) for s in np.array_split(np.arange(spec.periods), spec.blocks)]
+    sizes = block_sizes(spec.periods, spec.blocks)
     ends = spec.transient + np.cumsum(sizes)
     tq = t_quantile(CONFIDENCE, spec.blocks - 1)
     t0q = t_quantile(0.975, spec.blocks - 1)

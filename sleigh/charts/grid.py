@@ -238,8 +238,7 @@ def make_spec(system_or_law, *, x, y, fixed=None, y0=None, periods: int, transie
     if isinstance(system_or_law, System):
         folders = _entry_path(entry)
     limits.check_memory(memory_estimate(ax.n * ay.n, n_state, periods, blocks),
-                        f"chart: {ax.n} x {ay.n} cells and {periods} periods",
-                        "the cells along x and y, or periods")
+                        f"chart: {ax.n} x {ay.n} cells", "the cells along x and y")
     return ChartSpec(law=entry.name, form=form, path=folders, x=ax, y=ay,
                      fixed=tuple(sorted(values.items())), y0=y0t, periods=periods,
                      transient=transient, steps=steps, blocks=blocks,
@@ -262,11 +261,11 @@ def cell_bytes(n_state: int) -> int:
 def memory_estimate(cells: int, n_state: int, periods: int, blocks: int) -> float:
     """Bytes a chart needs in the process that holds it: its results twice (the store's
     template or in-memory arrays, and the Dataset returned), and one call of the spectrum
-    (the periods split into blocks as an index array, in the spectrum and in the cell's
-    regime test, and the chunk's tangent frames, block sums and states)."""
+    (the chunk's tangent frames, block sums and states; the block lengths are counted, not
+    listed, so nothing grows with ``periods``)."""
     m = n_state + 1
     chunk = 8 * _CHUNK * (blocks * (3 * m + n_state) + 4 * m * m + (33 + 4) * n_state)
-    return 2.0 * cells * cell_bytes(n_state) + 2 * 8.0 * periods + chunk
+    return 2.0 * cells * cell_bytes(n_state) + chunk
 
 
 def default_blocks(periods: int) -> int:

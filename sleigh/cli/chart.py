@@ -18,7 +18,7 @@ from sleigh.core.errors import SleighError
 
 _number = options.number_option
 PAPER_Y0 = (5.0, 0.0)  # the chart figure of the paper: Z1 = 5, Z2 = 0, tau = 0
-_LOWER_API = "the cells along x and y, or periods"  # the end of make_spec's memory refusal
+_LOWER_API = "the cells along x and y"  # the end of make_spec's memory refusal
 
 
 def cmd_chart(args) -> int:
@@ -51,7 +51,7 @@ def cmd_chart(args) -> int:
         if text.startswith("fixed: "):
             raise type(exc)("-p: " + text[len("fixed: "):].replace("give ", "give -p ")) from None
         if text.startswith("chart: ") and text.endswith(_LOWER_API):
-            raise type(exc)(text[:-len(_LOWER_API)] + "N of --x and --y, or --periods") from None
+            raise type(exc)(text[:-len(_LOWER_API)] + "N of --x and --y") from None
         raise
     check_out(args.out)
     scheduler_of(args.scheduler)

@@ -127,13 +127,18 @@ def test_a_huge_chart_is_refused_by_the_api_before_any_work(capped, monkeypatch,
     assert list(tmp_path.iterdir()) == []                 # nothing was written
 
 
-def test_a_chart_of_a_billion_periods_is_refused(capped, monkeypatch):
-    from sleigh.charts import make_spec
+def test_spectra_and_charts_need_no_memory_per_period():
+    """A spectrum over many periods counts its blocks' lengths instead of listing the
+    periods (it once made an index array of 8 bytes a period: 7.45 GiB at 10**9)."""
+    from sleigh.analysis.lyapunov import memory_estimate as spectrum
+    from sleigh.analysis.stats import block_sizes
+    from sleigh.charts.grid import memory_estimate as chart
 
-    monkeypatch.setenv(ENV, "4GiB")
-    with pytest.raises(ParameterError, match=r"1000000000000 periods need about .* lower"):
-        make_spec("transverse", x=("mu", 0.1, 0.9, 3), y=("alpha", 0.0, 2.0, 3), fixed=FIXED,
-                  y0=(5.0, 0.0), periods=10**12, transient=0, steps=48)
+    for n, k in ((10, 3), (1200, 32), (7, 7), (5, 8), (10**6 + 3, 32)):
+        assert block_sizes(n, k) == [len(b) for b in np.array_split(np.arange(n), k)]
+    assert sum(block_sizes(10**12, 32)) == 10**12
+    assert spectrum(1, 2, 10**12, 32, True) == spectrum(1, 2, 100, 32, True) < 2**20
+    assert chart(4, 2, 10**12, 32) == chart(4, 2, 100, 32) < 2**24
 
 
 @pytest.mark.parametrize("limit", [None, "1GiB"])
@@ -162,14 +167,6 @@ def test_the_estimate_of_a_cell_covers_what_the_cells_allocate():
     assert grid.cell_bytes(2) >= one
 
 
-def test_a_spectrum_of_too_many_periods_is_refused_by_the_api(capped, monkeypatch):
-    monkeypatch.setenv(ENV, "1GiB")
-    s = sleigh.load("transverse", alpha=0.5, delta=0.3, mu=0.64, J=0.25)
-    with pytest.raises(ParameterError, match=r"lyapunov: 1000000000000 periods need about "
-                                             r"7.28 TiB .*lower periods"):
-        sleigh.lyapunov_spectrum(s, [0.0, 0.3], periods=10**12)
-
-
 def test_sampled_runs_and_time_series_are_refused_by_the_api(capped, monkeypatch):
     from sleigh.analysis.growth import fit_growth
 
@@ -189,8 +186,6 @@ def test_sampled_runs_and_time_series_are_refused_by_the_api(capped, monkeypatch
 
 # ---------------------------------------------------------------------- the CLI refuses
 @pytest.mark.parametrize("argv, what, lower", [
-    (["lyapunov", *PARAMS, "--periods", "1000000000"], "lyapunov: 1000000000 periods",
-     "lower periods"),
     (["growth", *PARAMS, "--periods", "1000000000"], "1000000000 periods x 1 samples",
      "lower periods"),
     (["simulate", *PARAMS, "--periods", "1000000000"],
@@ -200,8 +195,6 @@ def test_sampled_runs_and_time_series_are_refused_by_the_api(capped, monkeypatch
      "lower --periods"),
     (CHART[:3] + ["mu:0.01:0.99:3000", "--y", "alpha:0:2:3000"] + CHART[6:]
      + ["--scheduler", "serial"], "chart: 3000 x 3000 cells", "lower N of --x and --y"),
-    (CHART + ["--periods", "1000000000", "--scheduler", "serial"],
-     "chart: 2 x 2 cells and 1000000000 periods", "or --periods"),
 ])
 def test_the_cli_refuses_in_one_line_with_the_estimate(argv, what, lower):
     rc, out, err = _sleigh(argv)
