@@ -640,14 +640,17 @@ def second_order_status(so: dict, *, value: float, bounds: dict) -> tuple[str, b
     a bound. ``shown`` is True only for "optimal (second-order condition holds)" and for a
     vertex held by nonzero marginal values ("on the bounds: ...")."""
     on = ", ".join(f"{k} at its {bounds[k]} bound" for k in so.get("at_bound", []) if k in bounds)
+    others = int(so.get("other_active", 0))
+    if others:
+        more = f"{others} active limit or region row(s)"
+        on = f"{on}, and {more}" if on else more
     if not so.get("determined", True):
         return ("stationary point, second-order condition not checked: the orbit is not "
                 "determined by the parameters (a multiplier 1)"), False
     if so["dimension"] == 0:
         if so.get("weak"):
-            return (f"on the bounds: {on or 'the active constraints'}, with a zero marginal "
-                    "value (not shown optimal)"), False
-        return f"on the bounds: {on or 'held by the active constraints'}", True
+            return f"on the bounds: {on}, with a zero marginal value (not shown optimal)", False
+        return f"on the bounds: {on}", True
     eig = np.asarray(so["eigenvalues"], dtype=float)
     tol = EIGEN_TOL * max(float(np.max(np.abs(eig))), abs(value), 1e-300) + 1e-14
     text = ", ".join(f"{v:.4g}" for v in eig)

@@ -37,7 +37,8 @@ def gait_figure(result, path: str) -> None:
     ax.set_ylabel(result.objective)
     ax.set_title(f"convergence: {result.status}", fontsize=9)
     opt = ", ".join(f"{k} = {v:.6g}" for k, v in result.optimum.items())
-    set_title(fig, f"{result.law}: optimal gait ({result.objective} {result.value:.6g}) at {opt}")
+    what = "optimal gait" if getattr(result, "optimal", True) else "best gait found, not shown optimal"
+    set_title(fig, f"{result.law}: {what} ({result.objective} {result.value:.6g}) at {opt}")
     fig.tight_layout()
     save_figure(fig, path)
 
