@@ -142,6 +142,11 @@ def test_friction_parameters_read_from_the_generated_code():
                          gamma_w=0.4, epsilon=1.6)
     assert friction_parameters(dim) == ["c_s", "c_w"]
     assert friction_parameters(nondim) == ["gamma_s", "gamma_w"]
+    # what mean-speed uses: the generated module's own DISSIPATIVE / DISSIPATION
+    from sleigh.optimize.gait import dissipation_of
+
+    assert dissipation_of(dim) == (True, ["c_s", "c_w"])
+    assert dissipation_of(nondim) == (True, ["gamma_s", "gamma_w"])
     from sleigh.core import registry
 
     for law in ("transverse", "snakeboard_rotor", "deforming_rod"):  # no [dissipation]
@@ -151,6 +156,7 @@ def test_friction_parameters_read_from_the_generated_code():
         mod = entry.module(form)
         s = sleigh.System(entry, form, mod, {n: 0.1 for n in names}, allow_unphysical=True)
         assert friction_parameters(s) == [], law
+        assert dissipation_of(s) == (False, []), law
 
 
 def test_infeasible_limit_fails_without_an_optimum():
