@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "fe6ac674683dcd8938b48efc1a873be212af5f65c581d56fb2616da4b1b37bce",
+        "sha256": "064cac855116e921acbfb4d39190257de3f3dbcea2fe01bfd808d8b98a548a71",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "98f29b719387a577e5ab572003c53fbc7c4d369807195c09866c8b434aa793d2",
+        "sha256": "62653aeacebd166480bc96276ef35e62c5ba6d743133550ce5ff353708677c28",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "0be3c375cb8861416da08cb81b3fcf3f7fad1fe5716ba5072a51e41a7bc2c2f5",
+        "sha256": "5f95ea493681984fda418ba137a06642db0c1c14307b6a8e57d32758b817fcf2",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "c74c9bb6de82aa77d12fa00c2361b279ab3160b6d19e513c6d6984c654832788",
+        "sha256": "1dea0f43d5922ce401db3b48e0edcbbea16bfc65a4d978db42c8de0ce3cf6cb2",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "faf49b83383757d92c42521ae3be818f371d84273241c89d42c38275c383ea9d",
+        "sha256": "abd9ca7dfbe8e3ddc867e36dc40f6df6587fea6dd75358a4550294312572804c",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "eb2f2767d608d7ef57d8b049f2df1b535f2c28509b265838998f7d298a97d57d",
+        "sha256": "dc2f8a246776ffd96052c8a9a2fadedb097281fc5e41d5021611ec0058ca0891",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "d82c902404ace41c2dd2cb333db1705968f1df1b55530da66cb20f487d0371ae",
+        "sha256": "5f99f45ad68ddb5f6223bcf8051785ab3b18e1e944523dac0e7f81dc24c16f49",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "b60132a9180ed513429339ffcb602e96899367610dbf84f870a0fc96151e16e1",
+        "sha256": "8869431eeb5117104ca3937fe8179a468323fd87dca3f152853e3ac3a9f7e361",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "b799d7d432039a05e7a4346a083d99e9896f35070824915921ee4b88473afbe4",
+        "sha256": "3121ffc9ff680a452811f92b572d6c9472ac4ba2475277d1cfa06765bebfa1e0",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "b0f69a5f99efdf33cc5168e762ea228ad2c3f7442d491c7bbacce4ca42923440",
+        "sha256": "8e4c7da6c43c1491f439485efeeddb480a9c94e0f5a6cd640c1d2a3e7f76d943",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "e8ab1d010c1c69421c1864d8100ea5aeeaa62ed707494745f07c0e30e12cb562",
+        "sha256": "c774752527cd777919696e3c8c548b4aef95efaf92051895bb220c0a56f19d46",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "8f31eadf764b37a9358a18303abaa0653872ca7e9be18f51461a5da9bdcc3700",
+        "sha256": "4fa2318353897b21e9b49436c8541a453a6d56267f0a6ac5ca287fb4d557263e",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
