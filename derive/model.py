@@ -134,6 +134,16 @@ def derive(law: Law) -> Model:
     )
 
 
+def _signed(e: sp.Expr, syms, strict: bool) -> bool:
+    """Whether ``e`` is a declared parameter whose assumptions already give it the sign a
+    condition asks (positive where ``strict``, else nonnegative), so the region holds it by
+    that parameter's own entry. A coefficient declared only ``real`` is not: a friction
+    coefficient or a mass declared real gets its own entry, so a negative value is outside."""
+    if not (e.is_Symbol and e in syms):
+        return False
+    return bool(e.is_positive if strict else e.is_nonnegative)
+
+
 def _dimensional_region(law: Law) -> tuple[Constraint, ...]:
     """Sign assumptions of the parameters, positive point masses, and a positive moment of
     inertia of the platform about its own centre of mass (I_s - m_s |d|^2 > 0)."""
@@ -149,20 +159,20 @@ def _dimensional_region(law: Law) -> tuple[Constraint, ...]:
             out.append(Constraint(-p.symbol, True, f"{p.name} < 0"))
     syms = set(law.symbols)
     for i, pt in enumerate(law.points):
-        if pt.mass.free_symbols - syms or not pt.mass.is_Symbol:
+        if pt.mass.free_symbols - syms or not _signed(pt.mass, syms, True):
             out.append(Constraint(pt.mass, True, f"mass of point {i + 1} > 0"))
     for what, bodies in (("rotor", law.rotors), ("body", law.bodies)):
         for i, b in enumerate(bodies):
             for label, e, strict in ((f"mass of {what} {i + 1}", b.mass, what == "body"),
                                      (f"moment of inertia of {what} {i + 1}", b.inertia,
                                       what == "rotor")):
-                if e.is_number or (e.is_Symbol and e in syms):
+                if e.is_number or _signed(e, syms, strict):
                     continue     # a number was checked when read; a symbol by its assumption
                 out.append(Constraint(sp.expand(e), strict,
                                       f"{label} {'>' if strict else '>='} 0"))
     for key in ("along", "turning"):
         e = getattr(law.dissipation, key)
-        if not (e.is_number or (e.is_Symbol and e in syms)):
+        if not (e.is_number or _signed(e, syms, False)):
             out.append(Constraint(sp.expand(e), False, f"[dissipation] {key} >= 0"))
     if not law.platform_mass.is_Symbol:
         out.append(Constraint(law.platform_mass, True, "platform mass > 0"))

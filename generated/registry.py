@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "064cac855116e921acbfb4d39190257de3f3dbcea2fe01bfd808d8b98a548a71",
+        "sha256": "5be3ebdb9b92994f8923d37606c599c634ded65b2e03696af411f5041049fa0b",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "62653aeacebd166480bc96276ef35e62c5ba6d743133550ce5ff353708677c28",
+        "sha256": "d7797226eb4f39e57b3a9aa809b033f31c7d58d4e87b79580387a50c6217c1c3",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "5f95ea493681984fda418ba137a06642db0c1c14307b6a8e57d32758b817fcf2",
+        "sha256": "371dafb40f1f6616d4c1534d2253dd03faccb63126269f0cb1282a160a4fe68c",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "1dea0f43d5922ce401db3b48e0edcbbea16bfc65a4d978db42c8de0ce3cf6cb2",
+        "sha256": "28394a1f32499d0c2b762bfc5a807281bcff20c41e1196872c14c33958c0086b",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "abd9ca7dfbe8e3ddc867e36dc40f6df6587fea6dd75358a4550294312572804c",
+        "sha256": "41269a83fc0f4d7a71782b8edf6122bb6bdd25545bfadf9d76dc45f8170be43e",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "dc2f8a246776ffd96052c8a9a2fadedb097281fc5e41d5021611ec0058ca0891",
+        "sha256": "64d1da9d542b5280bd0b90ced9662b1f1a98512cb4a229ab83f0d7a144d90692",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "5f99f45ad68ddb5f6223bcf8051785ab3b18e1e944523dac0e7f81dc24c16f49",
+        "sha256": "565b0715901d4af0eb6ccab09dedf28597b38dab9a86a3a08e5f62849b3ceb03",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "8869431eeb5117104ca3937fe8179a468323fd87dca3f152853e3ac3a9f7e361",
+        "sha256": "577f04466f8939b68b2ba6cd4e9fa1e88d4b6e7a91b1df26eea9f43edf740406",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "3121ffc9ff680a452811f92b572d6c9472ac4ba2475277d1cfa06765bebfa1e0",
+        "sha256": "7aa3e6728c099958f7cc714a1726c973c045b7be6d708f2e19b14e53dad80749",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "8e4c7da6c43c1491f439485efeeddb480a9c94e0f5a6cd640c1d2a3e7f76d943",
+        "sha256": "b0757303aca4ad44a6c6d4d78d64e30d2c7d2087ec7d7c2ecd8239ced69173af",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "c774752527cd777919696e3c8c548b4aef95efaf92051895bb220c0a56f19d46",
+        "sha256": "a69201270b5542069f5bc78158ab2a58624d5754bfe6def6fa1afb04b13f5370",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "4fa2318353897b21e9b49436c8541a453a6d56267f0a6ac5ca287fb4d557263e",
+        "sha256": "37dc3a5c3a316bdc5d87d5609f68cbe976c4c79d0ffcaa6b13e241f45a050bac",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

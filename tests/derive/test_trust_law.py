@@ -488,3 +488,19 @@ def test_the_validator_knows_every_module_level_name_the_emitters_write(tiny):
                 defined |= {t.id for t in node.targets if isinstance(t, ast.Name)}
     public = {n for n in defined if not n.startswith(("_", "claim_"))}
     assert public and public <= names.CODE_NAMES, public - names.CODE_NAMES
+
+
+@pytest.mark.parametrize("declared, entry", [("real = true", True), ("nonnegative = true", False)])
+def test_a_friction_coefficient_declared_real_gets_its_own_region_entry(tmp_path, declared, entry):
+    """A coefficient of [dissipation] declared only real may be negative (a force that
+    feeds the motion): the region must say c_s >= 0 itself; one declared nonnegative holds it
+    by its own entry, so no second one is added."""
+    text = _with("d1  = { real = true }", f"c_s = {{ {declared} }}\nd1  = {{ real = true }}",
+                 TINY + POINT) + '\n[dissipation]\nalong = "c_s"\n'
+    path = tmp_path / "law.toml"
+    path.write_text(text)
+    region = derive.derive(derive.load_law(path)).dimensional.region
+    origins = [c.origin for c in region]
+    assert ("[dissipation] along >= 0" in origins) is entry
+    c_s = [c for c in region if "c_s" in str(c.expr)]
+    assert c_s and all(not c.strict for c in c_s)
