@@ -731,6 +731,36 @@ def _cycle_mean(s, y, t0, samples, rtol, atol):
 STARTS = 4
 
 
+def multistart(prob, guesses, *, max_iter, keep, better, what):
+    """Solve ``prob`` (a GaitProblem or SteerProblem: ``start``, ``solve``, ``J``) from each
+    of ``guesses`` in turn and keep the best objective by ``better(new, old)``, with
+    ``keep(sol, stats, history)`` taken while that start's solution is current. Returns
+    ``((J, kept), objective of each start or None where it failed, IPOPT iterations of all
+    starts, seconds)``; raises :class:`OptimizationFailed` when every start fails."""
+    t0 = time.perf_counter()
+    best, values, failures, total = None, [], [], 0
+    for w0 in guesses:
+        prob.start(w0)
+        try:
+            sol, stats, _, history = prob.solve(max_iter=max_iter)
+        except OptimizationFailed as exc:
+            values.append(None)
+            failures.append(str(exc))
+            continue
+        total += int(stats.get("iter_count", 0))
+        J = float(sol.value(prob.J))
+        values.append(J)
+        if best is None or better(J, best[0]):
+            best = (J, keep(sol, stats, history))
+    seconds = time.perf_counter() - t0
+    if best is None:
+        if len(guesses) == 1:
+            raise OptimizationFailed(failures[0])
+        raise OptimizationFailed(f"{what} failed from all {len(guesses)} starts; the first: "
+                                 f"{failures[0].split(': ', 1)[1]}")
+    return best, values, total, seconds
+
+
 def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y0=None,
                   limits=None, form=None, path=None, intervals=INTERVALS, steps=STEPS,
                   max_iter=300, starts=STARTS, seed=0, allow_unphysical=False) -> GaitResult:
@@ -756,31 +786,16 @@ def optimize_gait(law, *, vary, fixed=None, objective="mean-speed", periods=1, y
     guesses = [np.array([0.5 * (lo + hi) for lo, hi in prob.vary.values()])]
     guesses += [np.array([rng.uniform(lo, hi) for lo, hi in prob.vary.values()])
                 for _ in range(int(starts) - 1)]
-    t0 = time.perf_counter()
-    best, values, failures, total = None, [], [], 0
-    for w0 in guesses:
-        prob.start(w0)
-        try:
-            sol, stats, _, history = prob.solve(max_iter=max_iter)
-        except OptimizationFailed as exc:
-            values.append(None)
-            failures.append(str(exc))
-            continue
-        total += int(stats.get("iter_count", 0))
-        J = float(sol.value(prob.J))
-        values.append(J)
-        if best is None or J > best[0]:
-            so = prob.second_order(sol)     # while sol is this start's
-            w = np.atleast_1d(sol.value(prob.w)).astype(float)
-            Y = np.array(sol.value(prob.Y)).reshape(prob.n, -1)
-            best = (J, w, Y, stats, history, prob.sensitivity(sol), so)
-    seconds = time.perf_counter() - t0
-    if best is None:
-        if len(guesses) == 1:
-            raise OptimizationFailed(failures[0])
-        raise OptimizationFailed(f"optimisation of {prob.law} failed from all {len(guesses)} "
-                                 f"starts; the first: {failures[0].split(': ', 1)[1]}")
-    value, w, Y, stats, history, sens_v, so = best
+    def keep(sol, stats, history):
+        so = prob.second_order(sol)     # while sol is this start's
+        w = np.atleast_1d(sol.value(prob.w)).astype(float)
+        Y = np.array(sol.value(prob.Y)).reshape(prob.n, -1)
+        return (w, Y, stats, history, prob.sensitivity(sol), so)
+
+    best, values, total, seconds = multistart(prob, guesses, max_iter=max_iter, keep=keep,
+                                              better=lambda a, b: a > b,
+                                              what=f"optimisation of {prob.law}")
+    value, (w, Y, stats, history, sens_v, so) = best
     optimum = {k: float(v) for k, v in zip(prob.vary, w, strict=True)}
     sens = dict(zip(prob.vary, (float(v) for v in sens_v), strict=True))
     active, at = [], {}

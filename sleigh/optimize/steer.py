@@ -39,6 +39,7 @@ from sleigh.optimize.gait import (
     _words,
     casadi_expr,
     check_request,
+    multistart,
 )
 
 #: shooting intervals per period and RK8 steps per interval
@@ -360,30 +361,14 @@ def optimize_steer(law, *, vary, to, periods, fixed=None, y0=None, start=None, e
     rng = np.random.default_rng(seed)
     guesses = [None] + [np.array([rng.uniform(lo, hi) for lo, hi in prob.vary.values()])
                         for _ in range(int(starts) - 1)]
-    t0 = time.perf_counter()
-    best, efforts, failures, iterations = None, [], [], 0
-    for w0 in guesses:
-        prob.start(w0)
-        try:
-            sol, stats, _, history = prob.solve(max_iter=max_iter)
-        except OptimizationFailed as exc:
-            efforts.append(None)
-            failures.append(str(exc))
-            continue
-        iterations += int(stats.get("iter_count", 0))
-        J = float(sol.value(prob.J))
-        efforts.append(J)
-        if best is None or J < best[0]:
-            W = np.array(sol.value(prob.W)).reshape(len(prob.vary), prob.K)
-            best = (J, W, _words(stats.get("return_status")), int(stats.get("iter_count", 0)),
-                    history)
-    seconds = time.perf_counter() - t0
-    if best is None:
-        if len(guesses) == 1:
-            raise OptimizationFailed(failures[0])
-        raise OptimizationFailed(f"manoeuvre of {prob.law} failed from all {len(guesses)} "
-                                 f"starts; the first: {failures[0].split(': ', 1)[1]}")
-    J, W, status, best_iterations, history = best
+    def keep(sol, stats, history):
+        W = np.array(sol.value(prob.W)).reshape(len(prob.vary), prob.K)
+        return W, _words(stats.get("return_status")), int(stats.get("iter_count", 0)), history
+
+    best, efforts, iterations, seconds = multistart(prob, guesses, max_iter=max_iter,
+                                                    keep=keep, better=lambda a, b: a < b,
+                                                    what=f"manoeuvre of {prob.law}")
+    J, (W, status, best_iterations, history) = best
     schedule = [{k: float(W[i, c]) for i, k in enumerate(prob.vary)} for c in range(prob.K)]
     t, y, q, effort, jump, s_end = resimulate(law, schedule, prob.fixed, prob.y0,
                                               form=prob.form, path=path)
