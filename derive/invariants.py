@@ -22,15 +22,54 @@ from .checks_maps import check_average, check_involution
 from .claims import Claim, read_claims
 from .errors import LawError
 from .model import Model
-from .verify_frame import NOT_CHECKABLE, PROVED, REFUTED, Context, Frame, Result, _num_or_str, nice, show
+from .search_common import run_budgeted
+from .verify_frame import (
+    NOT_CHECKABLE,
+    PROVED,
+    REFUTED,
+    UNKNOWN,
+    Context,
+    Frame,
+    Result,
+    _num_or_str,
+    nice,
+    show,
+)
 
 _Ctx = Context
 
 
 # ---------------------------------------------------------------- verification
-def verify(model: Model, claims: list[Claim] | None = None) -> list[Result]:
-    """A Result for every claim of ``model.law`` (or for ``claims``)."""
+def verify(model: Model, claims: list[Claim] | None = None, *,
+           timeout: float | None = None) -> list[Result]:
+    """A Result for every claim of ``model.law`` (or for ``claims``). With ``timeout``
+    (seconds) the claims are decided in a worker process that is stopped when the budget is
+    spent: a claim not finished by then gets the status ``unknown`` (:func:`unknown`), the
+    ones that finished keep their verdicts."""
     claims = read_claims(model.law) if claims is None else claims
+    if timeout is None:
+        return list(_verify_each(model, claims))
+    got, _finished = run_budgeted(lambda: _verify_each(model, claims), timeout)
+    return _with_unknown(claims, got, timeout)
+
+
+def unknown(claim: Claim, timeout: float) -> Result:
+    """The Result of a claim the budget did not reach the end of."""
+    return Result(claim, UNKNOWN, budget_line(timeout))
+
+
+def budget_line(timeout: float) -> str:
+    """The one wording of an item a budget stopped: ``unknown within the budget (S s)``."""
+    return f"unknown within the budget ({timeout:g} s)"
+
+
+def _with_unknown(claims, got, timeout) -> list[Result]:
+    done = {r.id: r for r in got}
+    return [done.get(c.id) or unknown(c, timeout) for c in claims]
+
+
+def _verify_each(model: Model, claims: list[Claim]):
+    """The Results, one claim at a time (a generator, so that a budget keeps those done)."""
     cache = {}
 
     def frames(form, sub):
@@ -40,7 +79,6 @@ def verify(model: Model, claims: list[Claim] | None = None) -> list[Result]:
             cache[key] = Frame(model, form, sub)
         return cache[key]
 
-    out = []
     for c in claims:
         ctx = Context(c, frames)
         check = _CHECKS[c.kind]
@@ -57,8 +95,11 @@ def verify(model: Model, claims: list[Claim] | None = None) -> list[Result]:
         res.meta["kind"] = c.kind
         res.meta["status"] = res.status
         res.meta["paper"] = c.paper
-        out.append(res)
-    return out
+        if res.status == REFUTED and ctx.witnesses:
+            w = ctx.witnesses[0]
+            res.meta["witness"] = w.as_dict()
+            res.detail = f"{res.detail}; witness: {w.text()}"
+        yield res
 
 
 _CHECKS = {
@@ -96,18 +137,28 @@ def mismatches(law, results: list[Result] | dict) -> list[str]:
             if got.get(c.id) != c.expected]
 
 
-def verify_law(law_or_name):
-    """Load (if a name or path), derive once and verify: (law, model, results)."""
+def verify_law(law_or_name, *, timeout: float | None = None):
+    """Load (if a name or path), derive once and verify: (law, model, results). With
+    ``timeout`` (seconds) the derivation and the claims run in a worker process within that
+    budget (see :func:`verify`); the model stays there, and ``model`` is None."""
     from .law import Law, load_law
     from .model import derive
 
     law = law_or_name if isinstance(law_or_name, Law) else load_law(law_or_name)
-    read_claims(law)          # malformed claims fail before anything is derived
-    model = derive(law)
-    return law, model, verify(model)
+    claims = read_claims(law)          # malformed claims fail before anything is derived
+    if timeout is None:
+        model = derive(law)
+        return law, model, verify(model)
+
+    def work():
+        yield from _verify_each(derive(law), claims)
+
+    got, _finished = run_budgeted(work, timeout)
+    return law, None, _with_unknown(claims, got, timeout)
 
 
-__all__ = ["ClaimMismatch", "Context", "Frame", "NOT_CHECKABLE", "PROVED", "REFUTED", "Result",
+__all__ = ["ClaimMismatch", "Context", "Frame", "NOT_CHECKABLE", "PROVED", "REFUTED", "Result", "UNKNOWN",
+           "budget_line", "unknown",
            "check_average", "check_equation", "check_first_integral", "check_invariant_measure",
            "check_invariant_relation", "check_involution", "check_lyapunov", "mismatch_line",
            "mismatches", "nice", "show", "singular_set", "verify", "verify_law"]

@@ -198,3 +198,192 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     e = sp.factor(sp.cancel(sp.together(expr)))
     alt = sp.factor(sp.trigsimp(e))
     return alt if sp.count_ops(alt) < sp.count_ops(e) else e
+
+
+# ---------------------------------------------------------------- witnesses
+#: digits of the interval arithmetic a witness is evaluated in
+WITNESS_DIGITS = 60
+
+
+class Witness:
+    """Proof that an expression is not identically zero: an exact point (each symbol a
+    rational) where the expression, evaluated with interval arithmetic (mpmath.iv, with the
+    true sin, cos, exp, sqrt of the point's values, never the independent generators of a
+    normal form), lies in an interval ``[lo, hi]`` that excludes 0. ``point`` maps the
+    symbols to sympy Rationals; ``lo`` and ``hi`` are mpmath numbers."""
+
+    __slots__ = ("point", "lo", "hi", "digits")
+
+    def __init__(self, point: dict, lo, hi, digits: int = WITNESS_DIGITS):
+        self.point, self.lo, self.hi, self.digits = dict(point), lo, hi, digits
+
+    def value_text(self, digits: int = 12) -> str:
+        import mpmath
+
+        return f"[{mpmath.nstr(self.lo, digits)}, {mpmath.nstr(self.hi, digits)}]"
+
+    def point_text(self) -> str:
+        return ", ".join(f"{s}={v}" for s, v in
+                         sorted(self.point.items(), key=lambda kv: str(kv[0])))
+
+    def text(self) -> str:
+        return f"at {self.point_text()} the residual lies in {self.value_text()}, not 0"
+
+    def as_dict(self) -> dict:
+        import mpmath
+
+        return {"point": {str(s): str(v) for s, v in self.point.items()},
+                "value": [mpmath.nstr(self.lo, 17), mpmath.nstr(self.hi, 17)],
+                "digits": self.digits}
+
+    def __repr__(self) -> str:
+        return f"Witness({self.text()})"
+
+
+class _NoInterval(Exception):
+    """An expression the interval evaluation does not cover (a function without a
+    rigorous interval version here, a symbol without a value)."""
+
+
+def interval_value(expr, point: dict, digits: int = WITNESS_DIGITS):
+    """``expr`` at ``point`` (symbols to exact rationals) in interval arithmetic: an
+    mpmath.iv interval that contains the exact value, or None when the expression holds
+    something not covered (atan, atan2, sign, a symbol without a value) or is undefined
+    there (a logarithm or square root of a negative number)."""
+    import mpmath
+
+    iv = mpmath.iv
+    old = iv.dps
+    iv.dps = digits
+    try:
+        return _iv(sp.sympify(expr), point, iv, {})
+    except (_NoInterval, ValueError, ZeroDivisionError, TypeError, OverflowError):
+        return None
+    finally:
+        iv.dps = old
+
+
+def _iv_number(v, iv):
+    v = sp.nsimplify(v) if isinstance(v, float) else sp.sympify(v)
+    if v.is_Integer:
+        return iv.mpf(int(v))
+    if v.is_Rational:
+        return iv.mpf(int(v.p)) / iv.mpf(int(v.q))
+    if v.is_Float:
+        return iv.mpf(v._mpf_)   # a binary number: exact
+    raise _NoInterval(f"not an exact number: {v}")
+
+
+def _iv(e, point, iv, cache):
+    hit = cache.get(e)
+    if hit is not None:
+        return hit
+    if e.is_Number:
+        r = _iv_number(e, iv)
+    elif e.is_Symbol:
+        if e not in point:
+            raise _NoInterval(f"no value for {e}")
+        v = sp.sympify(point[e])
+        if v.free_symbols:
+            raise _NoInterval(f"the value of {e} is not a number")
+        r = _iv_number(v, iv) if v.is_Number else _iv(v, {}, iv, {})
+    elif e is sp.pi:
+        r = iv.pi
+    elif e is sp.E:
+        r = iv.e
+    elif e.is_Add:
+        r = iv.mpf(0)
+        for a in e.args:
+            r = r + _iv(a, point, iv, cache)
+    elif e.is_Mul:
+        r = iv.mpf(1)
+        for a in e.args:
+            r = r * _iv(a, point, iv, cache)
+    elif e.is_Pow:
+        b = _iv(e.base, point, iv, cache)
+        x = e.exp
+        if x.is_Integer:
+            n = int(x)
+            if n < 0:
+                if b.a <= 0 <= b.b:
+                    raise ZeroDivisionError
+                r = 1 / b ** (-n)
+            else:
+                r = b ** n
+        else:
+            if not b.a > 0:
+                raise _NoInterval("a power of a number that may not be positive")
+            if x.is_Rational and x.q == 2:
+                r = iv.sqrt(b) ** int(x.p) if x.p > 0 else 1 / iv.sqrt(b) ** int(-x.p)
+            else:
+                r = iv.exp(_iv(x, point, iv, cache) * iv.log(b))
+    elif isinstance(e, (sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh,
+                        sp.Abs)):
+        a = _iv(e.args[0], point, iv, cache)
+        if isinstance(e, sp.sin):
+            r = iv.sin(a)
+        elif isinstance(e, sp.cos):
+            r = iv.cos(a)
+        elif isinstance(e, sp.tan):
+            r = iv.sin(a) / iv.cos(a)
+        elif isinstance(e, sp.exp):
+            r = iv.exp(a)
+        elif isinstance(e, sp.log):
+            if not a.a > 0:
+                raise _NoInterval("a logarithm of a number that may not be positive")
+            r = iv.log(a)
+        elif isinstance(e, sp.sinh):
+            r = (iv.exp(a) - iv.exp(-a)) / 2
+        elif isinstance(e, sp.cosh):
+            r = (iv.exp(a) + iv.exp(-a)) / 2
+        elif isinstance(e, sp.tanh):
+            r = 1 - 2 / (iv.exp(2 * a) + 1)
+        else:
+            r = abs(a)
+    else:
+        raise _NoInterval(f"no interval version of {type(e).__name__}")
+    cache[e] = r
+    return r
+
+
+def witness_at(expr, point: dict, digits: int = WITNESS_DIGITS) -> Witness | None:
+    """A :class:`Witness` that ``expr`` is not zero at ``point``, or None (the interval
+    contains 0, or the expression cannot be evaluated there)."""
+    import mpmath
+
+    val = interval_value(expr, point, digits)
+    if val is None:
+        return None
+    lo, hi = (mpmath.mpf(x) for x in val._mpi_)
+    if not (mpmath.isfinite(lo) and mpmath.isfinite(hi)) or not (lo > 0 or hi < 0):
+        return None
+    return Witness({s: v for s, v in point.items() if s in sp.sympify(expr).free_symbols},
+                   lo, hi, digits)
+
+
+def random_point(symbols, rng: random.Random) -> dict:
+    """Exact random rationals for ``symbols``, each of the sign its assumptions require."""
+    vals = {}
+    for s in symbols:
+        v = sp.Rational(rng.randint(3, 29), rng.randint(4, 13))
+        if s.is_negative or (not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5):
+            v = -v
+        vals[s] = v
+    return vals
+
+
+def find_witness(expr, points=None, *, tries: int = 3, seed: int = 23) -> Witness | None:
+    """The numeric screen of a zero test: ``expr`` evaluated (interval arithmetic) at each
+    of ``points`` (dicts of exact values; default ``tries`` random points that respect the
+    symbols' sign assumptions); the first :class:`Witness` found, or None when it looks zero
+    at every point (or cannot be evaluated)."""
+    expr = sp.sympify(expr)
+    if points is None:
+        rng = random.Random(seed)
+        syms = sorted(expr.free_symbols, key=sp.default_sort_key)
+        points = [random_point(syms, rng) for _ in range(tries)]
+    for pt in points:
+        w = witness_at(expr, pt)
+        if w is not None:
+            return w
+    return None

@@ -19,10 +19,15 @@ from .errors import LawError
 from .expr import parse_expr
 from .law import omega, t, v1, v2
 from .model import Model
-from .simplify import EXPANSION_BUDGET
+from .simplify import EXPANSION_BUDGET, find_witness
 from .simplify import is_zero as _rational_zero
 
 PROVED, REFUTED, NOT_CHECKABLE = "proved", "refuted", "not_checkable"
+#: a claim (or search) stopped by its time budget: neither proved nor refuted
+UNKNOWN = "unknown"
+#: admissible points of the numeric screen before the exact work, and of the search for a
+#: witness after the exact test said "not zero"
+SCREEN_POINTS, WITNESS_POINTS = 3, 12
 _MAX_SHOW = 400
 
 
@@ -50,7 +55,12 @@ class Result:
         return self.status == self.claim.expected
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "kind": self.kind, "status": self.status, "detail": self.detail}
+        """``{"id", "kind", "status", "detail"}``, and ``"witness"`` (``{"point", "value",
+        "digits"}``: derive.simplify.Witness) for a claim refuted by one."""
+        d = {"id": self.id, "kind": self.kind, "status": self.status, "detail": self.detail}
+        if "witness" in self.meta:
+            d["witness"] = self.meta["witness"]
+        return d
 
 
 def nice(e) -> sp.Expr:
@@ -198,6 +208,7 @@ class Context:
             self.defines[name] = e
             scope[name] = e
         self.params = tuple(self.frame.params) + tuple(s for s, _ in self.symbols.values())
+        self.witnesses = []
         self.assumptions = self.relations(claim.strings("assume"), "assume")
         try:
             self.charts = signs.chart_assumptions(self.assumptions, list(self.params))
@@ -247,11 +258,63 @@ class Context:
         return out
 
     def zero(self, e) -> tuple[bool | None, str]:
-        """Whether ``e`` vanishes identically: exactly for rational trigonometric
-        expressions, through derive.radicals otherwise."""
+        """Whether ``e`` vanishes identically: (True, how) proved exactly, (False, how)
+        refuted by a witness (an admissible point where ``e``, evaluated with interval
+        arithmetic, provably is not 0: derive.simplify.Witness, kept in ``witnesses``), or
+        (None, why). ``e`` is first screened at a few admissible points; one that fails the
+        screen is refuted there and the exact work is skipped. Otherwise the exact proof:
+        for rational trigonometric expressions by their normal form, through
+        derive.radicals otherwise. A "not zero" of the exact path is believed only with a
+        witness, so angles that depend on each other in a way the normal form misses can
+        never refute a true claim."""
         e = sp.sympify(e)
         if e == 0:
             return True, "exact"
+        w = self.witness(e, SCREEN_POINTS)
+        if w is not None:
+            return False, "witness"
+        ok, how = self._exact_zero(e)
+        if ok is False:
+            if self.witness(e, WITNESS_POINTS, seed=101) is not None:
+                return False, f"{how}, witness"
+            return None, (f"not shown zero ({how}), but no witness found at "
+                          f"{WITNESS_POINTS} admissible points")
+        return ok, how
+
+    def witness(self, e, tries: int, seed: int = 41):
+        """A :class:`derive.simplify.Witness` that ``e`` is not zero at one of ``tries``
+        admissible points (:meth:`admissible_point`), appended to ``witnesses``; or None."""
+        e = sp.sympify(e)
+        points = []
+        for i in range(tries):
+            pt = self.admissible_point(seed + 17 * i)
+            if pt is None:
+                continue
+            pt.update({s: v for s, v in _extra_values(e, pt, seed + i).items()})
+            points.append(pt)
+        w = find_witness(e, points)
+        if w is not None:
+            self.witnesses.append(w)
+        return w
+
+    def admissible_point(self, seed: int) -> dict | None:
+        """A random exact point inside the claim's admissible region: parameters within
+        the assumptions and the physical region (each condition checked exactly there),
+        random state, configuration and time; None when none is found in a few tries."""
+        pt = self.point(seed)
+        for s, v in pt.items():
+            if (s.is_positive and not v > 0) or (s.is_negative and not v < 0) or \
+                    (s.is_nonnegative and not v >= 0) or (s.is_nonzero and v == 0):
+                return None
+        try:
+            inside = all(sp.sympify(g).xreplace(pt) > 0 for g in self.frame.region) and \
+                all(sp.sympify(r.margin).xreplace(pt) > 0 for r in self.assumptions)
+        except TypeError:
+            return None
+        return pt if inside else None
+
+    def _exact_zero(self, e) -> tuple[bool | None, str]:
+        """The exact zero test (no witness)."""
         irrational = e.has(*radicals._OPAQUE) or any(
             not p.exp.is_Integer for p in e.atoms(sp.Pow))
         if not irrational:
@@ -337,6 +400,15 @@ def _display_name(name: str) -> str:
     if m:
         return r"\mathrm{region}_{" + m.group(1) + "}"
     return name
+
+
+def _extra_values(e, pt: dict, seed: int) -> dict:
+    """Random exact values for the free symbols of ``e`` that ``pt`` leaves out (the free
+    velocities of a claim over the velocities)."""
+    from .simplify import random_point
+
+    rest = sorted(sp.sympify(e).free_symbols - set(pt), key=sp.default_sort_key)
+    return random_point(rest, random.Random(seed)) if rest else {}
 
 
 def _as_list(v):

@@ -13,7 +13,11 @@ from pathlib import Path
 from sleigh.cli.options import number_option
 from sleigh.core.errors import SleighError
 
-_STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable"}
+_STATUS = {"proved": "proved", "refuted": "refuted", "not_checkable": "not checkable",
+           "unknown": "unknown"}
+#: the exit status of verify and invariants when the --timeout budget stopped some item and
+#: nothing else went wrong (1: a claim without its expected status, 2: bad input)
+EXIT_BUDGET = 3
 
 
 def _short(text: str, width: int) -> str:
@@ -43,22 +47,37 @@ def _numeric_checks(law_arg: str, law) -> list:
 
 
 def cmd_verify(args) -> int:
-    from derive.invariants import verify_law
+    import time
+
+    from derive.invariants import UNKNOWN, verify_law
 
     all_ok = True
+    any_unknown = False
     out_json = []
     if not args.law:                       # no law named: every shipped law
         from derive.law import shipped_laws
 
         args.law = shipped_laws()
+    budget = getattr(args, "timeout", None)
+    deadline = None if budget is None else time.monotonic() + budget
     for law_arg in args.law:
-        law, _model, results = verify_law(law_arg)
+        if deadline is None:
+            law, _model, results = verify_law(law_arg)
+        else:                              # one budget for the whole command
+            left = max(deadline - time.monotonic(), 0.01)
+            law, _model, results = verify_law(law_arg, timeout=left)
+            for r in results:
+                if r.status == UNKNOWN:
+                    r.detail = f"unknown within the budget ({budget:g} s)"
+        unknown = [r for r in results if r.status == UNKNOWN]
+        any_unknown |= bool(unknown)
+        results_done = [r for r in results if r.status != UNKNOWN]
         checks = _numeric_checks(law_arg, law) if args.numeric else []
         by_id: dict = {}
         for c in checks:
             by_id.setdefault(c.id, []).append(c)
         failed_numeric = [c for c in checks if c.ok is False]
-        ok = all(r.ok for r in results) and not failed_numeric
+        ok = all(r.ok for r in results_done) and not failed_numeric
         all_ok &= ok
         rows = []
         for r in results:
@@ -74,9 +93,13 @@ def cmd_verify(args) -> int:
             continue
         n = {s: sum(r.status == s for r in results) for s in _STATUS}
         summary = (f"{law.name}: {len(results)} claims, {n['proved']} proved, {n['refuted']} "
-                   f"refuted, {n['not_checkable']} not checkable; "
+                   f"refuted, {n['not_checkable']} not checkable"
+                   + (f", {len(unknown)} unknown within the budget ({budget:g} s)"
+                      if unknown else "") + "; "
                    + ("every status as the law file expects" if all(r.ok for r in results)
-                      else f"{sum(not r.ok for r in results)} NOT as expected"))
+                      else "every finished claim as the law file expects"
+                      if all(r.ok for r in results_done)
+                      else f"{sum(not r.ok for r in results_done)} NOT as expected"))
         if args.numeric:
             passed = sum(c.ok is True for c in checks)
             skipped = sum(c.ok is None for c in checks)
@@ -89,7 +112,8 @@ def cmd_verify(args) -> int:
         print(f"{law.name}: {' '.join(law.summary.split())}")
         print(f"{'claim':<{width}}  {'status':<13}  {'expected':<13}  {'paper':<22}  reason")
         for r in results:
-            flag = "" if r.ok else "  <-- expected " + _STATUS[r.claim.expected]
+            flag = "" if r.ok or r.status == UNKNOWN else "  <-- expected " + \
+                _STATUS[r.claim.expected]
             reason = r.detail or r.claim.note     # the verdict's reason, not the note
             print(f"{r.id:<{width}}  {_STATUS[r.status]:<13}  {_STATUS[r.claim.expected]:<13}  "
                   f"{_short(r.claim.paper, 22):<22}  {_short(reason, 110)}{flag}")
@@ -99,7 +123,9 @@ def cmd_verify(args) -> int:
         print(summary)
     if args.json:
         print(json.dumps(out_json, indent=2))
-    return 0 if all_ok else 1
+    if not all_ok:
+        return 1
+    return EXIT_BUDGET if any_unknown else 0
 
 
 def cmd_invariants(args) -> int:
@@ -188,6 +214,10 @@ def search_max_terms() -> int:
     return 4
 
 
+def _seconds():
+    return number_option("--timeout", positive=True)
+
+
 def _count(name: str, *, zero: bool = False, most: int | None = None):
     return number_option(name, positive=True, whole=True, zero=zero, most=most)
 
@@ -203,6 +233,10 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true",
                    help='a list of {"id", "kind", "status", "detail"}')
     p.add_argument("--summary", action="store_true", help="one line per law")
+    p.add_argument("--timeout", type=_seconds(), metavar="S",
+                   help="a budget in seconds for the whole command: a claim not decided by "
+                   "then is 'unknown within the budget (S s)'; the claims decided keep their "
+                   f"verdicts (exit {EXIT_BUDGET} when that is all that went wrong)")
     p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("invariants", help="search first integrals, invariant relations, "
