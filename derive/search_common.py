@@ -61,6 +61,10 @@ class SearchReport:
     settings: dict
     findings: list[Finding] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: stages a --timeout budget stopped ("FORM: first integrals", ...), never finished
+    unfinished: list[str] = field(default_factory=list)
+    #: {"form", "reason"} for each form a search left out whole (e.g. too large)
+    skipped: list[dict] = field(default_factory=list)
 
 
 # ---------------------------------------------------------------- the ring of the system

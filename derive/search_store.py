@@ -72,9 +72,11 @@ def digest(model: Model, settings: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def result_data(model: Model, rep, settings: dict) -> dict:
+def result_data(model: Model, rep, settings: dict, skipped: list | None = None) -> dict:
     """The stored form of a SearchReport (``rep`` None: the search was not run because
-    ``settings`` searches no form)."""
+    ``settings`` searches no form). ``skipped``: ``{"form", "reason"}`` of each form left
+    out (derive.search.report_skipped), stored as ``skipped`` so that a result with no
+    findings because nothing was searched never reads as "nothing found"."""
     findings = []
     for f in (rep.findings if rep is not None else []):
         d = f.as_dict()
@@ -83,6 +85,8 @@ def result_data(model: Model, rep, settings: dict) -> dict:
         findings.append(d)
     data = {"law": model.law.name, "digest": digest(model, settings), "settings": settings,
             "findings": findings, "notes": list(rep.notes) if rep is not None else []}
+    if skipped:
+        data["skipped"] = [dict(d) for d in skipped]
     # sealed as it will read back (tuples become lists, keys strings)
     data = json.loads(json.dumps(data, ensure_ascii=False))
     data[SEAL] = content_digest(data)
@@ -118,17 +122,45 @@ def encode(data: dict) -> bytes:
     return (json.dumps(data, indent=1, sort_keys=True, ensure_ascii=False) + "\n").encode()
 
 
+#: results computed within a budget and not stored yet, by (law, digest): :func:`run` hands
+#: them out instead of searching again (see :func:`run_within`)
+_COMPUTED: dict = {}
+
+
 def run(model: Model, settings: dict) -> dict:
     """Run the search with ``settings`` (degree, trig_order, depth, forms, max_terms) and
-    return its stored form."""
+    return its stored form; a form left out because it is large is recorded in
+    ``skipped``."""
+    key = (model.law.name, digest(model, settings))
+    if key in _COMPUTED:
+        return _COMPUTED.pop(key)
+    data, _unfinished = _run(model, settings, None)
+    return data
+
+
+def run_within(model: Model, settings: dict, timeout: float) -> tuple[dict | None, list[str]]:
+    """:func:`run` within ``timeout`` seconds: (stored form, []) when the search finished,
+    kept so that the next :func:`run` with the same model and settings (the store step)
+    returns it; (None, unfinished stages) when the budget stopped it (nothing to store)."""
+    data, unfinished = _run(model, settings, timeout)
+    if unfinished:
+        return None, unfinished
+    _COMPUTED[(model.law.name, digest(model, settings))] = data
+    return data, []
+
+
+def _run(model: Model, settings: dict, timeout: float | None):
     from . import search
 
     rep = None
     if settings["forms"]:
         rep = search.search(model, degree=settings["degree"], trig_order=settings["trig_order"],
                             depth=settings["depth"], forms=settings["forms"],
-                            max_terms=settings["max_terms"])
-    return result_data(model, rep, settings)
+                            max_terms=settings["max_terms"], timeout=timeout)
+        if rep.unfinished:
+            return None, rep.unfinished
+    skipped = [d for d in search.report_skipped(model) if d["form"] not in settings["forms"]]
+    return result_data(model, rep, settings, skipped), []
 
 
 def path(folder: Path, law_name: str) -> Path:
@@ -158,4 +190,4 @@ def is_current(model: Model, data: dict | None) -> bool:
 
 
 __all__ = ["SEAL", "SEARCH_FILE", "content_digest", "digest", "encode", "is_current", "path",
-           "problem", "read", "result_data", "run"]
+           "problem", "read", "result_data", "run", "run_within"]

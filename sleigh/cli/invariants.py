@@ -137,21 +137,32 @@ def cmd_invariants(args) -> int:
     if args.law is None:
         raise SleighError("invariants: name a law (a shipped name or a .toml path); without one "
                           "only --report works (every shipped law)")
+    import time
+
+    budget = args.timeout
+    start = time.monotonic()
     law = derive.load_law(args.law)
     model = derive.derive(law)
     forms = [args.form] if args.form else None
     if forms:
         model.form(args.form)
+    # the budget counts the derivation too (it is not interrupted)
+    left = None if budget is None else max(budget - (time.monotonic() - start), 0.01)
     rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
-                        depth=args.depth, forms=forms, max_terms=args.max_terms)
+                        depth=args.depth, forms=forms, max_terms=args.max_terms,
+                        timeout=left)
+    status = EXIT_BUDGET if rep.unfinished else 0
     if args.json:
-        print(json.dumps([f.as_dict() for f in rep.findings], indent=2))
-        return 0
+        print(json.dumps([f.as_dict() for f in rep.findings]
+                         + [{"kind": "unknown", "stage": st,
+                             "detail": f"unknown within the budget ({budget:g} s)"}
+                            for st in rep.unfinished], indent=2))
+        return status
     s = rep.settings
     print(f"{law.name}: search in the {', '.join(s['forms'])} form(s), degree <= {s['degree']}, "
           f"trigonometric order <= {s['trig_order']}, conditions to depth {s['depth']}")
     if not rep.findings:
-        print("  nothing found")
+        print("  nothing found" + (" in the stages that finished" if rep.unfinished else ""))
     for f in rep.findings:
         cond = ", ".join(f.conditions_text()) or "any parameters"
         what = f.as_dict()["expression"] or f.detail
@@ -160,7 +171,9 @@ def cmd_invariants(args) -> int:
             print(f"  {'':<20} {_short(f.detail, 110)}")
     for note in rep.notes:
         print(f"  note: {note}")
-    return 0
+    for st in rep.unfinished:
+        print(f"  {st}: unknown within the budget ({budget:g} s)")
+    return status
 
 
 def _invariants_report(args) -> int:
@@ -168,8 +181,34 @@ def _invariants_report(args) -> int:
     and shown in that law's REPORT.md. Without a law: every shipped law whose stored result
     is missing or stale, at the settings of `make search`; with ``--check`` nothing is run,
     only listed (exit 1 when any is stale)."""
+    import time
+
     import derive
-    from derive import codegen
+    from derive import codegen, search, search_store
+
+    budget = args.timeout
+    deadline = None if budget is None else time.monotonic() + budget
+
+    def store(law, settings=None, model=None) -> tuple[dict | None, int]:
+        """Search (within what is left of the budget) and store: (data, exit status)."""
+        model = model or derive.derive(law)
+        settings = settings or codegen.search_settings(model)
+        for d in search.report_skipped(model):
+            if d["form"] not in settings["forms"]:
+                print(f"{law.name}: {d['form']} form skipped ({d['reason']}); stored as "
+                      "skipped", flush=True)
+        if not settings["forms"]:
+            print(f"{law.name}: not searched (every form skipped); the stored result records "
+                  "it as skipped, not as nothing found", flush=True)
+        elif deadline is not None:
+            data, unfinished = search_store.run_within(
+                model, settings, max(deadline - time.monotonic(), 0.01))
+            if data is None:
+                for st in unfinished:
+                    print(f"{law.name}: {st}: unknown within the budget ({budget:g} s)")
+                print(f"{law.name}: nothing stored", flush=True)
+                return None, EXIT_BUDGET
+        return codegen.store_search(law, folder, settings, model=model), 0
 
     folder = Path(args.out) if args.out else codegen.GENERATED_DIR
     if args.law is None:
@@ -186,10 +225,11 @@ def _invariants_report(args) -> int:
             return 0
         if not stale:
             print("search results are up to date")
+        status = 0
         for name, why in stale:
             print(f"{name}: {why}; searching ...", flush=True)
-            codegen.store_search(derive.load_law(name), folder)
-        return 0
+            status = max(status, store(derive.load_law(name))[1])
+        return status
     if args.check:
         raise SleighError("invariants --check: only without a law (checks every shipped law)")
     law = derive.load_law(args.law)
@@ -203,10 +243,11 @@ def _invariants_report(args) -> int:
     elif not settings["forms"]:          # too large for `make search`: the default form
         settings["forms"] = ["dimensionless"] if model.dimensionless is not None \
             else ["dimensional"]
-    data = codegen.store_search(law, folder, settings, model=model)
-    print(f"{law.name}: {len(data['findings'])} finding(s) stored in "
-          f"{folder / law.name / 'search.json'}; REPORT.md rewritten")
-    return 0
+    data, status = store(law, settings, model)
+    if data is not None:
+        print(f"{law.name}: {len(data['findings'])} finding(s) stored in "
+              f"{folder / law.name / 'search.json'}; REPORT.md rewritten")
+    return status
 
 
 def search_max_terms() -> int:
@@ -263,4 +304,9 @@ def register(sub) -> None:
     p.add_argument("--check", action="store_true",
                    help="with --report and no law: only list the shipped laws whose stored "
                    "search result is stale (exit 1 if any)")
+    p.add_argument("--timeout", type=_seconds(), metavar="S",
+                   help="a budget in seconds: the search stops cleanly, keeps the findings of "
+                   "the stages that finished and prints 'unknown within the budget (S s)' for "
+                   f"each other one (exit {EXIT_BUDGET}); with --report nothing is stored for a "
+                   "law it stopped")
     p.set_defaults(func=cmd_invariants)
