@@ -357,8 +357,7 @@ def witness_at(expr, point: dict, digits: int = WITNESS_DIGITS) -> Witness | Non
     lo, hi = (mpmath.mpf(x) for x in val._mpi_)
     if not (mpmath.isfinite(lo) and mpmath.isfinite(hi)) or not (lo > 0 or hi < 0):
         return None
-    return Witness({s: v for s, v in point.items() if s in sp.sympify(expr).free_symbols},
-                   lo, hi, digits)
+    return Witness(point, lo, hi, digits)
 
 
 def random_point(symbols, rng: random.Random) -> dict:

@@ -28,6 +28,8 @@ UNKNOWN = "unknown"
 #: admissible points of the numeric screen before the exact work, and of the search for a
 #: witness after the exact test said "not zero"
 SCREEN_POINTS, WITNESS_POINTS = 3, 12
+#: random draws of the parameters in search of an admissible point
+ADMISSIBLE_TRIES = 300
 _MAX_SHOW = 400
 
 
@@ -209,6 +211,7 @@ class Context:
             scope[name] = e
         self.params = tuple(self.frame.params) + tuple(s for s, _ in self.symbols.values())
         self.witnesses = []
+        self._points = {}
         self.assumptions = self.relations(claim.strings("assume"), "assume")
         try:
             self.charts = signs.chart_assumptions(self.assumptions, list(self.params))
@@ -301,17 +304,40 @@ class Context:
         """A random exact point inside the claim's admissible region: parameters within
         the assumptions and the physical region (each condition checked exactly there),
         random state, configuration and time; None when none is found in a few tries."""
+        if seed not in self._points:
+            self._points[seed] = self._draw_admissible(seed)
+        pt = self._points[seed]
+        return dict(pt) if pt is not None else None
+
+    def _draw_admissible(self, seed: int) -> dict | None:
         pt = self.point(seed)
+        if self._admissible(pt):
+            return pt
+        # the physical region may be narrow (0 < mu < 1/2): draw the parameters that the
+        # assumptions' charts leave free on several scales until every condition holds
+        rng = random.Random(seed)
+        free = [p for p in self.params if p not in self.charts.subs]
+        for _ in range(ADMISSIBLE_TRIES):
+            for p in free:
+                v = sp.Rational(rng.randint(1, 29), rng.choice((1, 2, 3, 5, 8, 13, 21, 40)))
+                if p.is_negative or (not (p.is_positive or p.is_nonnegative)
+                                     and rng.random() < 0.5):
+                    v = -v
+                pt[p] = v
+            if self._admissible(pt):
+                return pt
+        return None
+
+    def _admissible(self, pt: dict) -> bool:
         for s, v in pt.items():
             if (s.is_positive and not v > 0) or (s.is_negative and not v < 0) or \
                     (s.is_nonnegative and not v >= 0) or (s.is_nonzero and v == 0):
-                return None
+                return False
         try:
-            inside = all(sp.sympify(g).xreplace(pt) > 0 for g in self.frame.region) and \
-                all(sp.sympify(r.margin).xreplace(pt) > 0 for r in self.assumptions)
+            return all(bool(sp.sympify(g).xreplace(pt) > 0) for g in self.frame.region) and \
+                all(bool(sp.sympify(r.margin).xreplace(pt) > 0) for r in self.assumptions)
         except TypeError:
-            return None
-        return pt if inside else None
+            return False
 
     def _exact_zero(self, e) -> tuple[bool | None, str]:
         """The exact zero test (no witness)."""

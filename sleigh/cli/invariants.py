@@ -189,17 +189,20 @@ def _invariants_report(args) -> int:
     budget = args.timeout
     deadline = None if budget is None else time.monotonic() + budget
 
-    def store(law, settings=None, model=None) -> tuple[dict | None, int]:
+    def store(law, settings=None, model=None, why=None) -> tuple[dict | None, int]:
         """Search (within what is left of the budget) and store: (data, exit status)."""
         model = model or derive.derive(law)
         settings = settings or codegen.search_settings(model)
+        if why is not None:
+            print(f"{law.name}: {why}; "
+                  + ("searching ..." if settings["forms"] else "not searched"), flush=True)
         for d in search.report_skipped(model):
             if d["form"] not in settings["forms"]:
                 print(f"{law.name}: {d['form']} form skipped ({d['reason']}); stored as "
                       "skipped", flush=True)
         if not settings["forms"]:
-            print(f"{law.name}: not searched (every form skipped); the stored result records "
-                  "it as skipped, not as nothing found", flush=True)
+            print(f"{law.name}: every form skipped; the stored result records it as skipped, "
+                  "not as nothing found", flush=True)
         elif deadline is not None:
             data, unfinished = search_store.run_within(
                 model, settings, max(deadline - time.monotonic(), 0.01))
@@ -227,8 +230,7 @@ def _invariants_report(args) -> int:
             print("search results are up to date")
         status = 0
         for name, why in stale:
-            print(f"{name}: {why}; searching ...", flush=True)
-            status = max(status, store(derive.load_law(name))[1])
+            status = max(status, store(derive.load_law(name), why=why)[1])
         return status
     if args.check:
         raise SleighError("invariants --check: only without a law (checks every shipped law)")

@@ -15,7 +15,11 @@ def test_verify_json(capsys):
     rc, out, _ = run(["verify", "classic", "--json"], capsys)
     assert rc == 0
     rows = json.loads(out)
-    assert {tuple(sorted(r)) for r in rows} == {("detail", "id", "kind", "status")}
+    for r in rows:     # a claim refuted by a witness also shows it (point and value)
+        keys = ("detail", "id", "kind", "status") + (("witness",) if "witness" in r else ())
+        assert tuple(sorted(r)) == keys
+        assert "witness" not in r or (r["status"] == "refuted" and r["witness"]["point"]
+                                      and len(r["witness"]["value"]) == 2)
     assert {r["id"]: r["status"] for r in rows}["intro-energy"] == "proved"
 
 
@@ -103,3 +107,59 @@ def test_invariants_on_a_law_with_a_compound_angle(capsys):
     assert rc == 0
     found = {(f["kind"], f["expression"], tuple(f["conditions"])) for f in json.loads(out)}
     assert ("first_integral", "Z2", ("Eq(delta, 0)",)) in found
+
+
+ROD = Path(__file__).resolve().parents[1] / "derive" / "laws" / "spinning_rod_friction.toml"
+
+
+def test_verify_timeout_prints_unknown_within_the_budget_exit_3(capsys):
+    rc, out, _ = run(["verify", str(ROD), "--timeout", "0.01"], capsys)
+    assert rc == 3
+    rows = [line for line in out.splitlines() if "unknown within the budget (0.01 s)" in line]
+    assert len(rows) == 5            # one per claim, and the summary
+    assert "4 unknown within the budget" in out and "NOT as expected" not in out
+    rc, out, _ = run(["verify", str(ROD), "--timeout", "0.01", "--json"], capsys)
+    assert rc == 3 and {r["status"] for r in json.loads(out)} == {"unknown"}
+    rc, _, err = run(["verify", str(ROD), "--timeout", "-1"], capsys)
+    assert rc == 2 and "--timeout" in err
+
+
+def test_verify_timeout_keeps_the_verdicts_it_reached(capsys):
+    rc, out, _ = run(["verify", str(ROD), "--timeout", "300", "--json"], capsys)
+    assert rc == 0
+    rows = {r["id"]: r for r in json.loads(out)}
+    assert rows["divergence-wrong"]["status"] == "refuted" and rows["divergence-wrong"]["witness"]
+    assert rows["divergence"]["status"] == "proved" and "witness" not in rows["divergence"]
+
+
+def test_invariants_timeout_prints_each_unfinished_stage_exit_3(capsys):
+    rc, out, _ = run(["invariants", "classic", "--degree", "1", "--timeout", "0.01"], capsys)
+    assert rc == 3
+    lines = [line for line in out.splitlines() if "unknown within the budget (0.01 s)" in line]
+    assert [line.split(":")[1].strip() for line in lines] == [
+        "first integrals", "invariant relations and densities", "symmetries"]
+
+
+def test_a_skipped_search_says_so_and_is_stored_as_skipped(tmp_path, capsys, monkeypatch):
+    """`invariants --report` (every stale law) on a law whose forms are all too large: it
+    says the law is not searched and why, and stores a result marked skipped."""
+    from derive import codegen, search
+
+    p = tmp_path / "mine.toml"
+    p.write_text(derive.law_path("classic").read_text().replace('name = "classic"',
+                                                                  'name = "mine"'))
+    out = tmp_path / "gen"
+    codegen.generate([str(p)], out)
+    load = derive.load_law
+    monkeypatch.setattr(search, "REPORT_SIZE_LIMIT", 0)
+    monkeypatch.setattr(codegen, "GENERATED_DIR", out)
+    monkeypatch.setattr(codegen, "stale_searches", lambda folder: [("mine", "no stored result")])
+    monkeypatch.setattr(derive, "load_law", lambda name: load(str(p) if name == "mine" else name))
+    rc, text, _ = run(["invariants", "--report"], capsys)
+    assert rc == 0
+    assert "mine: no stored result; not searched" in text and "searching" not in text
+    assert "mine: dimensional form skipped (large: its right-hand side has" in text
+    data = json.loads((out / "mine" / "search.json").read_text())
+    assert data["findings"] == [] and data["settings"]["forms"] == []
+    assert [d["form"] for d in data["skipped"]] == ["dimensional"]
+    assert data["skipped"][0]["reason"].startswith("large")
