@@ -15,6 +15,8 @@ from pathlib import Path
 
 import sympy as sp
 
+from . import dimensions
+from .dimensions import parse_dim
 from .errors import LawError
 from .expr import CONSTANTS, FUNCTIONS, parse_expr
 from .names import control_problem, display_text, name_problem, shown
@@ -43,7 +45,7 @@ FORMS = ("dimensional", "dimensionless")
 #: the longest claim id (it names generated functions)
 MAX_CLAIM_ID = 64
 _ASSUMPTIONS = ("positive", "nonnegative", "negative", "nonzero", "real")
-_PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc"}
+_PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc", "dim"}
 _TOP_TABLES = {"law", "parameters", "platform", "points", "rotors", "bodies", "dissipation",
                "dimensionless", "claims"}
 
@@ -55,6 +57,8 @@ class Parameter:
     value: sp.Expr | None
     assumptions: tuple[str, ...]
     doc: str
+    #: the stated dimension (derive.dimensions), or None
+    dim: tuple | None = None
 
     @property
     def expr(self) -> sp.Expr:
@@ -275,11 +279,13 @@ class _Reader:
             period = self.expr(head["period"], scope, "[law] period")
             if t in period.free_symbols:
                 raise self.err("[law] period", "the period must not depend on t")
+
+        dimless = self.read_dimensionless(scope)
+        self.check_dimensions(params)
+        if period is not None:
             self.check_periodic(points, period)
             self.check_periodic_bodies(rotors, "rotors", period)
             self.check_periodic_bodies(bodies, "bodies", period)
-
-        dimless = self.read_dimensionless(scope)
         claims = self.read_claims()
         return Law(
             path=self.path, name=name, summary=summary, period=period, parameters=params,
@@ -296,6 +302,19 @@ class _Reader:
         if t in e.free_symbols:
             raise self.err(where, "must not depend on t")
         return e
+
+    def check_dimensions(self, params) -> None:
+        """With a ``dim`` on one parameter, every parameter states one, and every expression
+        of the law is checked against them (derive.dimensions); without, nothing is."""
+        stated = [p for p in params if p.dim is not None]
+        if not stated:
+            return
+        for p in params:
+            if p.dim is None:
+                raise self.err(f"[parameters] {p.name}", f"missing key 'dim' ({stated[0].name} "
+                               "states a dimension, so every parameter must; \"1\" for a "
+                               "dimensionless one)")
+        dimensions.check_law(self.path, self.data, {p.name: p.dim for p in params})
 
     def read_parameters(self) -> tuple[Parameter, ...]:
         table = self.table("parameters", required=True)
@@ -315,6 +334,12 @@ class _Reader:
             if not isinstance(doc, str):
                 raise self.err(f"{where} doc", "expected a string")
             self.text(doc, f"{where} doc")
+            pdim = None
+            if "dim" in spec:
+                try:
+                    pdim = parse_dim(spec["dim"])
+                except ValueError as exc:
+                    raise self.err(f"{where} dim", str(exc)) from None
             flags = []
             for a in _ASSUMPTIONS:
                 if a in spec:
@@ -333,7 +358,7 @@ class _Reader:
                 wrong = [a for a in flags if getattr(value, f"is_{a}") is not True]
                 if wrong:
                     raise self.err(where, f"the value {v!r} is not {' and '.join(wrong)}")
-                out.append(Parameter(name, None, value, tuple(flags), doc))
+                out.append(Parameter(name, None, value, tuple(flags), doc, pdim))
                 continue
             if not flags:
                 raise self.err(where, "state an assumption: positive, nonnegative, negative, nonzero or real = true")
@@ -343,7 +368,7 @@ class _Reader:
                 symbol = sp.Symbol(name, **kw)
             except sp.core.assumptions.InconsistentAssumptions:
                 raise self.err(where, f"contradictory assumptions: {', '.join(flags)}") from None
-            out.append(Parameter(name, symbol, None, tuple(flags), doc))
+            out.append(Parameter(name, symbol, None, tuple(flags), doc, pdim))
         return tuple(out)
 
     def read_points(self, scope, scope_t) -> tuple[Point, ...]:
