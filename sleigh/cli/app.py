@@ -8,6 +8,7 @@ numeric commands start without sympy.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -89,9 +90,11 @@ def printable(text: str) -> str:
 def cmd_derive(args) -> int:
 
     import derive
+    from derive.notes import law_notes
 
     law = derive.load_law(args.law)
     model = derive.derive(law)
+    _print_notes(law_notes(law, model))
     form = args.form or ("dimensionless" if model.dimensionless is not None else "dimensional")
     system = model.form(form)
     if args.json:
@@ -135,21 +138,59 @@ def cmd_generate(args) -> int:
         return _check_generated(args, codegen)
     out = options.check_out_folder("--out", args.out) if args.out else None
     try:
-        folder, names = codegen.generate(args.laws or None, out,
-                                         allow_mismatch=args.allow_mismatch)
+        with _derived_models(codegen) as models:
+            folder, names = codegen.generate(args.laws or None, out,
+                                             allow_mismatch=args.allow_mismatch)
     except codegen.invariants.ClaimMismatch as exc:   # nothing was written
+        _print_model_notes(models)
         for line in exc.lines:
             print(line, file=sys.stderr)
         print(f"sleigh generate: {len(exc.lines)} claim(s) without the status the law file "
               "expects; nothing written (fix the law or derive/, or pass --allow-mismatch)",
               file=sys.stderr)
         return 1
+    _print_model_notes(models)
     print(f"generated {', '.join(names)} into {folder}")
     if args.allow_mismatch:
         _say_allowed_mismatches(args.laws, folder, codegen)
     if args.out:
-        print(f"use it with sleigh.load(NAME, path={str(folder)!r}) or SLEIGH_PATH={folder}")
+        more = f" (likewise {', '.join(names[1:])})" if len(names) > 1 else ""
+        print(f"use it with sleigh.load({names[0]!r}, path={str(folder)!r}){more} or "
+              f"SLEIGH_PATH={folder}")
     return 0
+
+
+def _print_notes(lines) -> None:
+    """Notes on a law (derive.notes): one line each on stderr; they do not change the exit
+    status."""
+    for line in lines:
+        print(f"sleigh: note: {line}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _derived_models(codegen):
+    """The models ``codegen`` derives while the block runs, by law path, so that generate
+    prints their notes without deriving a law twice."""
+    models: dict = {}
+    derive_one = codegen.derive
+
+    def keep(law):
+        model = derive_one(law)
+        models.setdefault(str(law.path), model)
+        return model
+
+    codegen.derive = keep
+    try:
+        yield models
+    finally:
+        codegen.derive = derive_one
+
+
+def _print_model_notes(models: dict) -> None:
+    from derive.notes import law_notes
+
+    for model in models.values():
+        _print_notes(law_notes(model.law, model))
 
 
 def _say_allowed_mismatches(targets, folder, codegen) -> None:
