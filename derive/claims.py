@@ -91,6 +91,7 @@ def read_claims(law: Law) -> list[Claim]:
         c = Claim(i, cid, kind, form, expected, raw.get("paper", ""), raw.get("note", ""),
                   dict(raw), where)
         _check_types(c)
+        _check_form_names(c, law)
         out.append(c)
     return out
 
@@ -219,6 +220,80 @@ def _check_types(c: Claim) -> None:
                         raise _err(c, f"examples[{i}].label", "expected a string")
                 elif not (isinstance(v, (int, float)) and not isinstance(v, bool)):
                     raise _err(c, f"examples[{i}].{k}", f"expected a number, got {v!r}")
+
+
+#: keys whose strings are words, not expressions
+_WORD_KEYS = {"id", "kind", "form", "expected", "paper", "note", "label", "sign", "over",
+              "compare", "symbols", "define"}
+#: keys of a claim whose inline tables are keyed by names of the form
+_NAME_TABLES = {"when", "map", "solution"}
+_DIMENSIONAL_ONLY = ("t", "P", "M", "dP", "dM", "m", "c1", "c2", "I", "k", "T", "c1_t",
+                     "c1_tt", "c2_t", "c2_tt", "I_t", "I_tt", "k_t", "k_tt")
+
+
+def _names_in(value, key: str):
+    """(key, name) for every name used in the expression strings of a claim's value, the
+    names keying its ``when``, ``map``, ``solution`` and ``examples`` tables and the names
+    given as ``parameter`` or ``split``."""
+    import ast
+
+    if isinstance(value, dict):
+        named = key in _NAME_TABLES or key.startswith("examples[")
+        for k, v in value.items():
+            if k in _WORD_KEYS:
+                continue
+            sub = f"{key}.{k}" if key else k
+            if named:
+                yield sub, k
+            if k in ("parameter", "split") and isinstance(v, str):
+                yield sub, v
+            else:
+                yield from _names_in(v, sub)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _names_in(v, f"{key}[{i}]")
+    elif isinstance(value, str):
+        try:
+            tree = ast.parse(value.strip(), mode="eval")
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            return        # the verifier names the syntax error
+        called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
+        for n in ast.walk(tree):
+            if isinstance(n, ast.Name) and id(n) not in called:
+                yield key, n.id
+
+
+def _check_form_names(c: Claim, law: Law) -> None:
+    """A claim in a form the law lacks, or a claim using a name of the other form, is
+    refused naming the claim and the key, with the fix (``form = "dimensional"``, or the
+    claim's ``symbols``)."""
+    dl = law.dimensionless
+    if c.form == "dimensionless" and dl is None:
+        raise _err(c, "form", "the law has no [dimensionless] table and a claim is "
+                   "dimensionless by default; add form = \"dimensional\" to this claim")
+    if dl is None:
+        return
+    local = set(c.data.get("symbols") or {}) | set(c.data.get("define") or {})
+    state = [str(s) for s, _ in (*dl.state, *dl.position)]
+    dimless = {str(dl.time[0]), *state, *(f"d{s}" for s in state),
+               *(str(s) for s, _ in dl.parameters)}
+    dimensional = {p.name for p in law.parameters} | set(_DIMENSIONAL_ONLY)
+    if dl.position:
+        dimensional |= {"x", "y", "dx", "dy"}
+    dimensional -= dimless
+    for key, name in _names_in(c.data, ""):
+        if name in local:
+            continue
+        if c.form == "dimensionless" and name in dimensional:
+            raise _err(c, key, f"{name!r} is a name of the dimensional form, not of the "
+                       "dimensionless one (this claim's form, the default); add form = "
+                       f"\"dimensional\" to this claim, or use the dimensionless names "
+                       f"(time {dl.time[0]}; state {', '.join(state)}; parameters "
+                       f"{', '.join(str(s) for s, _ in dl.parameters)})")
+        if c.form == "dimensional" and name in dimless:
+            raise _err(c, key, f"{name!r} is a name of the dimensionless form, not of the "
+                       "dimensional one; remove form = \"dimensional\" from this claim, or "
+                       "write it in the law's parameters and variables")
 
 
 def _tables(c, value, key: str, shape: str = ""):

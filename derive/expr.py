@@ -83,10 +83,18 @@ def parse_expr(text: object, symbols: Mapping[str, sp.Expr], *, where: str) -> s
     if isinstance(text, (int, float)):
         return _number(text, where, text)
     tree = _checked_tree(text, where)
-    e = _Builder(_SympyAlgebra(symbols, where, text), where, text,
-                 "undeclared symbol {name} (declare it in [parameters])").build(tree, 0)
+    unknown = _UNDECLARED_IN_CLAIM if "[[claims]]" in where else _UNDECLARED
+    e = _Builder(_SympyAlgebra(symbols, where, text), where, text, unknown).build(tree, 0)
     _check_numbers(e, where)
     return e
+
+
+#: the message for a name that is not in scope: in the law's tables, and in a claim (whose
+#: names are those of its form, its symbols and its define; docs/claims.md)
+_UNDECLARED = "undeclared symbol {name} (declare it in [parameters])"
+_UNDECLARED_IN_CLAIM = ("undeclared symbol {name} (not a name of this claim's form; a constant "
+                        "of the claim goes in its symbols, e.g. symbols = { {bare} = 1.5 }, "
+                        "see docs/claims.md)")
 
 
 def _digits(n: int) -> int:
@@ -393,7 +401,7 @@ class _Builder:
                 raise self.fail(f"function {name!r} used without a call")
             if name.startswith("__"):
                 raise self.fail(f"forbidden name {name!r}")
-            raise self.fail(self.unknown.replace("{name}", repr(name)))
+            raise self.fail(self.unknown.replace("{name}", repr(name)).replace("{bare}", name))
         if isinstance(node, ast.BinOp):
             if not isinstance(node.op, _BINOPS):
                 raise self.fail(f"operator {type(node.op).__name__} is not allowed")
