@@ -12,6 +12,9 @@ and derive's sources.
 
 from __future__ import annotations
 
+import shlex
+from pathlib import Path
+
 import sympy as sp
 
 from .invariants import NOT_CHECKABLE, PROVED, REFUTED, Result
@@ -151,8 +154,17 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     (derive.search_store) or None, with ``search_note`` saying why there is none."""
     law = model.law
     main = model.dimensionless if model.dimensionless is not None else model.dimensional
+    commands = own_law_commands(law)
+    if commands:
+        header, search_note = _for_own_law(law, header, search_note)
     lines = [f"# {law.name}: derivation, tensor invariants and the paper's claims", "",
              header, "", " ".join(law.summary.split()), ""]
+    if commands:
+        lines += ["## Commands", "",
+                  "For this law, run in the folder that holds this report's folder "
+                  f"`{law.name}/` (the folder given to `--out`):", "", "```sh", *commands,
+                  "```", "",
+                  f"and in Python `sleigh.load(\"{law.name}\", path=\".\")` from there.", ""]
     # ---- the derived system first, then the claims: what a reader looks for
     lines += [f"## The derived system ({main.form} form)", "",
               f"State $({', '.join(sp.latex(s) for s in main.state)})$, time "
@@ -195,6 +207,43 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     lines += _claim_details(results)
     lines += _search(search, search_note)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _law_file(law) -> str | None:
+    """The law file as a shell word (absolute, quoted where needed), or None for a shipped
+    law (derive/laws/)."""
+    from .law import LAWS_DIR
+
+    path = Path(law.path).resolve()
+    if path.parent == LAWS_DIR.resolve():
+        return None
+    return shlex.quote(str(path))
+
+
+def own_law_commands(law) -> list[str]:
+    """The commands that regenerate, verify and search a law that is not shipped (one
+    generated with ``sleigh generate PATH --out DIR``), each run in DIR; none for a shipped
+    law (``make generate`` regenerates those)."""
+    path = _law_file(law)
+    if path is None:
+        return []
+    return [f"sleigh generate {path} --out .", f"sleigh verify {path}",
+            f"sleigh invariants {path} --out . --report"]
+
+
+def _for_own_law(law, header: str, note: str | None) -> tuple[str, str | None]:
+    """The header and search note of a law that is not shipped, with its own commands in
+    place of ``make generate`` and of a folder left to the reader."""
+    from .codegen import law_label
+
+    path = _law_file(law)
+    header = header.replace("run `make generate`", "regenerate it with the commands below")
+    if note:
+        label = law_label(law)
+        note = note.replace(f"{label} --out <this folder>", f"{path} --out .")
+        if "--out ." in note:
+            note += " Run it in the folder that holds this report's folder."
+    return header, note
 
 
 def _bodies_and_friction(law) -> list[str]:
