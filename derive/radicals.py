@@ -15,10 +15,11 @@ import random
 import sympy as sp
 
 from .signs import Charts
-from .simplify import Verdict, numerically_zero, trig_normal
+from .simplify import numerically_zero, trig_normal
 
 #: functions that the exact test does not handle (besides square roots)
-_OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
+OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
+_OPAQUE = OPAQUE      # the name it had
 
 
 def _normalise_roots(expr: sp.Expr) -> sp.Expr:
@@ -90,10 +91,15 @@ def is_zero(expr: sp.Expr, charts: Charts | None = None):
     :class:`derive.simplify.Verdict` like derive.simplify.zero_test's, which unpacks as
     (value, how): (True, how) when ``expr`` vanishes identically, (False, how) when it does
     not, and (None, why) when neither could be shown."""
-    expr = sp.sympify(expr)
-    if expr == 0:
-        return Verdict(True, "exact")
-    return Verdict(*_decide(expr, charts if charts is not None else _NO_CHARTS))
+    from .simplify import zero_test
+
+    return zero_test(expr, charts=charts if charts is not None else _NO_CHARTS)
+
+
+def decide(expr: sp.Expr, charts) -> tuple[bool | None, str]:
+    """The exact test with square roots under ``charts`` (no witness; derive.simplify.
+    zero_test adds the witness rule): (value, how)."""
+    return _decide(expr, charts if charts is not None else _NO_CHARTS)
 
 
 class _NoCharts:
@@ -113,7 +119,7 @@ def _decide(expr: sp.Expr, charts) -> tuple[bool | None, str]:
         expr = charts.apply(expr)
     if expr == 0:
         return True, "exact"
-    if expr.has(*_OPAQUE):
+    if expr.has(*OPAQUE):
         return _numeric(expr)
     e = _normalise_roots(expr)
     e, roots = _symbolise_roots(e)
@@ -166,4 +172,4 @@ def sample(charts: Charts, symbols, seed: int = 7) -> dict:
     return out
 
 
-__all__ = ["is_zero", "sample"]
+__all__ = ["OPAQUE", "decide", "is_zero", "sample"]

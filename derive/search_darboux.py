@@ -202,10 +202,12 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
             continue
         conds = _conditions_for_zero(base, rem, feasible)
         for cond in conds:
-            ring = _Ring(system, cond)
             gg = sp.sympify(g).xreplace(cond)
             if not gg.free_symbols & set(system.state):
                 continue
+            if fails_screen(system, gg, cond):
+                continue        # a witness shows dg/dt does not vanish on g = 0 there
+            ring = _Ring(system, cond)
             K2, rem2 = _cofactor(ring, gg)
             if K2 is not None and rem2 == 0:
                 out.append((gg, K2, cond))
@@ -214,6 +216,33 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
         if not any(_same_sub(cond, c) and _same_up_to_time(g, h, system) for h, _k, c in uniq):
             uniq.append((g, K, cond))
     return uniq
+
+
+def fails_screen(system: System, g, cond: dict, tries: int = 2) -> bool:
+    """The numeric screen of a candidate before its exact test: True when a witness
+    (derive.simplify.find_witness: a point where interval arithmetic excludes 0) shows that
+    dg/dt does not vanish on g = 0 under ``cond``, so g is no Darboux polynomial there and
+    the exact work can be skipped. False (test it exactly) otherwise, or when g is not
+    linear in a state variable."""
+    from .simplify import find_witness
+
+    g = sp.sympify(g)
+    for z in system.state:
+        try:
+            p = sp.Poly(g, z)
+        except sp.PolynomialError:
+            continue
+        if p.degree() != 1:
+            continue
+        a, b = p.all_coeffs()
+        if a.free_symbols & set(system.state):
+            continue
+        flow = [sp.sympify(f).xreplace(cond) for f in system.rhs]
+        dg = sp.diff(g, system.time) + sum((sp.diff(g, v) * f for v, f in
+                                            zip(system.state, flow, strict=True)),
+                                           sp.Integer(0))
+        return find_witness(dg.xreplace({z: -b / a}), tries=tries) is not None
+    return False
 
 
 def _conditions_for_zero(ring: _Ring, rem, feasible) -> list[dict]:

@@ -63,10 +63,10 @@ class Verdict:
     why not. It is truthy exactly when the expression was shown zero, and it unpacks as
     ``value, how``, so both ``if zero_test(e)`` and ``ok, how = zero_test(e)`` read."""
 
-    __slots__ = ("value", "how")
+    __slots__ = ("value", "how", "witness")
 
-    def __init__(self, value: bool | None, how: str):
-        self.value, self.how = value, how
+    def __init__(self, value: bool | None, how: str, witness=None):
+        self.value, self.how, self.witness = value, how, witness
 
     def __bool__(self) -> bool:
         return self.value is True
@@ -88,9 +88,25 @@ class Verdict:
         return f"Verdict({self.value!r}, {self.how!r})"
 
 
-def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True) -> Verdict:
+#: random points tried for a witness when no points are given
+WITNESS_TRIES = 12
+
+
+def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, charts=None, screen=None,
+              points=None) -> Verdict:
     """The one zero test of derive: whether ``expr`` vanishes identically (for every value
-    of its free symbols).
+    of its free symbols). Every other zero test delegates to it (derive.radicals.is_zero,
+    derive.verify_frame.Context.zero, :func:`is_zero`).
+
+    The witness rule: a verdict False ("not zero") is always backed by a :class:`Witness`
+    (``verdict.witness``: an exact point where interval arithmetic excludes 0), found among
+    ``points`` (a list of dicts of exact values, or a function that returns one; default
+    :data:`WITNESS_TRIES` random points that respect the symbols' signs). Where the exact
+    test says "not zero" and no point is a witness, the verdict is None: so angles that
+    depend on each other in a way the normal form misses never make a zero expression "not
+    zero". ``screen``: points (or a function giving them) tried *before* the exact work; a
+    witness there decides at once ("witness"). ``charts`` (derive.signs.Charts): the
+    parameters' charts, for the exact test with square roots (derive.radicals).
 
     * Rational-trigonometric expressions (any number of angles, sin and cos of each one a
       pair of symbols with S**2 + C**2 = 1) are decided exactly: small ones by the reduced
@@ -106,6 +122,47 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True) -> Verdict:
     expr = sp.sympify(expr)
     if expr == 0:
         return Verdict(True, "exact")
+    if screen is not None:
+        w = find_witness(expr, screen() if callable(screen) else screen)
+        if w is not None:
+            return Verdict(False, "witness", w)
+    if charts is not None:
+        value, how = _charted_zero(expr, charts)
+    else:
+        value, how = _plain_zero(expr, numeric_fallback)
+    if value is not False:
+        return Verdict(value, how)
+    pts = points() if callable(points) else points
+    w = find_witness(expr, pts, tries=WITNESS_TRIES)
+    if w is None:
+        n = len(pts) if pts is not None else WITNESS_TRIES
+        return Verdict(None, f"not shown zero ({how}), but no witness found at {n} points")
+    return Verdict(False, f"{how}, witness", w)
+
+
+def _charted_zero(e, charts) -> tuple[bool | None, str]:
+    """The exact test for a claim's residual, with the parameters' charts: rational
+    trigonometric expressions by their normal form, others through derive.radicals."""
+    from . import radicals
+
+    irrational = e.has(*radicals.OPAQUE) or any(not p.exp.is_Integer for p in e.atoms(sp.Pow))
+    if not irrational:
+        if sp.count_ops(e) > EXPANSION_BUDGET:
+            # too large to bring to one numerator (two points on two frequencies):
+            # exact rational evaluation at random points (Schwartz-Zippel)
+            return _plain_zero(e, False).value is True, "exact evaluation"
+        fast = radicals.rational_zero(e)
+        if fast is not None:
+            return fast, "exact"
+        try:
+            return _plain_zero(e, False).value is True, "exact"
+        except (sp.PolynomialError, NotImplementedError):
+            pass
+    return radicals.decide(e, charts)
+
+
+def _plain_zero(expr, numeric_fallback: bool) -> Verdict:
+    """The exact test without charts (no witness): see :func:`zero_test`."""
     irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
                           sp.atan, sp.sign) or any(not p.exp.is_Integer
                                                    for p in expr.atoms(sp.Pow))
@@ -130,8 +187,10 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True) -> Verdict:
 
 def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
     """True when ``expr`` is identically zero: ``bool(zero_test(expr))`` (see
-    :func:`zero_test`, the one zero test; this is its yes/no view)."""
-    return zero_test(expr, numeric_fallback=numeric_fallback).value is True
+    :func:`zero_test`, the one zero test; this is its yes/no view, and False means only
+    "not shown zero", so it needs no witness)."""
+    expr = sp.sympify(expr)
+    return expr == 0 or _plain_zero(expr, numeric_fallback).value is True
 
 
 def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:

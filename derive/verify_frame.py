@@ -19,8 +19,7 @@ from .errors import LawError
 from .expr import parse_expr
 from .law import omega, t, v1, v2
 from .model import Model
-from .simplify import EXPANSION_BUDGET, find_witness
-from .simplify import is_zero as _rational_zero
+from .simplify import find_witness, zero_test
 
 PROVED, REFUTED, NOT_CHECKABLE = "proved", "refuted", "not_checkable"
 #: a claim (or search) stopped by its time budget: neither proved nor refuted
@@ -271,31 +270,29 @@ class Context:
         witness, so angles that depend on each other in a way the normal form misses can
         never refute a true claim."""
         e = sp.sympify(e)
-        if e == 0:
-            return True, "exact"
-        w = self.witness(e, SCREEN_POINTS)
-        if w is not None:
-            return False, "witness"
-        ok, how = self._exact_zero(e)
-        if ok is False:
-            if self.witness(e, WITNESS_POINTS, seed=101) is not None:
-                return False, f"{how}, witness"
-            return None, (f"not shown zero ({how}), but no witness found at "
-                          f"{WITNESS_POINTS} admissible points")
-        return ok, how
+        v = zero_test(e, charts=self.charts, screen=lambda: self.points(e, SCREEN_POINTS),
+                      points=lambda: self.points(e, WITNESS_POINTS, seed=101))
+        if v.witness is not None:
+            self.witnesses.append(v.witness)
+        if v.value is None and v.how.endswith("points"):
+            return None, v.how.removesuffix("points") + "admissible points"
+        return v.value, v.how
+
+    def points(self, e, tries: int, seed: int = 41) -> list[dict]:
+        """Up to ``tries`` admissible points (:meth:`admissible_point`) with a value for
+        every free symbol of ``e``."""
+        out = []
+        for i in range(tries):
+            pt = self.admissible_point(seed + 17 * i)
+            if pt is not None:
+                pt.update(_extra_values(e, pt, seed + i))
+                out.append(pt)
+        return out
 
     def witness(self, e, tries: int, seed: int = 41):
         """A :class:`derive.simplify.Witness` that ``e`` is not zero at one of ``tries``
-        admissible points (:meth:`admissible_point`), appended to ``witnesses``; or None."""
-        e = sp.sympify(e)
-        points = []
-        for i in range(tries):
-            pt = self.admissible_point(seed + 17 * i)
-            if pt is None:
-                continue
-            pt.update({s: v for s, v in _extra_values(e, pt, seed + i).items()})
-            points.append(pt)
-        w = find_witness(e, points)
+        admissible points, appended to ``witnesses``; or None."""
+        w = find_witness(e, self.points(sp.sympify(e), tries, seed))
         if w is not None:
             self.witnesses.append(w)
         return w
@@ -338,24 +335,6 @@ class Context:
                 all(bool(sp.sympify(r.margin).xreplace(pt) > 0) for r in self.assumptions)
         except TypeError:
             return False
-
-    def _exact_zero(self, e) -> tuple[bool | None, str]:
-        """The exact zero test (no witness)."""
-        irrational = e.has(*radicals._OPAQUE) or any(
-            not p.exp.is_Integer for p in e.atoms(sp.Pow))
-        if not irrational:
-            if sp.count_ops(e) > EXPANSION_BUDGET:
-                # too large to bring to one numerator (two points on two frequencies):
-                # exact rational evaluation at random points (Schwartz-Zippel)
-                return _rational_zero(e, numeric_fallback=False), "exact evaluation"
-            fast = radicals.rational_zero(e)
-            if fast is not None:
-                return fast, "exact"
-            try:
-                return (_rational_zero(e, numeric_fallback=False), "exact")
-            except (sp.PolynomialError, NotImplementedError):
-                pass
-        return radicals.is_zero(e, self.charts)
 
     def point(self, seed=5) -> dict:
         """A random exact point: parameters inside the assumptions (and inside the
