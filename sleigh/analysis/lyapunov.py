@@ -33,13 +33,16 @@ average of the generated divergence is integrated alongside (same RK weights) an
 as ``divergence_mean``, and ``sum_error`` is the difference.
 
 Integration is the fixed-step 8th-order Runge–Kutta method of :mod:`sleigh.integrate.ensemble` with
-``steps_per_period`` steps per period, vectorised over the batch (``backend="numpy"``), or
+``steps_per_period`` steps per period (by default chosen from an error estimate on the
+ensemble passed, :mod:`sleigh.tangent.accuracy`), vectorised over the batch (``backend="numpy"``), or
 the same scheme compiled to C for the whole ensemble (``backend="compiled"``, see
 :mod:`sleigh.tangent`); ``"auto"`` takes the compiled one when a C compiler is available.
 """
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,8 +52,11 @@ from sleigh.core.errors import SleighError
 from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
 from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPeriodMap: API)
+from sleigh.tangent.accuracy import MAP_ERROR, StepsChoice, choose_steps, combine, enough_steps  # noqa: F401  (API)
 from sleigh.tangent.base import KMAX
 
+#: the steps of a pilot that could not integrate any state (``steps_per_period="auto"``
+#: otherwise chooses from :data:`sleigh.tangent.accuracy.LADDER`)
 DEFAULT_STEPS_PER_PERIOD = 48
 DEFAULT_BLOCKS = 10
 MIN_CALL = 50  # periods per call of the period map where blocks are short
@@ -71,7 +77,9 @@ class LyapunovResult:
     ``message``: ``batch`` strings; ``y_final``: ``batch + (n,)``; ``converged``: ``batch``
     (False where the block estimates drift beyond their scatter, or where not OK);
     ``drift_t``: ``batch + (n + 1,)`` the t-statistics of the drift of each exponent's block
-    estimates. For one trajectory ``status``, ``message``, ``converged`` and
+    estimates. ``steps``: how ``steps_per_period`` was chosen and its estimated one-period
+    map error (:class:`sleigh.tangent.accuracy.StepsChoice`; ``steps.line()`` says it in one
+    line, ``map_error`` is the estimate). For one trajectory ``status``, ``message``, ``converged`` and
     ``divergence_mean`` are plain Python scalars.
     """
 
@@ -92,6 +100,13 @@ class LyapunovResult:
     extra: dict = field(default_factory=dict)
     converged: np.ndarray | bool = True
     drift_t: np.ndarray | None = None
+    steps: StepsChoice | None = None
+
+    @property
+    def map_error(self) -> float:
+        """The estimated one-period map error at ``steps_per_period`` (relative norm
+        ``max(1, |y|)``, see :mod:`sleigh.tangent.accuracy`); NaN where not estimated."""
+        return self.steps.error if self.steps is not None else math.nan
 
     def __post_init__(self):
         if isinstance(self.message, np.ndarray) and self.message.ndim == 0:
@@ -124,25 +139,31 @@ class LyapunovResult:
             "message": self.message, "drift_t": self.drift_t,
             "periods": self.periods, "transient": self.transient,
             "steps_per_period": self.steps_per_period, "blocks": int(self.blocks.shape[-2]),
+            "steps_choice": self.steps.to_dict() if self.steps is not None else None,
             "time": self.time, "backend": self.backend, "time_direction": self.time_direction,
             "y_final": self.y_final,
         }
 
 
 def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
-                      steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+                      steps_per_period: int | str | None = "auto",
                       blocks: int | None = None,
                       t0: float = 0.0, period=None, time_direction: str = "exact",
                       backend: str = "auto", blowup: float = DEFAULT_BLOWUP, seed: int = 0,
                       threads: int | None = None, progress=None,
-                      record_states: bool = False) -> LyapunovResult:
+                      record_states: bool = False, check_steps: bool = True) -> LyapunovResult:
     """Lyapunov spectrum of the extended system (state and time) along trajectories.
 
     ``y0``: shape ``(n,)`` or ``(..., n)``, broadcasting with batched parameters.
     ``periods``: length of the measured run, after ``transient`` periods (tangent frame
-    included) that are discarded. ``steps_per_period``: RK8 steps per excitation period
-    (for the transverse law on its strange attractor 48 steps give a period-map error below
-    1e-9; see ``benchmarks/bench_lyapunov.py``). ``blocks``: number of blocks for the standard
+    included) that are discarded. ``steps_per_period``: RK8 steps per excitation period;
+    ``"auto"`` (the default; ``None`` too) takes the fewest steps of a short ladder whose estimated
+    one-period map error on a pilot sample of this ensemble, times a safety factor of 4, is
+    at most 1e-9 in the norm ``max(1, |y|)`` (step doubling and Richardson's estimate for
+    order 8; :mod:`sleigh.tangent.accuracy`, docs/performance.md). A number is used as
+    given, and (``check_steps``, the default) its error is estimated the same way, with a
+    ``RuntimeWarning`` when it misses the promise; ``result.steps`` holds the choice and the
+    estimate. ``blocks``: number of blocks for the standard
     error (default ``min(10, periods)``). ``period``: the time unit (default: the law's excitation period; needed for an
     autonomous law). ``backend``: ``"auto"`` (compiled when a C compiler is there, else
     numpy), ``"compiled"`` or ``"numpy"``; ``threads``: threads of the compiled backend
@@ -166,7 +187,11 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         raise SleighError("transient: expected a number of periods >= 0")
     if not 2 <= blocks <= periods:
         raise SleighError(f"blocks: expected 2 <= blocks <= periods ({periods}), got {blocks}")
-    if int(steps_per_period) < 1:
+    auto = steps_per_period is None or isinstance(steps_per_period, str)
+    if auto and steps_per_period != "auto":
+        raise SleighError(f"steps_per_period: expected 'auto' or a positive number of steps, "
+                          f"got {steps_per_period!r}")
+    if not auto and int(steps_per_period) < 1:
         raise SleighError("steps_per_period: expected a positive number of steps")
     y0b, pb, shape = batch_of(system, y0)
     n = system.dimension
@@ -177,8 +202,23 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     y = np.array(y0b.reshape(N, n))
     p = np.ascontiguousarray(pb.reshape(N, -1))
     per = np.broadcast_to(np.asarray(period_of(system, period, batch=True), dtype=float), shape).reshape(N)
-    h = per / int(steps_per_period)
-    pm = period_map(system, steps=int(steps_per_period), time_direction=time_direction,
+    t0v = np.full(N, float(t0))
+    choice = None
+    if auto or check_steps:
+        maps: dict = {}
+
+        def make_map(k):
+            if k not in maps:
+                maps[k] = period_map(system, steps=k, time_direction=time_direction,
+                                     backend=backend, threads=threads)
+            return maps[k]
+
+        choices = [choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
+                                steps=None if auto else int(steps_per_period))]
+        steps_per_period = choices[0].steps
+    steps_per_period = int(steps_per_period)
+    h = per / steps_per_period
+    pm = period_map(system, steps=steps_per_period, time_direction=time_direction,
                     backend=backend, threads=threads)
     m = pm.m
     if time_direction == "tangent":
@@ -187,7 +227,6 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         Q = np.broadcast_to(Q, (N, m, m)).copy()
     else:
         Q = np.broadcast_to(np.eye(m), (N, m, m)).copy()
-    t0v = np.full(N, float(t0))
     status = np.where(np.all(np.isfinite(y), axis=-1), OK, NAN)
     fail_period = np.where(status == OK, -1, 0)
     sizes = block_sizes(periods, blocks)
@@ -210,6 +249,16 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         done += k
         if progress is not None:
             progress(done, total)
+    if choice is None and (auto or check_steps) and transient > 0:
+        # the states after the transient (on the attractor): checked again, more steps
+        # for the measured run where they need them
+        again = choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
+                             steps=None if auto else steps_per_period, minimum=steps_per_period)
+        choices.append(again)
+        if again.steps > steps_per_period:
+            steps_per_period = again.steps
+            h = per / steps_per_period
+            pm = make_map(steps_per_period)
     block_logs = np.zeros((N, blocks, m))
     block_states = np.full((N, blocks, n), np.nan) if record_states else None
     divint = np.zeros(N)
@@ -237,6 +286,16 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         if progress is not None:
             progress(done, total)
 
+    if auto or check_steps:
+        # and at the end of the run: the estimate reported is the largest at these steps
+        choices.append(choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
+                                    steps=steps_per_period, follow=0))
+        choice = combine(choices, steps_per_period)
+        if not choice.meets and math.isfinite(choice.error):
+            more = enough_steps(choice.steps, choice.error, choice.target, choice.safety)
+            warnings.warn(f"steps_per_period: {choice.line()}; the promise is a one-period map "
+                          f"error <= {choice.target:g}; the states of this run need about "
+                          f"steps_per_period={more}", RuntimeWarning, stacklevel=2)
     T_blocks = np.asarray(sizes, dtype=float)[None, :] * per[:, None]  # (N, K)
     T = periods * per
     floored = np.zeros(N, dtype=bool)
@@ -261,20 +320,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     est[bad] = np.nan
     drift = drift_test(est, axis=1)
     converged = (status == OK) & ~np.any(drift["drifting"], axis=-1)
-    msgs = np.empty(N, dtype=object)
-    for i in range(N):
-        if status[i] != OK:
-            msgs[i] = (f"{'blow-up' if status[i] == BLOWUP else 'NaN or infinity'} in period "
-                       f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
-        elif not converged[i]:
-            msgs[i] = _drift_message(drift, i, transient)
-        elif floored[i]:
-            msgs[i] = ("ok; the smallest exponent is the mean divergence minus the others "
-                       "(Liouville): the contraction over one period is below double precision")
-        elif not drift["tested"]:
-            msgs[i] = "ok (drift not tested: fewer than 4 blocks)"
-        else:
-            msgs[i] = "ok"
+    msgs = _messages(status, converged, floored, drift, fail_period, blowup, transient)
     k1 = m + (1 if time_direction == "exact" else 0)
     extra = {"fail_period": fail_period.reshape(shape), "drift_threshold": drift["threshold"],
              "liouville_last": floored.reshape(shape)}
@@ -296,7 +342,8 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
         backend=pm.name, time_direction=time_direction,
         extra=extra,
-        converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)))
+        converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)),
+        steps=choice)
 
 
 def memory_estimate(N: int, n: int, periods: int, blocks: int, record_states: bool) -> float:
@@ -322,29 +369,70 @@ def _liouville_last(block_logs, block_div, divint, lam, per, T) -> np.ndarray:
     ``exp(FLOOR_LOG)``), replace it, in ``lam`` and its block sums in ``block_logs`` (both in
     place), by the divergence integral minus the others (Liouville: ``sum(log R_ii) = int
     div``): block by block where each block had its own call, else the total only (its
-    block sums NaN, so it has no standard error). Returns the rows replaced."""
+    block sums NaN, so it has no standard error). Vectorised over the rows replaced.
+    Returns the rows replaced."""
     jmin = np.argmin(lam, axis=-1)
     spread = (lam.min(axis=-1) - lam.max(axis=-1)) * per
     floored = np.isfinite(spread) & (spread < FLOOR_LOG)
-    for i in np.flatnonzero(floored):
-        j = jmin[i]
-        others = np.delete(block_logs[i], j, axis=-1).sum(axis=-1)
-        if np.all(np.isfinite(block_div[i])):
-            block_logs[i, :, j] = block_div[i] - others
-            lam[i, j] = block_logs[i].sum(axis=0)[j] / T[i]
-        else:
-            block_logs[i, :, j] = np.nan
-            lam[i, j] = (divint[i] - others.sum()) / T[i]
+    rows = np.flatnonzero(floored)
+    if not rows.size:
+        return floored
+    j = jmin[rows]
+    bl = block_logs[rows]  # (R, K, m)
+    mask = np.arange(bl.shape[-1])[None, None, :] == j[:, None, None]
+    others = np.where(mask, 0.0, bl).sum(axis=-1)  # (R, K): the sum without column j
+    bd = block_div[rows]
+    full = np.all(np.isfinite(bd), axis=-1)
+    K = bl.shape[1]
+    block_logs[rows[:, None], np.arange(K)[None, :], j[:, None]] = np.where(
+        full[:, None], bd - others, np.nan)
+    lam[rows, j] = np.where(full, block_logs[rows, :, :].sum(axis=1)[np.arange(rows.size), j],
+                            divint[rows] - others.sum(axis=-1)) / T[rows]
     return floored
 
 
-def _drift_message(drift, i: int, transient: int) -> str:
-    """One line: which exponents' block estimates drift, and what to do about it."""
-    parts = [f"lambda{j + 1} from {drift['first'][i, j]:.4g} to {drift['last'][i, j]:.4g}"
-             f" (t = {drift['t'][i, j]:.3g})" for j in np.flatnonzero(drift["drifting"][i])]
-    return (f"not converged: the block estimates drift beyond their scatter over "
-            f"{drift['blocks']} blocks ({'; '.join(parts)}; |t| > {drift['threshold']:.3g}, "
-            f"{100 * drift['confidence']:g}%); try a longer transient than {transient} "
-            "periods, or, where the orbit approaches a periodic point of the map, "
-            "--find-periodic (poincare.find_periodic_point) gives the exact exponents "
-            "log|multiplier|/(k T)")
+DRIFT_ADVICE = ("try a longer transient than {transient} periods, or, where the orbit approaches a "
+                "periodic point of the map, --find-periodic (poincare.find_periodic_point) gives "
+                "the exact exponents log|multiplier|/(k T)")
+
+
+def _messages(status, converged, floored, drift, fail_period, blowup, transient) -> np.ndarray:
+    """The message of every trajectory (an object array of str), built column-wise: the
+    failure (blow-up or NaN, with its period), else the drift, else the Liouville note,
+    else ``"ok"``; a Python loop only over the failed rows and the exponents."""
+    N = status.shape[0]
+    ok_text = "ok" if drift["tested"] else "ok (drift not tested: fewer than 4 blocks)"
+    msgs = np.full(N, ok_text, dtype=object)
+    good = status == OK
+    msgs[good & converged & floored] = (
+        "ok; the smallest exponent is the mean divergence minus the others "
+        "(Liouville): the contraction over one period is below double precision")
+    rows = np.flatnonzero(good & ~converged)
+    if rows.size:
+        msgs[rows] = _drift_messages(drift, rows, transient)
+    for i in np.flatnonzero(~good).tolist():
+        msgs[i] = (f"{'blow-up' if status[i] == BLOWUP else 'NaN or infinity'} in period "
+                   f"{int(fail_period[i]) + 1} (|y| > {blowup:g} or not finite)")
+    return msgs
+
+
+def _drift_messages(drift, rows, transient: int) -> np.ndarray:
+    """One line per row of ``rows``: which exponents' block estimates drift, and what to do
+    about it (an object array of str; one pass per exponent, not per row)."""
+    D = drift["drifting"][rows]
+    parts = np.full(rows.size, "", dtype=object)
+    for j in range(D.shape[1]):
+        sel = np.flatnonzero(D[:, j])
+        if not sel.size:
+            continue
+        r = rows[sel]
+        txt = np.array([f"lambda{j + 1} from {a:.4g} to {b:.4g} (t = {c:.3g})" for a, b, c in
+                        zip(drift["first"][r, j].tolist(), drift["last"][r, j].tolist(),
+                            drift["t"][r, j].tolist(), strict=True)], dtype=object)
+        cur = parts[sel]
+        parts[sel] = np.where(cur == "", txt, cur + "; " + txt)
+    head = (f"not converged: the block estimates drift beyond their scatter over "
+            f"{drift['blocks']} blocks (")
+    tail = (f"; |t| > {drift['threshold']:.3g}, {100 * drift['confidence']:g}%); "
+            + DRIFT_ADVICE.format(transient=transient))
+    return head + parts + tail

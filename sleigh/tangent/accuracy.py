@@ -1,0 +1,208 @@
+"""The steps per period of the RK8 period map, chosen from an error estimate on the ensemble
+that is integrated (see docs/performance.md, "Accuracy of the period map").
+
+The promise: the one-period map of the state, ``y(t0) -> y(t0 + T)``, is within
+:data:`MAP_ERROR` (1e-9) of the exact map, in the relative norm
+
+    err(y) = max_i |y_N,i - y_exact,i| / max(1, max_i |y_exact,i|)
+
+(absolute for states of order one, relative for large ones: an accelerating orbit grows
+without bound). It is checked on the states the user's ensemble visits, not on one
+attractor: a pilot sample of at most :data:`PILOT_TRAJECTORIES` trajectories of the ensemble
+(drawn with the run's seed, parameters and periods with them) is followed for the first
+:data:`PILOT_PERIODS` periods (at :data:`PILOT_STEPS` steps: the states need only be
+representative), and every :data:`PILOT_EVERY`-th state (the start included) is a pilot
+state (every state where the sample is smaller, so that it has about as many states). At
+each pilot state the map with ``N`` steps is compared with ``2 N`` steps (step
+doubling): for a method of order 8 the error of ``N`` steps is ``|y_N - y_2N| * 256/255``
+(Richardson). The estimate is the largest over the pilot states; the smallest ``N`` of
+:data:`LADDER` whose estimate times :data:`SAFETY` is at most :data:`MAP_ERROR` is used.
+
+:data:`SAFETY` (4) covers what a sample can miss: the worst state of a large ensemble is
+worse than the worst of a sample (on 10**4 random-parameter trajectories of the transverse
+law the ensemble's worst was up to about 2x the pilot's; see docs/performance.md); a factor
+4 in the error costs ``4**(1/8) = 1.19`` times the steps. Nothing is cached: each call
+estimates on its own ensemble.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: the promised bound on the one-period map error (relative norm max(1, |y|))
+MAP_ERROR = 1e-9
+#: the estimate times this must meet MAP_ERROR (what the pilot sample can miss)
+SAFETY = 8.0
+#: the steps per period tried, smallest first
+LADDER = (32, 40, 48, 56, 64, 72, 80, 96, 112, 128, 160, 192, 256, 384, 512)
+#: the pilot: trajectories sampled from the ensemble, periods followed, a state every few
+PILOT_TRAJECTORIES = 64
+PILOT_PERIODS = 32
+PILOT_EVERY = 4
+PILOT_STEPS = 32
+#: Richardson's factor for order 8 under step doubling: err(N) = |y_N - y_2N| * 2^8/(2^8-1)
+ORDER = 8
+RICHARDSON = 2.0 ** ORDER / (2.0 ** ORDER - 1.0)
+
+
+@dataclass
+class StepsChoice:
+    """The steps per period used and the estimated one-period map error at them.
+
+    ``source``: ``"auto"`` (chosen from the ladder) or ``"given"`` (the caller's);
+    ``error``: the estimate (NaN when no pilot state could be integrated); ``meets``:
+    ``error * safety <= target``; ``states``: pilot states; ``tried``: steps -> estimate."""
+
+    steps: int
+    error: float
+    source: str
+    meets: bool
+    states: int
+    target: float = MAP_ERROR
+    safety: float = SAFETY
+    tried: dict = field(default_factory=dict)
+
+    def line(self) -> str:
+        """One line for reports and the CLI."""
+        if not math.isfinite(self.error):
+            return (f"{self.steps} RK8 steps per period ({self.source}); map error not "
+                    "estimated (no pilot state could be integrated)")
+        return (f"{self.steps} RK8 steps per period ({self.source}); estimated one-period map "
+                f"error {self.error:.2g} (x {self.safety:g} "
+                f"{'<=' if self.meets else '>'} {self.target:g}, norm max(1,|y|), "
+                f"{self.states} pilot states)")
+
+    def to_dict(self) -> dict:
+        return {"steps": self.steps, "error": self.error, "source": self.source,
+                "meets": self.meets, "states": self.states, "target": self.target,
+                "safety": self.safety, "tried": {str(k): v for k, v in self.tried.items()}}
+
+
+def pilot_sample(N: int, seed: int, size: int = PILOT_TRAJECTORIES) -> np.ndarray:
+    """Indices of the pilot trajectories: all of a small ensemble, else ``size`` drawn
+    without replacement with the run's seed."""
+    if N <= size:
+        return np.arange(N)
+    return np.sort(np.random.default_rng(seed).choice(N, size=size, replace=False))
+
+
+def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) -> np.ndarray:
+    """The one-period map error estimate of ``steps`` steps at each state (step doubling,
+    Richardson, relative norm max(1, |y|)); ``cache``: steps -> mapped states, shared
+    between calls on the same states."""
+    def mapped(k):
+        if k not in cache:
+            pm = make_map(k)
+            M = y.shape[0]
+            Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
+            out = pm.advance(y, Q, t0, p, per / k, 1, blowup, block=-1)
+            cache[k] = np.where((out[4] < 0)[:, None], out[0], np.nan)
+        return cache[k]
+
+    a, b = mapped(steps), mapped(2 * steps)
+    scale = np.maximum(1.0, np.max(np.abs(b), axis=-1))
+    return RICHARDSON * np.max(np.abs(a - b), axis=-1) / scale
+
+
+def _worst(e: np.ndarray) -> float:
+    e = e[np.isfinite(e)]
+    return float(e.max()) if e.size else math.nan
+
+
+def enough_steps(steps: int, error: float, target: float = MAP_ERROR,
+                 safety: float = SAFETY) -> int:
+    """The fewest steps of :data:`LADDER` (at least ``steps``) that an error ``error`` at
+    ``steps`` predicts to meet the promise (order 8), for the advice of a warning."""
+    if not math.isfinite(error) or error <= 0:
+        return steps
+    want = steps * (error * safety / target) ** (1 / ORDER)
+    return next((k for k in LADDER if k >= want), int(math.ceil(want)))
+
+
+def combine(choices, steps: int) -> StepsChoice:
+    """One choice from the checks of one run (before the transient, after it, at the end):
+    the estimates made at ``steps``, the steps the measured run used, the largest counts."""
+    at = [c for c in choices if c.steps == steps and math.isfinite(c.error)]
+    last = choices[-1]
+    if not at:
+        return StepsChoice(steps, math.nan, choices[0].source, False, 0, last.target,
+                           last.safety, dict(last.tried))
+    err = max(c.error for c in at)
+    tried: dict = {}
+    for c in choices:
+        for k, v in c.tried.items():
+            tried[k] = max(tried.get(k, v), v) if math.isfinite(v) else tried.get(k, v)
+    return StepsChoice(steps, err, choices[0].source, err * last.safety <= last.target,
+                       sum(c.states for c in at), last.target, last.safety, tried)
+
+
+def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: int = 0,
+                 minimum: int = 0, follow: int = PILOT_PERIODS, target: float = MAP_ERROR,
+                 safety: float = SAFETY) -> StepsChoice:
+    """The steps per period for the ensemble ``(y, p, per, t0)`` (rows: trajectories);
+    ``make_map(steps)`` gives a period map. ``steps=None``: the smallest of :data:`LADDER`
+    of at least ``minimum`` meeting ``error * safety <= target`` (the largest if none does,
+    ``meets`` False); otherwise ``steps`` itself, with its estimate. ``follow``: periods
+    the pilot sample is followed for more states (0: the states given only; at most
+    :data:`sleigh.tangent.base.KMAX`). See the module doc."""
+    N = y.shape[0]
+    idx = pilot_sample(N, seed)
+    ys, ps, pers, t0s = y[idx], p[idx], per[idx], t0[idx]
+    ok = np.all(np.isfinite(ys), axis=-1)
+    ys, ps, pers, t0s = ys[ok], ps[ok], pers[ok], t0s[ok]
+    states = [ys]
+    if len(ys) and follow > 0:
+        pm = make_map(PILOT_STEPS)
+        M = ys.shape[0]
+        Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
+        out = pm.advance(ys, Q, t0s, ps, pers / PILOT_STEPS, follow, blowup, block=1,
+                         trace=True)
+        tr, fail = out[5], out[4]
+        # a small ensemble gives a state every period, so that the pilot has as many states
+        every = int(np.clip(PILOT_EVERY * M // PILOT_TRAJECTORIES, 1, PILOT_EVERY))
+        for k in range(every - 1, follow, every):
+            good = (fail < 0) | (fail > k)
+            states.append(np.where(good[:, None], tr[:, k], np.nan))
+    reps = len(states)
+    Y = np.concatenate(states)
+    P = np.concatenate([ps] * reps)
+    PER = np.concatenate([pers] * reps)
+    T0 = np.concatenate([t0s] * reps)
+    keep = np.all(np.isfinite(Y), axis=-1) & np.all(np.abs(Y) <= blowup, axis=-1)
+    Y, P, PER, T0 = Y[keep], P[keep], PER[keep], T0[keep]
+    cache: dict = {}
+    tried: dict = {}
+
+    def estimate(k):
+        if k not in tried:
+            tried[k] = _worst(map_errors(make_map, Y, P, PER, T0, k, blowup, cache)) \
+                if len(Y) else math.nan
+        return tried[k]
+
+    def passes(k):
+        e = estimate(k)
+        return math.isfinite(e) and e * safety <= target
+
+    if steps is not None:
+        e = estimate(int(steps))
+        return StepsChoice(int(steps), e, "given", passes(int(steps)), len(Y), target, safety,
+                           tried)
+    ladder = [k for k in LADDER if k >= minimum] or [LADDER[-1]]
+    if not len(Y):
+        k = max(48, ladder[0])
+        return StepsChoice(k, math.nan, "auto", False, 0, target, safety, tried)
+    # predict from one estimate (error ~ N^-8), then confirm and walk the ladder
+    k0 = max(48, ladder[0])
+    e0 = estimate(k0)
+    if math.isfinite(e0) and e0 > 0:
+        want = k0 * (e0 * safety / target) ** (1 / ORDER)
+        i = next((j for j, k in enumerate(ladder) if k >= want), len(ladder) - 1)
+    else:
+        i = 0
+    while i < len(ladder) - 1 and not passes(ladder[i]):
+        i += 1
+    k = ladder[i]
+    return StepsChoice(k, estimate(k), "auto", passes(k), len(Y), target, safety, tried)
