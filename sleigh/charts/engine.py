@@ -19,10 +19,9 @@ import ipaddress
 import logging
 import os
 import re
-import sys
-import time
 
 from sleigh.core.errors import SleighError
+from sleigh.core.progress import Reporter
 
 from .cells import CHUNK, compute_block
 
@@ -248,37 +247,8 @@ def run(spec, blocks, write, *, scheduler: str, workers=None, threads_per_worker
                 progress(b - a)
 
 
-class Bar:
-    """A progress line on stderr: cells done, rate and ETA (redrawn in place on a terminal,
-    a line every 10% otherwise)."""
-
-    def __init__(self, total: int, already: int = 0, stream=None):
-        self.total, self.done, self.start_done = total, already, already
-        self.t0 = time.perf_counter()
-        self.stream = stream or sys.stderr
-        self.tty = getattr(self.stream, "isatty", lambda: False)()
-        self.next_mark = 0.1
-
-    def __call__(self, cells: int) -> None:
-        self.done += cells
-        frac = self.done / max(self.total, 1)
-        dt = time.perf_counter() - self.t0
-        rate = (self.done - self.start_done) / dt if dt > 0 else 0.0
-        left = (self.total - self.done) / rate if rate > 0 else float("nan")
-        text = (f"chart: {self.done}/{self.total} cells ({100 * frac:.0f}%), "
-                f"{dt:.0f} s, ETA {_fmt_s(left)}")
-        if self.tty:
-            end = "\n" if self.done >= self.total else ""
-            print("\r" + text + " " * 8, end=end, file=self.stream, flush=True)
-        elif frac >= self.next_mark or self.done >= self.total:
-            print(text, file=self.stream, flush=True)
-            while self.next_mark <= frac:
-                self.next_mark += 0.1
-
-
-def _fmt_s(s: float) -> str:
-    if s != s:
-        return "?"
-    if s < 90:
-        return f"{s:.0f} s"
-    return f"{s / 60:.1f} min"
+def Bar(total: int, already: int = 0, stream=None) -> Reporter:
+    """The chart's progress, ``bar(cells_done_now)`` after each block: the one reporter
+    (sleigh.core.progress) counting cells from ``already`` (a resumed chart), with rate and
+    ETA; a tqdm bar on a terminal, a plain line every 10 s otherwise."""
+    return Reporter(total, "chart", done=already, stream=stream, unit="cells")

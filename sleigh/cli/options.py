@@ -9,15 +9,14 @@ import argparse
 import json
 import math
 import os
-import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from sleigh.core.errors import SleighError
 from sleigh.core.plain import to_jsonable  # noqa: F401  (options.to_jsonable: API)
+from sleigh.core.progress import Reporter
 
 
 def add_system_args(p, *, default_law: str = "transverse", y0: bool = True,
@@ -233,31 +232,6 @@ def check_plot_path(path: str | None) -> None:
     check_writable("--plot", path)
 
 
-class Progress:
-    """A one-line progress bar on stderr when it is a terminal; silent otherwise."""
-
-    def __init__(self, total: int, label: str = "", stream=None):
-        self.total = max(int(total), 1)
-        self.label = label
-        self.stream = stream or sys.stderr
-        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.start = time.monotonic()
-        self.last = 0.0
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if now - self.last < 0.2 and done < self.total:
-            return
-        self.last = now
-        frac = min(done / self.total, 1.0)
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  {now - self.start:6.1f}s")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            self.update(self.total)
-            self.stream.write("\n")
-            self.stream.flush()
+#: the CLI's progress: sleigh.core.progress.Reporter (``Progress(total, label)``,
+#: ``update(done)``, ``close()``): a tqdm bar on a terminal, a plain line every 10 s otherwise
+Progress = Reporter

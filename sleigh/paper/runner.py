@@ -23,6 +23,7 @@ from pathlib import Path
 
 from sleigh.core.errors import SleighError
 from sleigh.core.plain import to_jsonable
+from sleigh.core.progress import Reporter
 from sleigh.paper.catalogue import BY_LABEL, ITEMS, law_folder
 
 CACHE = ".cache"
@@ -177,6 +178,9 @@ def select(only) -> list:
 
 
 def _stderr_progress(text: str) -> None:
+    """The default ``progress`` of :func:`run`: a line on stderr per event. :func:`run`
+    shows it through the one progress reporter (sleigh.core.progress): the same lines, and a
+    bar of the items under them when stderr is a terminal."""
     print(text, file=sys.stderr, flush=True)
 
 
@@ -185,6 +189,18 @@ def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
     """Run ``items`` into the folder ``out``; the list of records (item metadata and
     outcome) in catalogue order."""
     overrides = overrides or {}
+    reporter = None
+    if progress is _stderr_progress:
+        reporter = Reporter(len(items), "reproduce", unit="items")
+        progress = reporter.note
+    try:
+        return _run(items, out, quick, jobs, overrides, progress, reporter)
+    finally:
+        if reporter is not None:
+            reporter.close()
+
+
+def _run(items, out, quick, jobs, overrides, progress, reporter) -> list[dict]:
     plan = []
     common = inputs()
     for item in items:
@@ -199,6 +215,8 @@ def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
             records[item.label] = dict(cached, cached=True)
             if progress:
                 progress(f"[{i}/{n}] {item.label}: cached ({cached['status']})")
+            if reporter is not None:
+                reporter.advance()
         else:
             todo.append((item, settings, key))
 
@@ -215,6 +233,8 @@ def run(items, out: Path, *, quick: bool = False, jobs: int = 1, overrides=None,
             extra = f": {outcome['error']}" if outcome.get("error") else ""
             progress(f"[{done}/{n}] {item.label}: {outcome['status']} in "
                      f"{outcome['seconds']:.1f} s{extra}")
+        if reporter is not None:
+            reporter.advance()
 
     if jobs > 1 and len(todo) > 1:
         ctx = multiprocessing.get_context("fork")
