@@ -75,7 +75,11 @@ bench-invariants: $(STAMP)
 bench-generate: $(STAMP)
 	$(PY) benchmarks/bench_generate.py
 
+# the peers (pyproject's extra "peers": numba, jitcode, jax, diffrax); one that does not
+# install is named by the benchmark, which runs without it
 bench: $(STAMP)
+	-$(PY) -m pip install --quiet 'numba>=0.60' 'jitcode==1.7.3' 'jitcxde_common==1.5.6'
+	-$(PY) -m pip install --quiet 'jax>=0.4.30' 'diffrax>=0.6'
 	$(PY) benchmarks/bench_lyapunov.py
 
 bench-analyses: $(STAMP)

@@ -136,8 +136,17 @@ def jitcode_module():
     f = [A * (de * A + mu * symengine.cos(t) * D) / D**2, -de * A * y(0) / D]
     start = time.perf_counter()
     ode = jitcode_lyap(f, n_lyap=2, simplify=False, verbose=False)
-    ode.compile_C(extra_compile_args=["-O3", "-march=native"], verbose=False,
-                  modulename="bench_sleigh_jitcode")
+    # jitcode builds its module with setuptools' setup(), which reads a pyproject.toml in the
+    # working directory: this project's (a PEP 639 licence string) fails setuptools' older
+    # schema, so the build runs in an empty directory
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)
+        try:
+            ode.compile_C(extra_compile_args=["-O3", "-march=native"], verbose=False,
+                          modulename="bench_sleigh_jitcode")
+        finally:
+            os.chdir(here)
     return ode, time.perf_counter() - start
 
 
@@ -181,24 +190,121 @@ def jitcode_error(ode, points, ref_y, rtol, atol):
     return float(np.abs(np.array(ys) - ref_y).max())
 
 
+NUMBA = None
+
+
+def numba_module():
+    """The same fixed-step RK8 (sleigh's DOP853 tableau) on the hand-written variational
+    system, compiled by numba, trajectories in parallel (prange), Gram-Schmidt every period.
+    Returns ``run(points, periods, steps) -> (exponents, y_final)`` and the compile time."""
+    global NUMBA
+    if NUMBA is not None:
+        return NUMBA
+    import logging
+
+    import numba
+
+    logging.getLogger("numba").setLevel(logging.WARNING)  # its compiler passes log at DEBUG
+
+    from sleigh.integrate.ensemble import RK8
+
+    A, B, C = np.array(RK8.A), np.array(RK8.b), np.array(RK8.c)
+    S = len(B)
+    al, de, mu, J = (PARAMS[k] for k in ("alpha", "delta", "mu", "J"))
+
+    @numba.njit(cache=False, fastmath=False)
+    def rhs(t, z, out):
+        c, s = math.cos(t), math.sin(t)
+        D = J + mu * (1 - mu) * s * s
+        Aq = z[1] - al * mu * c
+        out[0] = Aq * (de * Aq + mu * c * D) / (D * D)
+        out[1] = -de * Aq * z[0] / D
+        j12 = (2 * de * Aq + mu * c * D) / (D * D)
+        j21 = -de * Aq / D
+        j22 = -de * z[0] / D
+        out[2] = j12 * z[4]
+        out[3] = j12 * z[5]
+        out[4] = j21 * z[2] + j22 * z[4]
+        out[5] = j21 * z[3] + j22 * z[5]
+
+    @numba.njit(parallel=True, cache=False, fastmath=False)
+    def run(points, periods, steps):
+        n = points.shape[0]
+        lam = np.zeros((n, 2))
+        yf = np.zeros((n, 2))
+        h = TWO_PI / steps
+        for i in numba.prange(n):
+            z = np.array([points[i, 0], points[i, 1], 1.0, 0.0, 0.0, 1.0])
+            K = np.zeros((S, 6))
+            tmp = np.zeros(6)
+            acc = np.zeros(2)
+            for _k in range(periods):
+                for j in range(steps):
+                    t = j * h
+                    for st in range(S):
+                        for q in range(6):
+                            v = z[q]
+                            for r in range(st):
+                                v += h * A[st, r] * K[r, q]
+                            tmp[q] = v
+                        rhs(t + C[st] * h, tmp, K[st])
+                    for q in range(6):
+                        v = 0.0
+                        for st in range(S):
+                            v += B[st] * K[st, q]
+                        z[q] += h * v
+                # Gram-Schmidt of the columns (z[2], z[4]) and (z[3], z[5])
+                n1 = math.sqrt(z[2] * z[2] + z[4] * z[4])
+                z[2] /= n1
+                z[4] /= n1
+                d = z[2] * z[3] + z[4] * z[5]
+                z[3] -= d * z[2]
+                z[5] -= d * z[4]
+                n2 = math.sqrt(z[3] * z[3] + z[5] * z[5])
+                z[3] /= n2
+                z[5] /= n2
+                acc[0] += math.log(n1)
+                acc[1] += math.log(n2)
+            lam[i, 0] = acc[0] / (periods * TWO_PI)
+            lam[i, 1] = acc[1] / (periods * TWO_PI)
+            yf[i, 0] = z[0]
+            yf[i, 1] = z[1]
+        return lam, yf
+
+    start = time.perf_counter()
+    run(np.zeros((2, 2)) + 0.1, 1, 8)
+    NUMBA = (run, time.perf_counter() - start)
+    return NUMBA
+
+
+def numba_error(points, ref_y, steps):
+    run, _ = numba_module()
+    _, yf = run(np.ascontiguousarray(points), 1, steps)
+    return float(np.abs(yf - ref_y).max())
+
+
 # ---------------------------------------------------------------- peak flops
 PEAK_C = r"""
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
-#define W LANES
+#define W @WIDTH@
+#define A @ACC@
 typedef double vd __attribute__((vector_size(W * 8)));
 static long iters;
 static double sink[64];
 static void* work(void* arg) {
   long id = (long)arg;
-  vd a[16], b, c;
-  for (int i = 0; i < 16; ++i) for (int l = 0; l < W; ++l) a[i][l] = 1.0 + 1e-3 * (i + l);
+  vd a[A], b, c;
+  for (int i = 0; i < A; ++i) for (int l = 0; l < W; ++l) a[i][l] = 1.0 + 1e-3 * (i + l);
   for (int l = 0; l < W; ++l) { b[l] = 0.999999; c[l] = 1e-7; }
-  for (long k = 0; k < iters; ++k)
-    for (int i = 0; i < 16; ++i) a[i] = a[i] * b + c;
-  double s = 0; for (int i = 0; i < 16; ++i) for (int l = 0; l < W; ++l) s += a[i][l];
+  for (long k = 0; k < iters; ++k) {
+    __asm__ volatile("" : "+x"(b));  /* keep b in a register, opaque to the optimiser */
+#pragma GCC unroll 64
+    for (int i = 0; i < A; ++i) a[i] = a[i] * b + c;
+  }
+  double s = 0; for (int i = 0; i < A; ++i) for (int l = 0; l < W; ++l) s += a[i][l];
   sink[id] = s; return 0;
 }
 int main(int argc, char** argv) {
@@ -218,27 +324,51 @@ int main(int argc, char** argv) {
 """
 
 
-def measured_peak(threads: int, repeats: int = 5) -> tuple[float, float] | None:
-    """GFLOP/s of independent fused multiply-adds on ``threads`` threads (best of a few):
-    per second of wall time, and per second of CPU time of one core."""
+def cpu_vector() -> dict:
+    """The FMA vector of this CPU from /proc/cpuinfo's flags: AVX-512F: 8 doubles wide, 32
+    vector registers; AVX2 and FMA: 4 wide, 16 registers; else SSE2: 2 wide, 16 registers
+    (no FMA: the loop's multiply and add are two instructions). ``accumulators``: independent
+    chains of the peak loop, enough to cover the FMA latency of two units (4 cycles x 2) and
+    few enough to stay in the registers with the two operands (a loop with more spills and
+    measures the stores, not the FMA units): 12 of 16 registers, 24 of 32."""
+    flags: set[str] = set()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                flags = set(line.split(":", 1)[1].split())
+                break
+    except OSError:
+        pass
+    if "avx512f" in flags:
+        return {"isa": "AVX-512F", "width": 8, "registers": 32, "accumulators": 24, "fma": True}
+    if "avx2" in flags and "fma" in flags:
+        return {"isa": "AVX2+FMA", "width": 4, "registers": 16, "accumulators": 12, "fma": True}
+    return {"isa": "SSE2", "width": 2, "registers": 16, "accumulators": 12, "fma": False}
+
+
+def measured_peak(threads: int, vec: dict, repeats: int = 5) -> tuple[float, float] | None:
+    """GFLOP/s of independent fused multiply-adds on ``threads`` threads (best of a few),
+    ``vec['accumulators']`` chains of ``vec['width']`` doubles (:func:`cpu_vector`): per
+    second of wall time, and per second of CPU time of one core."""
     if compiled.unavailable_reason() is not None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "peak.c"
         exe = Path(tmp) / "peak"
-        src.write_text(PEAK_C.replace("LANES", str(compiled.LANES)))
+        src.write_text(PEAK_C.replace("@WIDTH@", str(vec["width"]))
+                       .replace("@ACC@", str(vec["accumulators"])))
         r = subprocess.run([compiled.compiler(), "-O3", "-march=native", "-pthread", "-o",
                             str(exe), str(src)], capture_output=True, text=True)
         if r.returncode:
             return None
-        iters = 10_000_000
+        iters = 20_000_000
         best, best_cpu = math.inf, math.inf
         for _ in range(repeats):
             out = subprocess.run([str(exe), str(threads), str(iters)], capture_output=True,
                                  text=True).stdout.split()
             best, best_cpu = min(best, float(out[0])), min(best_cpu, float(out[1]))
-    flops = threads * iters * 16 * compiled.LANES * 2
-    return flops / best / 1e9, flops / best_cpu / 1e9
+    flops = threads * iters * vec["accumulators"] * vec["width"] * 2
+    return flops / best / 1e9, flops / best_cpu / 1e9 / threads
 
 
 def nominal_ghz() -> float | None:
@@ -280,13 +410,23 @@ def timed(fn, repeats):
     return float(np.median(times)), times, float(np.median(cpus)), result
 
 
+PEERS = {"numba": "numba", "jax": "jax", "diffrax": "diffrax", "jitcode": "jitcode"}
+
+
+def missing_peers() -> list[str]:
+    """The peers of the optional extra ``peers`` that are not installed."""
+    import importlib.util
+
+    return [name for name, mod in PEERS.items() if importlib.util.find_spec(mod) is None]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trajectories", type=int, default=10_000)
     ap.add_argument("--periods", type=int, default=100,
                     help="periods per timed run of ours (10 blocks)")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--subset", type=int, default=20, help="trajectories for the peers")
+    ap.add_argument("--subset", type=int, default=20, help="trajectories for the slow peers")
     ap.add_argument("--peer-periods", type=int, default=10)
     ap.add_argument("--samples", type=int, default=64, help="points for the accuracy check")
     ap.add_argument("--json", help="also write the results to this file")
@@ -299,8 +439,12 @@ def main(argv=None) -> int:
     system = sleigh.load("transverse", **PARAMS)
     cores = os.cpu_count() or 1
     rng = np.random.default_rng(2024)
+    load0 = os.getloadavg()
     print(f"transverse {PARAMS}; {cores} cores; load average at start "
-          f"{', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+          f"{', '.join(f'{v:.2f}' for v in load0)}")
+    missing = missing_peers()
+    print("peers missing (pip install -e '.[peers]'): " + (", ".join(missing) or "none")
+          + "; jax and diffrax have no contender here yet")
 
     # ---- accuracy: steps per period for the fixed-step RK8, tolerances for the peers
     points = attractor_points(system, args.trajectories, rng, 64)
@@ -311,9 +455,13 @@ def main(argv=None) -> int:
     print(f"reference: DOP853 rtol 1e-13 (differs from rtol 1e-12 by {ref_err:.1e}); "
           f"{len(sample)} sample points on the attractor")
     ref_logs = log_norms(ref_V)
+    probe = lyapunov_spectrum(system, points, periods=2, transient=0, blocks=2,
+                              backend="compiled")
+    auto = probe.steps
+    print(f"sleigh's own choice on the {len(points)} points: {auto.line()}")
     rows_acc = []
-    chosen = None
-    for steps in (24, 32, 40, 44, 46, 48, 56, 64):
+    cheapest = None
+    for steps in sorted({24, 32, 40, 48, 56, 64, 72, 80, auto.steps}):
         pm = compiled.CompiledPeriodMap(system, steps=steps)
         n = len(sample)
         yo, _, lg, _, _ = pm.advance(sample, np.broadcast_to(np.eye(2), (n, 2, 2)).copy(),
@@ -322,15 +470,15 @@ def main(argv=None) -> int:
         e_state = float(np.abs(yo - ref_y).max())
         e_tan = float(np.abs(lg[:, 0] - ref_logs).max())
         rows_acc.append((steps, e_state, e_tan))
-        if chosen is None and e_state <= TARGET_ERROR:
-            chosen = steps
-    print("RK8 steps per period -> per-period error (state, tangent log-norms):")
+        if cheapest is None and e_state <= TARGET_ERROR:
+            cheapest = steps
+    print("RK8 steps per period -> per-period error against DOP853 (state, tangent log-norms):")
     for steps, es, et in rows_acc:
-        mark = "  <- used" if steps == chosen else ""
+        mark = ("  <- sleigh's choice (estimate x safety <= 1e-9)" if steps == auto.steps else
+                "  <- cheapest meeting 1e-9 on the sample" if steps == cheapest else "")
         print(f"  {steps:3d}: {es:.2e}  {et:.2e}{mark}")
-    if chosen is None:
-        chosen = 64
-    err_ours = dict((s, (es, et)) for s, es, et in rows_acc)[chosen]
+    chosen = auto.steps
+    err_ours = dict((s_, (es, et)) for s_, es, et in rows_acc)[chosen]
 
     def peer_tolerance(error_of, label):
         for rtol in (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12):
@@ -344,74 +492,102 @@ def main(argv=None) -> int:
     sub = points[: args.subset]
     rtol_sp, err_sp = peer_tolerance(lambda r, a: scipy_error(sample[:16], ref_y[:16], r, a),
                                      "scipy DOP853")
-    try:
-        ode, jit_compile = jitcode_module()
-        rtol_jc, err_jc = peer_tolerance(
-            lambda r, a: jitcode_error(ode, sample[:16], ref_y[:16], r, a), "jitcode dop853")
-    except Exception as exc:  # noqa: BLE001 - a missing peer is reported, not fatal
-        ode, jit_compile = None, None
-        print(f"jitcode unavailable: {type(exc).__name__}: {exc}")
+    ode = jit_compile = None
+    if "jitcode" not in missing:
+        try:
+            ode, jit_compile = jitcode_module()
+            rtol_jc, err_jc = peer_tolerance(
+                lambda r, a: jitcode_error(ode, sample[:16], ref_y[:16], r, a), "jitcode dop853")
+        except Exception as exc:  # noqa: BLE001 - a failing peer is reported, not fatal
+            ode = None
+            print(f"jitcode failed: {type(exc).__name__}: {exc}")
+    nb_steps = nb_compile = None
+    if "numba" not in missing:
+        _, nb_compile = numba_module()
+        for steps in (24, 32, 40, 48, 56, 64, 72, 80, 96):
+            e = numba_error(sample, ref_y, steps)
+            if e <= TARGET_ERROR:
+                nb_steps, err_nb = steps, e
+                print(f"numba RK8: {steps} steps -> per-period error {e:.2e}")
+                break
 
-    # ---- timings
+    # ---- timings, interleaved: each repeat runs every contender once, in turn
     N = len(points)
-    warm = lyapunov_spectrum(system, points[:64], periods=2, transient=0, blocks=2,
-                             steps_per_period=chosen, backend="compiled")
-    del warm
+    lyapunov_spectrum(system, points[:64], periods=2, transient=0, blocks=2,
+                      steps_per_period=chosen, backend="compiled")
+    n_np = min(N, 1000)
 
     def ours(threads=None, y=points, periods=args.periods, backend="compiled"):
         return lyapunov_spectrum(system, y, periods=periods, transient=0,
-                                 blocks=min(10, periods), steps_per_period=chosen,
-                                 backend=backend, threads=threads)
+                                 blocks=min(10, periods), backend=backend, threads=threads)
 
-    t_ours, all_ours, c_ours, res_ours = timed(lambda: ours(), args.repeats)
-    t_one, _, c_one, _ = timed(lambda: ours(threads=1), max(3, args.repeats // 2))
-    n_np = min(N, 1000)
-    t_np, _, c_np, _ = timed(lambda: ours(y=points[:n_np], periods=2, backend="numpy"), 3)
-    t_sp, _, c_sp, res_sp = timed(lambda: scipy_lyapunov(sub, args.peer_periods, rtol_sp,
-                                                         rtol_sp * 1e-2), 3)
-    rows = [("sleigh compiled", N, args.periods, t_ours, c_ours, err_ours[0]),
-            ("sleigh compiled, 1 thread", N, args.periods, t_one, c_one, err_ours[0]),
-            ("sleigh numpy", n_np, 2, t_np, c_np, err_ours[0]),
-            ("scipy solve_ivp DOP853", len(sub), args.peer_periods, t_sp, c_sp, err_sp)]
-    res_jc = None
+    contenders = [
+        ("sleigh compiled", N, args.periods, lambda: ours(), err_ours[0]),
+        ("sleigh compiled, 1 thread", N, args.periods, lambda: ours(threads=1), err_ours[0]),
+        ("sleigh numpy", n_np, 2, lambda: ours(y=points[:n_np], periods=2, backend="numpy"),
+         err_ours[0]),
+        ("scipy solve_ivp DOP853", len(sub), args.peer_periods,
+         lambda: scipy_lyapunov(sub, args.peer_periods, rtol_sp, rtol_sp * 1e-2), err_sp)]
+    if nb_steps is not None:
+        run_nb, _ = numba_module()
+        contenders.append((f"numba RK8 ({nb_steps} steps, prange)", N, args.periods,
+                           lambda: run_nb(np.ascontiguousarray(points), args.periods, nb_steps),
+                           err_nb))
     if ode is not None:
-        t_jc, _, c_jc, res_jc = timed(lambda: jitcode_lyapunov(ode, sub, args.peer_periods,
-                                                               rtol_jc, rtol_jc * 1e-2), 3)
-        rows.append(("jitcode_lyap (dop853)", len(sub), args.peer_periods, t_jc, c_jc, err_jc))
-
+        contenders.append(("jitcode_lyap (dop853)", len(sub), args.peer_periods,
+                           lambda: jitcode_lyapunov(ode, sub, args.peer_periods, rtol_jc,
+                                                    rtol_jc * 1e-2), err_jc))
+    walls = {c[0]: [] for c in contenders}
+    cpus = {c[0]: [] for c in contenders}
+    results = {}
+    for rep in range(args.repeats):
+        for name, _, _, fn, _ in contenders:
+            if rep >= 3 and name not in ("sleigh compiled", "sleigh compiled, 1 thread") \
+                    and not name.startswith("numba"):
+                continue  # the slow peers: three runs
+            c0, t0 = _cpu(), time.perf_counter()
+            results[name] = fn()
+            walls[name].append(time.perf_counter() - t0)
+            cpus[name].append(_cpu() - c0)
+    t_ours = float(np.median(walls["sleigh compiled"]))
+    c_ours = float(np.median(cpus["sleigh compiled"]))
+    c_one = float(np.median(cpus["sleigh compiled, 1 thread"]))
+    res_ours = results["sleigh compiled"]
     rate_ours = N * args.periods / t_ours
     cpu_rate_ours = N * args.periods / c_ours
     print()
     print("rate: trajectory-periods per second of wall time; per CPU s: per second of CPU time")
-    print("of the process (all threads), which the other work on the machine does not inflate")
-    print(f"{'method':<27}{'traj x periods':>15}{'wall s':>8}{'rate':>10}{'per CPU s':>11}"
+    print("of the process (all threads), which the other work on the machine does not inflate;")
+    print("medians of runs interleaved with the other contenders")
+    print(f"{'method':<33}{'traj x periods':>15}{'wall s':>8}{'rate':>10}{'per CPU s':>11}"
           f"{'ours/it':>10}{'(CPU)':>10}{'map err':>9}")
     table = []
-    for name, ntraj, nper, t, c, err in rows:
+    for name, ntraj, nper, _, err in contenders:
+        t, c = float(np.median(walls[name])), float(np.median(cpus[name]))
         rate, crate = ntraj * nper / t, ntraj * nper / c
         table.append({"method": name, "trajectories": ntraj, "periods": nper, "seconds": t,
                       "cpu_seconds": c, "rate": rate, "rate_per_cpu_second": crate,
                       "ratio": rate_ours / rate, "ratio_cpu": cpu_rate_ours / crate,
                       "map_error": err})
-        print(f"{name:<27}{f'{ntraj} x {nper}':>15}{t:>8.3f}{rate:>10.3g}{crate:>11.3g}"
+        print(f"{name:<33}{f'{ntraj} x {nper}':>15}{t:>8.3f}{rate:>10.3g}{crate:>11.3g}"
               f"{rate_ours / rate:>10.3g}{cpu_rate_ours / crate:>10.3g}{err:>9.1e}")
-    print(f"sleigh compiled runs: {', '.join(f'{v:.3f}' for v in all_ours)} s"
-          + (f"; jitcode compile {jit_compile:.1f} s, not counted" if jit_compile else ""))
+    print(f"sleigh compiled runs: {', '.join(f'{v:.3f}' for v in walls['sleigh compiled'])} s"
+          f"; {chosen} steps a period (chosen in each run, the pilot included in the time)"
+          + (f"; jitcode compile {jit_compile:.1f} s" if jit_compile else "")
+          + (f"; numba compile {nb_compile:.1f} s" if nb_compile else "") + ", not counted")
     print(f"with the {cores} cores to itself, ours would run at about {cores} x "
           f"{N * args.periods / c_one:.3g} = {cores * N * args.periods / c_one:.3g} "
           "trajectory-periods/s (single-thread rate per CPU second times the cores)")
 
-    # the methods compute the same spectra (same trajectories and initial frames; over 10
-    # periods chaos amplifies the per-period differences by about exp(0.11 * 63) ~ 1e3)
     mine = ours(y=sub, periods=args.peer_periods).exponents[:, [0, 2]]
-    print(f"agreement on the subset after {args.peer_periods} periods: |ours - scipy| "
-          f"max {np.abs(mine - res_sp).max():.1e}"
-          + (f", |ours - jitcode| max {np.abs(mine - res_jc).max():.1e}"
-             if res_jc is not None else ""))
+    agree = f"|ours - scipy| max {np.abs(mine - results['scipy solve_ivp DOP853']).max():.1e}"
+    if ode is not None:
+        agree += f", |ours - jitcode| max {np.abs(mine - results['jitcode_lyap (dop853)']).max():.1e}"
+    print(f"agreement on the subset after {args.peer_periods} periods: {agree}")
     print(f"ensemble mean exponents (ours, {N} x {args.periods} periods): "
           f"{np.round(np.nanmean(res_ours.exponents, axis=0), 4)}")
 
-    # ---- floating-point work
+    # ---- floating-point work against the FMA peak of this CPU
     from sleigh.analysis.lyapunov import MAX_GROUP, MIN_CALL
 
     st = compiled.kernel_stats(system)
@@ -426,37 +602,42 @@ def main(argv=None) -> int:
     amortised = pre_per_call / per_call
     flops_tp = per_tp + amortised
     gflops = N * args.periods * flops_tp / t_ours / 1e9
-    gflops_cpu = N * args.periods * flops_tp / c_ours / 1e9  # per core-second
-    peak_all = measured_peak(cores)
-    peak_one = measured_peak(1)
+    gflops_core = N * args.periods * flops_tp / c_ours / 1e9  # per core-second
+    vec = cpu_vector()
+    peak_all = measured_peak(cores, vec)
+    peak_one = measured_peak(1, vec)
     ghz = nominal_ghz()
     print()
     print(f"flops per trajectory-period: {chosen} steps x {main_ops} of the compiled step "
           f"+ {gs} (Gram-Schmidt) = {per_tp}, plus the hoisted time/parameter part "
           f"({pre_ops} ops and {trig} sin/cos per step, once per call of {per_call} periods) "
           f"{amortised:.0f}: {flops_tp:.0f}")
-    print(f"achieved: {gflops:.1f} GFLOP/s of wall time on {cores} cores; {gflops_cpu:.1f} "
+    print(f"achieved: {gflops:.1f} GFLOP/s of wall time on {cores} cores; {gflops_core:.1f} "
           "GFLOP/s per second of CPU time of one core")
-    if peak_all:
-        print(f"FMA loop ({compiled.LANES}-wide vectors, same flags): {peak_all[0]:.1f} GFLOP/s "
-              f"of wall time on {cores} cores, {peak_one[1]:.1f} per CPU second of one core: "
-              f"ours is {100 * gflops / peak_all[0]:.0f}% (wall) and "
-              f"{100 * gflops_cpu / peak_one[1]:.0f}% (per core) of it")
+    print(f"CPU: {vec['isa']} ({vec['width']} doubles a vector, {vec['registers']} vector "
+          f"registers); FMA loop of {vec['accumulators']} independent accumulators, same flags")
+    if peak_all and peak_one:
+        print(f"FMA peak measured: {peak_all[0]:.1f} GFLOP/s of wall time on {cores} cores, "
+              f"{peak_one[1]:.1f} per CPU second of one core: ours is "
+              f"{100 * gflops / peak_all[0]:.0f}% (wall) and {100 * gflops_core / peak_one[1]:.0f}%"
+              " (per core) of it")
     if ghz:
-        nominal = ghz * 2 * 8 * 2
-        print(f"nominal peak: {ghz:.2f} GHz x 2 FMA units x 8 doubles x 2 = {nominal:.0f} "
-              f"GFLOP/s per core, {cores * nominal:.0f} on {cores}: ours is "
-              f"{100 * gflops_cpu / nominal:.0f}% per core")
+        units = 2 if vec["fma"] else 1
+        nominal = ghz * units * vec["width"] * 2
+        print(f"nominal peak: {ghz:.2f} GHz x {units} FMA units x {vec['width']} doubles x 2 = "
+              f"{nominal:.0f} GFLOP/s per core, {cores * nominal:.0f} on {cores}: ours is "
+              f"{100 * gflops_core / nominal:.0f}% per core")
+    load1 = os.getloadavg()
     print(f"target 1e6 trajectory-periods/s (wall): {'met' if rate_ours >= 1e6 else 'not met'}"
-          f" ({rate_ours:.3g}); load average at end "
-          f"{', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+          f" ({rate_ours:.3g}); load average at end {', '.join(f'{v:.2f}' for v in load1)}")
     if args.json:
         Path(args.json).write_text(json.dumps({
-            "steps_per_period": chosen, "accuracy": rows_acc, "table": table,
-            "gflops": gflops, "gflops_per_core_second": gflops_cpu,
+            "steps_per_period": chosen, "steps_choice": auto.to_dict(), "cheapest": cheapest,
+            "accuracy": rows_acc, "table": table, "peers_missing": missing,
+            "gflops": gflops, "gflops_per_core_second": gflops_core, "cpu": vec,
             "peak_measured": peak_all, "peak_one_core": peak_one,
             "flops_per_trajectory_period": flops_tp,
-            "load": os.getloadavg()}, indent=2))
+            "load_start": load0, "load_end": load1}, indent=2))
     return 0
 
 
