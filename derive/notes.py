@@ -51,13 +51,50 @@ def functions_of_time(law: Law) -> list[tuple[str, sp.Expr]]:
     return [(w, e) for w, e in out if t in e.free_symbols]
 
 
+def _harmonic(term: sp.Expr, s: sp.Symbol) -> int | None:
+    """n when ``term`` is a factor free of s times sin or cos of n*s + (free of s), n an
+    integer; None otherwise."""
+    atoms = [f for f in sp.Mul.make_args(term) if s in f.free_symbols]
+    if len(atoms) != 1 or not isinstance(atoms[0], (sp.sin, sp.cos)):
+        return None
+    arg = sp.expand(atoms[0].args[0])
+    n = arg.coeff(s)
+    if not n.is_Integer or s in (arg - n * s).free_symbols:
+        return None
+    return abs(int(n))
+
+
+def _trig_polynomial_gcd(f: sp.Expr, s: sp.Symbol) -> int | None:
+    """For a sum of harmonics (each term a constant times sin or cos of n*s + phase), the
+    gcd of the n whose terms do not cancel; None for anything else. The fast case of
+    :func:`_exponent_gcd`: a sum of many harmonics is not rewritten as a whole."""
+    groups: dict[int, list] = {}
+    for term in sp.Add.make_args(f):
+        if s not in term.free_symbols:
+            continue
+        n = _harmonic(term, s)
+        if n is None:
+            return None
+        groups.setdefault(n, []).append(term)
+    q = 0
+    for n, terms in groups.items():
+        if len(terms) > 1 and sp.expand(sp.Add(*terms).rewrite(sp.exp)) == 0:
+            continue          # the terms of this harmonic cancel
+        q = gcd(q, n)
+    return q
+
+
 def _exponent_gcd(e: sp.Expr, period: sp.Expr) -> int | None:
     """q such that the smallest period of ``e`` (a function of t with period ``period``)
     is period/q, when ``e`` is a rational function of z = exp(2πi t/period); None when it
     is not (0 for a constant)."""
     z = sp.Dummy("z")
     s = sp.Dummy("s", real=True)       # t = period*s/(2π): z = exp(i s)
-    f = e.subs(t, period * s / (2 * sp.pi)).rewrite(sp.exp)
+    f = sp.expand(e.subs(t, period * s / (2 * sp.pi)), trig=False)
+    fast = _trig_polynomial_gcd(f, s)
+    if fast is not None:
+        return fast
+    f = f.rewrite(sp.exp)
     f = sp.expand(sp.powsimp(sp.expand(f), combine="exp"))
 
     def to_z(ex):
