@@ -17,6 +17,7 @@ equations (docs/rotors.md).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -39,20 +40,28 @@ def frame_fields() -> sp.Matrix:
     ])
 
 
+@functools.lru_cache(maxsize=1)
 def structure_constants() -> dict[tuple[int, int, int], sp.Expr]:
     """c[i, j, k] with [X_i, X_j] = sum_k c[i, j, k] X_k, from the Lie brackets of the
-    frame fields (must come out constant: SE(2) is a Lie group)."""
+    frame fields (must come out constant: SE(2) is a Lie group). Computed once per process
+    (the same numbers for every law; callers must not modify the dict)."""
     X = frame_fields()
     cols = [X[:, i] for i in range(3)]
     J = [c.jacobian(Q) for c in cols]
-    Xinv = X.inv()
+    # X is a rotation block and a 1: its inverse is its transpose, and sin**2 = 1 - cos**2
+    # reduces each coefficient, a polynomial in sin(phi), cos(phi), to its constant
+    # (simplify() would take seconds, on every derivation)
+    assert sp.expand(X.T * X - sp.eye(3)).subs(sp.sin(phi) ** 2, 1 - sp.cos(phi) ** 2) \
+        .applyfunc(sp.expand) == sp.zeros(3, 3)
     out = {}
     for i in range(3):
         for j in range(3):
             bracket = J[j] * cols[i] - J[i] * cols[j]
-            coeffs = sp.simplify(Xinv * bracket)
+            coeffs = sp.expand(X.T * bracket)
             for kk in range(3):
-                c = sp.simplify(coeffs[kk])
+                c = sp.expand(coeffs[kk].subs(sp.sin(phi) ** 2, 1 - sp.cos(phi) ** 2))
+                if c.free_symbols:
+                    c = sp.simplify(c)
                 assert not c.free_symbols, "structure constants of SE(2) must be constant"
                 out[(i, j, kk)] = c
     return out
@@ -168,13 +177,13 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     """
     lam = sp.Dummy("lambda")
     forces = generalised_forces(sp.Integer(0) if R is None else R)
-    eqs = poincare_equations(T, lam, forces)
-    # drop the v2 equation (the only one with the multiplier) and restrict to v2 = 0
-    kept = [(mom, rhs) for mom, rhs in eqs if not rhs.has(lam)]
-    assert len(kept) == 2, "exactly one equation carries the multiplier"
     on = {v2: 0}
-    # T is quadratic in (v1, v2, omega): T = 1/2 w.G.w + g.w + T0
+    # T is quadratic in (v1, v2, omega): T = 1/2 w.G.w + g.w + T0. Exactly so when its
+    # Hessian in w is free of w: then dT/dw = G w + g with g = dT/dw at w = 0, so the
+    # placeholder form below is dT/dw itself (checked here rather than by expanding
+    # dT/dw - (G w + g), which for a law of many harmonics costs a minute)
     G = sp.hessian(T, W)
+    assert not any(G[i, j].has(*W) for i in range(3) for j in range(3)), "T is not quadratic"
     g = [sp.diff(T, w).subs({v1: 0, v2: 0, omega: 0}) for w in W]
     gsym = {(i, j): sp.Dummy(f"G{i}{j}") for i in range(3) for j in range(i, 3)}
     hsym = [sp.Dummy(f"g{i}") for i in range(3)]
@@ -185,8 +194,13 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
         back[s] = sp.expand(g[i])
     Gs = sp.Matrix(3, 3, lambda i, j: gsym[(min(i, j), max(i, j))])
     grad_s = list(Gs * sp.Matrix(W) + sp.Matrix(hsym))  # dT/dw in placeholder form
-    for i in range(3):
-        assert sp.expand((grad_s[i] - sp.diff(T, W[i])).xreplace(back)) == 0, "T is not quadratic"
+    # eq01 from T (in the placeholder form of T - T0, whose gradient in w is T's): drop
+    # the v2 equation (the only one with the multiplier) and restrict to v2 = 0
+    T_s = sp.expand((sp.Matrix(W).T * Gs * sp.Matrix(W))[0, 0] / 2
+                    + sum(h * w for h, w in zip(hsym, W, strict=True)))
+    eqs = poincare_equations(T_s, lam, forces)
+    kept = [(mom, rhs) for mom, rhs in eqs if not rhs.has(lam)]
+    assert len(kept) == 2, "exactly one equation carries the multiplier"
     # momenta of the kept directions, on the constraint
     idx = [W.index(v1), W.index(omega)]
     mom = [grad_s[i].subs(on) for i in idx]
@@ -196,9 +210,9 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     for i in idx:
         r = sum(c[(j, i, kk)] * W[j] * grad_s[kk] for j in range(3) for kk in range(3))
         rhs_s.append(sp.expand((r + forces[i]).subs(on)))
-    # check against the equations built from T itself
+    # check against the equations built from T (placeholders: no coefficient is expanded)
     for (_mom, rhs_T), r in zip(kept, rhs_s, strict=True):
-        assert sp.expand(r.xreplace(back) - rhs_T.subs(on)) == 0
+        assert sp.expand(r - rhs_T.subs(on)) == 0
     # linear relation (P, M) = A (v1, omega) + b, solved for the velocities
     A = sp.Matrix(2, 2, lambda r, s: sp.diff(mom[r], (v1, omega)[s]))
     b = sp.Matrix([mom[r].subs({v1: 0, omega: 0}) for r in range(2)])
