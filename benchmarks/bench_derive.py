@@ -1,4 +1,18 @@
-"""Derive + generate against sympy.physics.mechanics (KanesMethod), side by side.
+"""The symbolic benchmark set (``sleigh derive`` and ``sleigh generate --out`` on every law of
+``benchmarks/laws/``, each a fresh process) and derive + generate against
+sympy.physics.mechanics (KanesMethod), side by side.
+
+Targets: ``sleigh derive LAW`` (the text) < 10 s and ``sleigh generate LAW --out DIR`` < 20 s
+on every law of the set (medians of fresh processes, stopped at ``--cap`` seconds), and our
+derive + generate for n = 1, 2, 4, 8 general points within 1.5 times KanesMethod's time in
+the same run (ours/peer <= 1.5). The load average is printed with the tables. The
+before/after figures are in benchmarks/results_symbolic.md.
+
+    .venv/bin/python benchmarks/bench_derive.py --only rotor_point --repeat 1   # one law
+    .venv/bin/python benchmarks/bench_derive.py --no-kane                       # the set only
+    .venv/bin/python benchmarks/bench_derive.py --no-set                        # Kane only
+
+The comparison with KanesMethod:
 
 What is measured, per law (the shipped ``transverse`` and general laws of n = 1, 2, 4, 8
 points), in one process:
@@ -46,7 +60,7 @@ obtained from our (P, M) system through the momenta: (P, M) = A(t) (v1, omega) +
 Evaluated with mpmath at 30 digits; the deviation is max |a_peer - a_ours| / max |a_ours|
 over both components and all points.
 
-    .venv/bin/python benchmarks/bench_derive.py                # full run (a few minutes)
+    .venv/bin/python benchmarks/bench_derive.py                # full run (many minutes)
     .venv/bin/python benchmarks/bench_derive.py --quick        # n = 1, 2; one repetition
     .venv/bin/python benchmarks/bench_derive.py --json out.json
 """
@@ -73,7 +87,12 @@ import derive
 from derive import codegen
 from derive.law import M, P, omega, t, v1
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_invariants import bench_laws, judge, load_text, print_table  # noqa: E402
+from bench_invariants import measure as measure_cli  # noqa: E402
+
 SLOW_FIRST_RUN_S = 20.0   # above this, a measurement is not repeated
+KANE_RATIO = 1.5          # target: ours <= 1.5 x KanesMethod
 PEER_N8_GUARD_S = 120.0   # skip the peer at n = 8 when n = 4 took longer than this
 SAMPLES = 3
 HARMONICS = 50            # the harmonics case: one point on a sum of this many harmonics
@@ -265,12 +284,11 @@ def measure(func, arg, reps: int, seconds):
     return result, times
 
 
-def bench(cases, *, quick: bool, log) -> list[dict]:
+def bench(cases, *, reps: int, log) -> list[dict]:
     rows = []
     peer_time = {}
     for label, n, source in cases:
         row = {"law": label, "n": n}
-        reps = 1 if quick else 3
         log(f"[{label}] ours ...")
         (law, model, files, stages), times = measure(run_ours, source, reps,
                                                      lambda r: r[-1]["total"])
@@ -298,7 +316,7 @@ def bench(cases, *, quick: bool, log) -> list[dict]:
 
 
 def table(rows) -> str:
-    head = ("law", "n", "ours s", "peer s", "peer/ours", "code bytes", "rhs ops (cse)",
+    head = ("law", "n", "ours s", "peer s", "ours/peer", "mark", "code bytes", "rhs ops (cse)",
             "peer acc ops (cse)", "max rel dev")
     body = []
     for r in rows:
@@ -306,7 +324,9 @@ def table(rows) -> str:
         body.append((
             r["law"], str(r["n"]), f"{r['ours_s']:.2f}",
             "skipped" if peer is None else f"{peer:.2f}",
-            "-" if peer is None else f"{peer / r['ours_s']:.2f}",
+            "-" if peer is None else f"{r['ours_s'] / peer:.2f}",
+            "-" if peer is None or not r["law"].startswith("general") else
+            ("pass" if r["ours_s"] <= KANE_RATIO * peer else "FAIL"),
             str(r["code_bytes"]), str(r["rhs_cse_ops"]),
             str(r.get("peer_acc_cse_ops", "-")),
             "-" if r.get("deviation") is None else f"{r['deviation']:.1e}",
@@ -354,40 +374,77 @@ def growth(rows) -> str:
     return "\n".join(lines)
 
 
+def bench_set(only: str, repeat: int, cap: float, log) -> list[dict]:
+    """``sleigh derive LAW`` and ``sleigh generate LAW --out DIR`` on the benchmark set."""
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench_set_") as tmp:
+        for path in bench_laws():
+            for label, cargs, target in (
+                    (f"{path.stem}: derive", ["derive", str(path)], 10.0),
+                    (f"{path.stem}: generate --out", ["generate", str(path), "--out", tmp], 20.0)):
+                if only not in label:
+                    continue
+                log(f"[{label}] ...")
+                res = measure_cli(cargs, repeat, cap)
+                rows.append({"label": label, "res": res, "target": target,
+                             "mark": judge(res, target)})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="n = 1, 2 only, one repetition")
+    ap.add_argument("--quick", action="store_true",
+                    help="one run per row; Kane for n = 1, 2 only")
+    ap.add_argument("--repeat", type=int, default=3, help="fresh processes per set row (default 3)")
+    ap.add_argument("--only", default="", help="set rows: only those whose label holds this")
+    ap.add_argument("--cap", type=float, default=300.0, help="stop a set run after this many seconds")
+    ap.add_argument("--no-set", action="store_true", help="skip the benchmark set")
+    ap.add_argument("--no-kane", action="store_true", help="skip the KanesMethod comparison")
+    ap.add_argument("--sizes", default="", help="Kane: the numbers of points, e.g. 1,2,4,8")
+    ap.add_argument("--no-harmonics", action="store_true", help="Kane: skip the 50-harmonic case")
     ap.add_argument("--json", metavar="FILE", help="write the results to FILE")
     args = ap.parse_args(argv)
     sizes = (1, 2) if args.quick else (1, 2, 4, 8)
+    if args.sizes:
+        sizes = tuple(int(x) for x in args.sizes.split(","))
+    repeat = 1 if args.quick else args.repeat
 
     def log(msg):
         print(msg, file=sys.stderr, flush=True)
 
-    with tempfile.TemporaryDirectory(prefix="bench_derive_") as tmp:
-        cases = [("transverse", 1, "transverse")]
-        for n in sizes:
-            path = Path(tmp) / f"general_{n}.toml"
-            path.write_text(general_law_toml(n))
-            cases.append((f"general_{n}", n, str(path)))
-        if not args.quick:
-            path = Path(tmp) / f"harmonics_{HARMONICS}.toml"
-            path.write_text(harmonics_law_toml(HARMONICS))
-            cases.append((f"harmonics_{HARMONICS}", 1, str(path)))
-        rows = bench(cases, quick=args.quick, log=log)
-    print(f"derive + generate vs sympy.physics.mechanics KanesMethod "
-          f"(python {platform.python_version()}, sympy {sp.__version__}, "
-          f"{'quick' if args.quick else 'full'} run)")
-    print()
-    print(table(rows))
-    print()
-    print(growth(rows))
-    print()
-    print("targets (issue): transverse < 5 s, n = 8 < 60 s, code growing at most linearly")
+    start_load = load_text()
+    set_rows = [] if args.no_set else bench_set(args.only, repeat, args.cap, log)
+    rows = []
+    if not args.no_kane:
+        with tempfile.TemporaryDirectory(prefix="bench_derive_") as tmp:
+            cases = [("transverse", 1, "transverse")]
+            for n in sizes:
+                path = Path(tmp) / f"general_{n}.toml"
+                path.write_text(general_law_toml(n))
+                cases.append((f"general_{n}", n, str(path)))
+            if not (args.quick or args.no_harmonics):
+                path = Path(tmp) / f"harmonics_{HARMONICS}.toml"
+                path.write_text(harmonics_law_toml(HARMONICS))
+                cases.append((f"harmonics_{HARMONICS}", 1, str(path)))
+            rows = bench(cases, reps=min(repeat, SAMPLES), log=log)
+    print(f"{start_load} at the start, {load_text()} at the end "
+          f"(python {platform.python_version()}, sympy {sp.__version__})")
+    if set_rows:
+        print()
+        print_table("sleigh derive / generate on benchmarks/laws", set_rows, repeat)
+    if rows:
+        print()
+        print(f"derive + generate vs sympy.physics.mechanics KanesMethod, in one process "
+              f"({'quick' if args.quick else 'full'} run; target ours/peer <= {KANE_RATIO:g} "
+              f"for the general laws)")
+        print()
+        print(table(rows))
+        print()
+        print(growth(rows))
     if args.json:
         Path(args.json).write_text(json.dumps({"python": platform.python_version(),
                                                "sympy": sp.__version__, "quick": args.quick,
-                                               "rows": rows}, indent=2) + "\n")
+                                               "set": set_rows, "rows": rows}, indent=2) + "\n")
     return 0
 
 
