@@ -2,8 +2,10 @@
 (:class:`PeriodMap`) with a numpy backend (:mod:`sleigh.tangent.numpy_map`) and a compiled
 one (:mod:`sleigh.tangent.compiled`, split into :mod:`~sleigh.tangent.casadi_step`,
 :mod:`~sleigh.tangent.c_emitter` and :mod:`~sleigh.tangent.toolchain`); the integration
-core of the analyses (:mod:`sleigh.tangent.sampled`) and the variational equations of the
-stroboscopic map (:mod:`sleigh.tangent.variational`). See docs/architecture.md.
+core of the analyses (:mod:`sleigh.tangent.sampled`), the variational equations of the
+stroboscopic map (:mod:`sleigh.tangent.variational`) and the choice of the steps per period
+from an error estimate on the ensemble (:mod:`sleigh.tangent.accuracy`). See
+docs/architecture.md and docs/performance.md.
 """
 
 from __future__ import annotations
