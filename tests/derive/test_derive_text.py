@@ -122,3 +122,29 @@ def test_latex_is_latex_only_and_renders(models, law):
 
 def test_tex_text_escapes_specials():
     assert tex_text("a_b 50% {x}") == r"\text{a\_b 50\% \{x\}}"
+
+
+def test_structure_constants_are_those_of_the_lie_brackets():
+    """The constants the derivation uses (computed by X^-1 = X^T) against the brackets
+    [X_i, X_j] expressed in the frame by the general inverse and simplify()."""
+    from derive import mechanics
+    from derive.law import phi
+    X = mechanics.frame_fields()
+    cols = [X[:, i] for i in range(3)]
+    J = [c.jacobian(mechanics.Q) for c in cols]
+    c = mechanics.structure_constants()
+    for i in range(3):
+        for j in range(3):
+            coeffs = sp.simplify(X.inv() * (J[j] * cols[i] - J[i] * cols[j]))
+            for kk in range(3):
+                assert sp.simplify(coeffs[kk] - c[(i, j, kk)]) == 0, (i, j, kk)
+    assert any(v != 0 for v in c.values()) and phi not in set().union(*(v.free_symbols for v in c.values()))
+
+
+def test_reduce_equations_refuses_a_kinetic_energy_that_is_not_quadratic():
+    from derive import mechanics
+    from derive.law import omega, v1
+    T = v1**2 / 2 + omega**2 / 2
+    assert mechanics.reduce_equations(T).rhs  # quadratic: reduced
+    with pytest.raises(AssertionError, match="not quadratic"):
+        mechanics.reduce_equations(T + v1**3)
