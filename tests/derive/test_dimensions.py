@@ -148,16 +148,18 @@ def test_law_without_dimensions_is_unchanged(tmp_path):
     assert all(p.dim is None for p in law.parameters)
 
 
-@pytest.mark.parametrize("name", ["transverse", "snakeboard_rotor", "reaction_wheel"])
-def test_shipped_laws_with_dimensions_are_checked(name, tmp_path):
-    """The shipped laws that state dimensions pass, and the check runs on them: breaking
-    one expression of theirs is refused."""
+@pytest.mark.parametrize("name", derive.shipped_laws())
+def test_shipped_laws_state_dimensions_and_are_checked(name, tmp_path):
+    """Every shipped law states its dimensions and passes, and the check runs on it:
+    declaring its platform mass m_s a length is refused."""
     law = derive.load_law(name)
     assert all(p.dim is not None for p in law.parameters)
-    text = derive.law_path(name).read_text()
-    broken = text.replace('period = "2*pi/Omega"', 'period = "2*pi"', 1)
-    assert broken != text
-    with pytest.raises(LawError, match=r"\[law\] period: expected a time"):
+    lines = derive.law_path(name).read_text().splitlines(keepends=True)
+    i = next(i for i, line in enumerate(lines) if line.startswith("m_s "))
+    assert 'dim = "M",' in lines[i]
+    lines[i] = lines[i].replace('dim = "M",', 'dim = "L",')
+    broken = "".join(lines)
+    with pytest.raises(LawError, match=r"\[platform\] mass.*: expected a mass"):
         derive.load_law(write(tmp_path, broken))
 
 
