@@ -157,11 +157,17 @@ def smaller_period(law: Law) -> tuple[sp.Expr, bool] | None:
     if exact:
         return (sp.simplify(law.period / q), True) if q > 1 else None
     # some function is not rational in z: only small fractions of the period, tested
+    # (a difference seen at a point, to 30 digits, rules a shift out without a proof)
+    point = {s: sp.Rational(7 + 3 * i, 11) for i, s in enumerate(sorted(
+        {x for e in funcs for x in e.free_symbols}, key=str))}
     for p in _FALLBACK_PRIMES:
         if q and q % p:
             continue      # the rational functions already exclude period/p
         shift = law.period / p
-        if all(is_zero(sp.expand(e.subs(t, t + shift) - e)) for e in funcs):
+        diffs = [e.subs(t, t + shift) - e for e in funcs]
+        if any(abs(sp.N(d.xreplace(point), 30)) > 1e-12 for d in diffs):
+            continue
+        if all(is_zero(sp.expand(d)) for d in diffs):
             return sp.simplify(shift), False
     return None
 
