@@ -128,14 +128,15 @@ def _body(exprs, pr):
     return printers.body(exprs, pr)
 
 
-def numpy_module(law: Law, model: Model, system: System, digest: str) -> str:
+def numpy_module(law: Law, model: Model, system: System, digest: str, functions=None) -> str:
     """The dynamics of one form for numpy: rhs, jacobian, velocities, divergence,
-    configuration, period, region."""
+    configuration, period, region (``functions``: ``_functions(system)``, when the caller
+    has it already)."""
     pr = printers.printer("numpy")
     lines = [_header(law, system.form, system, digest, "numpy"), "import numpy", ""]
     lines += _constants(law, system, digest)
     lines += NUMPY_HELPERS
-    for name, doc, exprs, takes_q, tail in _functions(system):
+    for name, doc, exprs, takes_q, tail in functions or _functions(system):
         args = "_t, _y, _q, _p" if takes_q else "_t, _y, _p"
         lines += ["", f"def {name}({args}):", f'    """{doc}; broadcasts over leading axes."""']
         lines += ["    _t = numpy.asarray(_t, dtype=float)", "    _y = numpy.asarray(_y, dtype=float)",
@@ -213,14 +214,15 @@ def _constants(law: Law, system: System, digest: str) -> list[str]:
     ]
 
 
-def casadi_module(law: Law, model: Model, system: System, digest: str) -> str:
-    """The dynamics of one form for CasADi: cached casadi.Function builders."""
+def casadi_module(law: Law, model: Model, system: System, digest: str, functions=None) -> str:
+    """The dynamics of one form for CasADi: cached casadi.Function builders (``functions``
+    as for numpy_module)."""
     pr = printers.printer("casadi")
     n, npar = len(system.state), len(system.parameters)
     lines = [_header(law, system.form, system, digest, "casadi"), "import casadi", ""]
     lines += _constants(law, system, digest)
     lines += ["", "_CACHE = {}", ""]
-    for name, doc, exprs, takes_q, tail in _functions(system):
+    for name, doc, exprs, takes_q, tail in functions or _functions(system):
         lines += ["", f"def _build_{name}():"]
         lines += [f'    _t = casadi.SX.sym("{system.time}")', f'    _y = casadi.SX.sym("y", {n})',
                   f'    _p = casadi.SX.sym("p", {npar})']
@@ -298,9 +300,10 @@ def emit_code(law: Law, model: Model, results, digest: str) -> dict[str, bytes]:
     for system in model.forms:
         base = f"{law.name}/{system.form}"
         names = law_names(law, system)
-        files[f"{base}_numpy.py"] = _checked(numpy_module(law, model, system, digest),
+        functions = _functions(system)     # the Jacobian once for both backends
+        files[f"{base}_numpy.py"] = _checked(numpy_module(law, model, system, digest, functions),
                                              "numpy", names, f"{base}_numpy.py")
-        files[f"{base}_casadi.py"] = _checked(casadi_module(law, model, system, digest),
+        files[f"{base}_casadi.py"] = _checked(casadi_module(law, model, system, digest, functions),
                                               "casadi", names, f"{base}_casadi.py")
         for backend in ("numpy", "casadi"):
             header = _header(law, system.form, system, digest, f"claims, {backend}")
