@@ -210,7 +210,6 @@ class Context:
             scope[name] = e
         self.params = tuple(self.frame.params) + tuple(s for s, _ in self.symbols.values())
         self.witnesses = []
-        self._points = {}
         self.assumptions = self.relations(claim.strings("assume"), "assume")
         try:
             self.charts = signs.chart_assumptions(self.assumptions, list(self.params))
@@ -301,9 +300,12 @@ class Context:
         """A random exact point inside the claim's admissible region: parameters within
         the assumptions and the physical region (each condition checked exactly there),
         random state, configuration and time; None when none is found in a few tries."""
-        if seed not in self._points:
-            self._points[seed] = self._draw_admissible(seed)
-        pt = self._points[seed]
+        # shared by the claims of one frame with the same assumptions
+        cache = self.frame.__dict__.setdefault("_admissible", {})
+        key = (tuple(str(r) for r in self.assumptions), tuple(map(str, self.params)), seed)
+        if key not in cache:
+            cache[key] = self._draw_admissible(seed)
+        pt = cache[key]
         return dict(pt) if pt is not None else None
 
     def _draw_admissible(self, seed: int) -> dict | None:
@@ -314,6 +316,7 @@ class Context:
         # assumptions' charts leave free on several scales until every condition holds
         rng = random.Random(seed)
         free = [p for p in self.params if p not in self.charts.subs]
+        quick = self._quick_conditions()
         for _ in range(ADMISSIBLE_TRIES):
             for p in free:
                 v = sp.Rational(rng.randint(1, 29), rng.choice((1, 2, 3, 5, 8, 13, 21, 40)))
@@ -321,9 +324,29 @@ class Context:
                                      and rng.random() < 0.5):
                     v = -v
                 pt[p] = v
+            if quick is not None:       # a float pre-check; the exact one decides
+                syms, fn = quick
+                try:
+                    if not all(x > 0 for x in fn(*(float(pt[q]) for q in syms))):
+                        continue
+                except (ZeroDivisionError, OverflowError, ValueError, TypeError, KeyError):
+                    pass
             if self._admissible(pt):
                 return pt
         return None
+
+    def _quick_conditions(self):
+        """(symbols, float function of them giving every condition's margin), or None."""
+        if not hasattr(self, "_quick"):
+            conds = [sp.sympify(g) for g in self.frame.region] + \
+                [sp.sympify(r.margin) for r in self.assumptions]
+            syms = sorted(set().union(*(c.free_symbols for c in conds)) if conds else set(),
+                          key=sp.default_sort_key)
+            try:
+                self._quick = (syms, sp.lambdify(syms, conds, "math")) if conds else None
+            except Exception:  # noqa: BLE001  (only a speed-up)
+                self._quick = None
+        return self._quick
 
     def _admissible(self, pt: dict) -> bool:
         for s, v in pt.items():
