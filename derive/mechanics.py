@@ -182,9 +182,13 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     # Hessian in w is free of w: then dT/dw = G w + g with g = dT/dw at w = 0, so the
     # placeholder form below is dT/dw itself (checked here rather than by expanding
     # dT/dw - (G w + g), which for a law of many harmonics costs a minute)
-    G = sp.hessian(T, W)
+    grad = [sp.diff(T, w) for w in W]      # once: the Hessian's upper triangle and g from it
+    G = sp.zeros(3, 3)
+    for i in range(3):
+        for j in range(i, 3):
+            G[i, j] = G[j, i] = grad[i].diff(W[j])     # as sympy.hessian, without re-deriving
     assert not any(G[i, j].has(*W) for i in range(3) for j in range(3)), "T is not quadratic"
-    g = [sp.diff(T, w).subs({v1: 0, v2: 0, omega: 0}) for w in W]
+    g = [gr.subs({v1: 0, v2: 0, omega: 0}) for gr in grad]
     gsym = {(i, j): sp.Dummy(f"G{i}{j}") for i in range(3) for j in range(i, 3)}
     hsym = [sp.Dummy(f"g{i}") for i in range(3)]
     back = {}
