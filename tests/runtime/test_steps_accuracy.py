@@ -227,10 +227,11 @@ def test_spectrum_statistics_match_a_per_trajectory_computation():
     drift statistics equal those computed trajectory by trajectory from the same blocks."""
     s = sleigh.load("transverse", **PAPER["fig55"][0])
     y0 = np.array([[0.0, 1.0], [0.0, 0.3], [np.nan, 0.0], [0.2, 0.5]])
-    r = lyapunov_spectrum(s, y0, periods=40, transient=5, backend=BACKEND)
+    periods = 40 if HAVE_COMPILED else 12
+    r = lyapunov_spectrum(s, y0, periods=periods, transient=5, backend=BACKEND)
     assert list(r.status[:3]) == [OK, OK, NAN]
     for i in range(4):
-        one = lyapunov_spectrum(s, y0[i], periods=40, transient=5, backend=BACKEND,
+        one = lyapunov_spectrum(s, y0[i], periods=periods, transient=5, backend=BACKEND,
                                 steps_per_period=r.steps_per_period, check_steps=False)
         np.testing.assert_allclose(one.exponents, r.exponents[i], rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(one.stderr, r.stderr[i], rtol=1e-10, atol=1e-14)
