@@ -49,6 +49,7 @@ def _numeric_checks(law_arg: str, law) -> list:
 def cmd_verify(args) -> int:
     import time
 
+    start = time.monotonic()             # the budget counts from here (imports included)
     from derive.invariants import UNKNOWN, verify_law
 
     all_ok = True
@@ -59,7 +60,7 @@ def cmd_verify(args) -> int:
 
         args.law = shipped_laws()
     budget = getattr(args, "timeout", None)
-    deadline = None if budget is None else time.monotonic() + budget
+    deadline = None if budget is None else start + budget
     for law_arg in args.law:
         if deadline is None:
             law, _model, results = verify_law(law_arg)
@@ -129,18 +130,18 @@ def cmd_verify(args) -> int:
 
 
 def cmd_invariants(args) -> int:
+    import time
+
+    start = time.monotonic()             # the budget counts from here (imports included)
     import derive
     from derive import search
 
     if args.report:
-        return _invariants_report(args)
+        return _invariants_report(args, start)
     if args.law is None:
         raise SleighError("invariants: name a law (a shipped name or a .toml path); without one "
                           "only --report works (every shipped law)")
-    import time
-
     budget = args.timeout
-    start = time.monotonic()
     law = derive.load_law(args.law)
     model = derive.derive(law)
     forms = [args.form] if args.form else None
@@ -176,7 +177,7 @@ def cmd_invariants(args) -> int:
     return status
 
 
-def _invariants_report(args) -> int:
+def _invariants_report(args, start: float) -> int:
     """``--report``: the search as an explicit step, stored in ``<folder>/<law>/search.json``
     and shown in that law's REPORT.md. Without a law: every shipped law whose stored result
     is missing or stale, at the settings of `make search`; with ``--check`` nothing is run,
@@ -187,7 +188,7 @@ def _invariants_report(args) -> int:
     from derive import codegen, search, search_store
 
     budget = args.timeout
-    deadline = None if budget is None else time.monotonic() + budget
+    deadline = None if budget is None else start + budget
 
     def store(law, settings=None, model=None, why=None) -> tuple[dict | None, int]:
         """Search (within what is left of the budget) and store: (data, exit status)."""
