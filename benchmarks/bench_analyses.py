@@ -16,10 +16,18 @@ Workloads (transverse law):
   classify      poincare.classify on a 10 x 10 grid (Z1 in [-1, 1], Z2 in [0, 0.8]),
                 fig50 parameters, 500 periods after 100
   contact       contact_path of fig22, y0 = (0, 0.3), 2000 periods, 48 samples a period
-  lyapunov      lyapunov_spectrum(s, (5, 0), periods=20) at its defaults (transient 100) on
-                10**4 trajectories with mu ~ U[0.05, 0.95], alpha ~ U[0, 0.8], delta = 0.3,
-                J = 0.25 (allow_unphysical: part of that box is outside the physical
-                region); the rate counts the 120 periods each trajectory is advanced
+  chart         sleigh.charts.chart over mu x alpha (8 x 8 cells, 200 periods after 50),
+                fig22's other parameters, serial scheduler (no scipy path)
+  lyapunov      lyapunov_spectrum(s, (5, 0), periods=20) at its defaults (transient 100, and
+                again with transient 0) on 10**4 trajectories with mu ~ U[0.05, 0.95],
+                alpha ~ U[0, 0.8], delta = 0.3, J = 0.25 (allow_unphysical: part of that box
+                is outside the physical region); the rate counts the periods each trajectory
+                is advanced
+
+Each workload's share of wall time in the compiled kernels is measured too (the period map's
+advance and the flow kernel's run, timed around the calls: the ctypes call and its array
+layout); the rest is Python and numpy around them. For the Lyapunov spectrum the steps pilot
+(the error estimate that chooses the steps per period) is shown apart.
 
 The scipy path is slow, so by default it runs a fraction of each workload's periods
 (``--scipy-fraction``, default 0.1: its cost is linear in the periods) and its time is
@@ -27,7 +35,8 @@ scaled up; ``--scipy-fraction 1`` runs it whole. Times are medians of ``--repeat
 (the scipy path: fewer). The machine may be shared: the load average is printed, and the
 CPU time of the process (all threads) is given beside the wall time.
 
-    python benchmarks/bench_analyses.py [--repeats 5] [--scipy-fraction 0.1] [--json FILE]
+    python benchmarks/bench_analyses.py [--repeats 5] [--scipy-fraction 0.1] [--no-scipy]
+                                        [--json FILE]
 """
 
 from __future__ import annotations
@@ -76,6 +85,47 @@ def timed(fn, repeats):
     return float(np.median(walls)), walls, float(np.median(cpus)), out
 
 
+class KernelClock:
+    """Wall time spent inside the compiled kernels (the period map's ``advance`` and the flow
+    kernel's ``run``: the ctypes calls and their array layout), the Lyapunov steps pilot
+    (``choose_steps``, itself mostly kernel calls) apart; installed around the classes'
+    methods for the whole benchmark."""
+
+    def __init__(self):
+        from sleigh.analysis import lyapunov as ly
+
+        self.kernel = 0.0
+        self.pilot = 0.0
+        clock = self
+
+        def wrap(owner, name, attr):
+            fn = getattr(owner, name)
+
+            def timed_call(*a, **k):
+                t0 = time.perf_counter()
+                try:
+                    return fn(*a, **k)
+                finally:
+                    setattr(clock, attr, getattr(clock, attr) + time.perf_counter() - t0)
+
+            setattr(owner, name, timed_call)
+
+        wrap(compiled.CompiledPeriodMap, "advance", "kernel")
+        wrap(compiled.CompiledFlow, "run", "kernel")
+        wrap(ly, "choose_steps", "pilot")
+
+    def reset(self):
+        self.kernel = self.pilot = 0.0
+
+
+def shared(fn, clock, repeats):
+    """``timed`` and the share of the wall time spent in the kernels (and in the pilot)."""
+    clock.reset()
+    out = timed(fn, repeats)
+    wall = sum(out[1])
+    return out + (clock.kernel / wall, clock.pilot / wall)
+
+
 def orbit_points(params, y0, count=10):
     """Points on the orbit from y0: the period samples 3 apart (DOP853, rtol 1e-12)."""
     s = sleigh.load("transverse", **params)
@@ -121,6 +171,8 @@ def main(argv=None) -> int:
     ap.add_argument("--scipy-repeats", type=int, default=1)
     ap.add_argument("--scipy-fraction", type=float, default=0.1)
     ap.add_argument("--trajectories", type=int, default=10_000)
+    ap.add_argument("--no-scipy", action="store_true",
+                    help="the default path only (its times and kernel shares)")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
     reason = compiled.unavailable_reason()
@@ -130,10 +182,11 @@ def main(argv=None) -> int:
     cores = os.cpu_count() or 1
     print(f"{cores} cores; load average at start "
           f"{', '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    _sets, rtols = accuracy()
+    _sets, rtols = accuracy() if not args.no_scipy else (None, [1e-9])
     rtol = min(rtols)
-    print(f"scipy path at rtol {rtol:g}, atol {rtol * 1e-2:g} (the cheapest meeting "
-          f"{TARGET:g} on every set)")
+    if not args.no_scipy:
+        print(f"scipy path at rtol {rtol:g}, atol {rtol * 1e-2:g} (the cheapest meeting "
+              f"{TARGET:g} on every set)")
     fr = args.scipy_fraction
 
     s22 = sleigh.load("transverse", **FIG22)
@@ -169,23 +222,37 @@ def main(argv=None) -> int:
                                          method="DOP853", rtol=rtol, atol=rtol * 1e-2),
             2000 / scaled(2000)),
     }
+    def chart_cells():
+        from sleigh.charts import chart
+
+        return chart(s22, x=("mu", 0.1, 0.9, 8), y=("alpha", 0.0, 0.8, 8), y0=(0.0, 0.3),
+                     periods=200, transient=50, scheduler="serial", steps=48)
+
+    work["chart 8x8x(200+50), serial"] = (chart_cells, None, 1.0)
     # warm the compiled kernels (built once per law and variant, then cached on disk)
     contact.contact_path(s22, y22, periods=1, samples_per_period=48)
     growth.fit_growth(s22, y22, periods=4)
     poincare.classify(s50, grid[:2], periods=40, transient=0)
     rows = []
     print()
-    print(f"{'workload':<28}{'default s':>10}{'(CPU s)':>9}{'scipy s':>10}{'(scaled from)':>14}"
-          f"{'ratio':>8}")
+    clock = KernelClock()
+    print("kernel: the share of the default path's wall time spent in the compiled kernels")
+    print(f"{'workload':<28}{'default s':>10}{'(CPU s)':>9}{'kernel':>8}{'scipy s':>10}"
+          f"{'(scaled from)':>14}{'ratio':>8}")
     for name, (ours, theirs, scale) in work.items():
-        t_o, all_o, c_o, _ = timed(ours, args.repeats)
+        t_o, all_o, c_o, _, share, _ = shared(ours, clock, args.repeats)
+        row = {"workload": name, "default_s": t_o, "default_runs": all_o,
+               "default_cpu_s": c_o, "kernel_share": share}
+        if theirs is None or args.no_scipy:
+            rows.append(row)
+            print(f"{name:<28}{t_o:>10.3f}{c_o:>9.2f}{100 * share:>7.0f}%{'-':>10}")
+            continue
         t_s, _, c_s, _ = timed(theirs, args.scipy_repeats)
         t_full = t_s * scale
-        rows.append({"workload": name, "default_s": t_o, "default_runs": all_o,
-                     "default_cpu_s": c_o, "scipy_s": t_full, "scipy_measured_s": t_s,
-                     "scipy_scale": scale, "ratio": t_full / t_o})
-        print(f"{name:<28}{t_o:>10.3f}{c_o:>9.2f}{t_full:>10.1f}{t_s:>9.2f} x{scale:<4.3g}"
-              f"{t_full / t_o:>8.0f}")
+        rows.append(dict(row, scipy_s=t_full, scipy_measured_s=t_s, scipy_scale=scale,
+                         ratio=t_full / t_o))
+        print(f"{name:<28}{t_o:>10.3f}{c_o:>9.2f}{100 * share:>7.0f}%{t_full:>10.1f}"
+              f"{t_s:>9.2f} x{scale:<4.3g}{t_full / t_o:>8.0f}")
 
     rng = np.random.default_rng(0)
     N = args.trajectories
@@ -193,19 +260,31 @@ def main(argv=None) -> int:
                      mu=rng.uniform(0.05, 0.95, N), J=0.25, allow_unphysical=True)
     y0 = np.array([5.0, 0.0])
     lyapunov_spectrum(sl, y0, periods=2)  # warm (and: periods=2 at the defaults works)
-    t_l, all_l, c_l, res = timed(lambda: lyapunov_spectrum(sl, y0, periods=20), args.repeats)
-    per = N * (res.transient + res.periods)
     print()
-    print(f"lyapunov_spectrum defaults, {N} random-parameter trajectories x "
-          f"{res.transient} + {res.periods} periods ({res.backend}): median {t_l:.3f} s "
-          f"(runs {', '.join(f'{v:.2f}' for v in all_l)}) -> {per / t_l:.3g} "
-          f"trajectory-periods/s of wall time, {per / c_l:.3g} per CPU second")
+    lyap = {}
+    for transient in (100, 0):
+        t_l, all_l, c_l, res, share, pilot = shared(
+            lambda tr=transient: lyapunov_spectrum(sl, y0, periods=20, transient=tr), clock,
+            args.repeats)
+        per = N * (res.transient + res.periods)
+        lyap[transient] = {"seconds": t_l, "runs": all_l, "cpu_seconds": c_l,
+                           "rate": per / t_l, "rate_cpu": per / c_l, "kernel_share": share,
+                           "pilot_share": pilot, "steps": res.steps.to_dict()}
+        print(f"lyapunov_spectrum(periods=20, transient={transient}), {N} random-parameter "
+              f"trajectories ({res.backend}): median {t_l:.3f} s "
+              f"(runs {', '.join(f'{v:.2f}' for v in all_l)}) -> {per / t_l:.3g} "
+              f"trajectory-periods/s of wall time, {per / c_l:.3g} per CPU second; "
+              f"{100 * share:.1f}% of the time in the compiled map ({100 * pilot:.1f}% the "
+              f"steps pilot, {100 * (share - pilot):.1f}% the run); {res.steps.line()}")
+    t_l, all_l, c_l = (lyap[100][k] for k in ("seconds", "runs", "cpu_seconds"))
+    per = N * 120
     print(f"load average at the end {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"rows": rows, "lyapunov": {"seconds": t_l, "runs": all_l,
                                                   "cpu_seconds": c_l,
                                                   "rate": per / t_l, "rate_cpu": per / c_l},
+                       "lyapunov_by_transient": lyap,
                        "scipy_rtol": rtol, "load": os.getloadavg()}, fh, indent=1)
     return 0
 
