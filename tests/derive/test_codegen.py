@@ -3,9 +3,6 @@ agrees with finite differences; batches broadcast; regeneration is byte-identica
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +13,7 @@ import sleigh
 from derive import codegen
 from sleigh.core import registry
 
-from ..conftest import SHIPPED
+from ..conftest import FRESH_DERIVE, FRESH_RENDER_LAW, SHIPPED
 
 FORMS = [(name, form) for name in SHIPPED for form in registry.find(name).forms]
 REPO = Path(__file__).resolve().parents[2]
@@ -113,20 +110,23 @@ def test_batches_broadcast():
     assert s.period.shape == (3, 1)
 
 
-def test_generated_is_up_to_date_and_regeneration_is_byte_identical():
+def test_generated_is_up_to_date_and_regeneration_is_byte_identical(regenerated):
+    # check() regenerates every law in memory: the renderings are the session's (conftest)
     assert codegen.check() == [], "generated/ is stale: run make generate"
+    # a second derivation and rendering from scratch, byte for byte the session's
     law = codegen.load_law("transverse")
-    a, _ = codegen.render_law(law)
+    a, _ = FRESH_RENDER_LAW(law, FRESH_DERIVE(law))
     b, _ = codegen.render_law(law)
     assert a == b
+    assert {rel: data for rel, data in regenerated.items() if rel.startswith("transverse/")} == a
 
 
-def test_regeneration_does_not_depend_on_the_hash_seed(tmp_path):
-    """sympy orders some sets by hash: generate in a fresh process with another seed."""
-    env = dict(os.environ, PYTHONHASHSEED="12345")
-    out = tmp_path / "gen"
-    subprocess.run([sys.executable, "-m", "sleigh.cli", "generate", "transverse", "--out",
-                    str(out)], check=True, env=env, cwd=REPO, capture_output=True)
+def test_regeneration_does_not_depend_on_the_hash_seed(hash_seed_generation):
+    """sympy orders some sets by hash: generate in a fresh process with another seed
+    (`sleigh generate transverse --out DIR`, PYTHONHASHSEED=12345; started by conftest as
+    soon as this test is collected, so that it runs beside the other tests)."""
+    rc, err, out = hash_seed_generation
+    assert rc == 0, err
     for rel in ("transverse/dimensionless_numpy.py", "transverse/dimensional_casadi.py"):
         assert (out / rel).read_bytes() == (REPO / "generated" / rel).read_bytes()
 
@@ -143,10 +143,15 @@ def test_header_states_inputs_and_orders():
     assert codegen.inputs_digest(law) in head
 
 
-def test_stale_generated_folder_is_reported(tmp_path):
+def test_stale_generated_folder_is_reported(tmp_path, regenerated):
+    """A folder written as generate writes it, then one file edited, one missing and one
+    stray: check() reports each (it regenerates every law: the session's renderings)."""
     folder = tmp_path / "gen"
-    files = codegen.render_all([codegen.load_law("classic")])
+    files = {rel: data for rel, data in regenerated.items()
+             if rel != "transverse/dimensionless_numpy.py"}
     codegen.write_files(folder, files, prune=True)
+    assert (folder / "classic/dimensional_numpy.py").read_bytes() == files[
+        "classic/dimensional_numpy.py"]
     target = folder / "classic/dimensional_numpy.py"
     target.write_text(target.read_text().replace("numpy.stack", "numpy.hstack"))
     (folder / "stray.py").write_text("")

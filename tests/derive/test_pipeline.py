@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import shlex
 from pathlib import Path
 
 import pytest
@@ -36,10 +37,12 @@ def _law(tmp_path) -> Path:
 
 def test_generate_never_runs_the_search(tmp_path, no_search):
     out = tmp_path / "gen"
-    codegen.generate([str(_law(tmp_path))], out)
+    law = _law(tmp_path)
+    codegen.generate([str(law)], out)
     text = (out / "mine/REPORT.md").read_text()
     assert "has not been run for this law" in text
-    assert "sleigh invariants mine.toml --out <this folder> --report" in text
+    # a law outside derive/laws/: the command with its own path, run in the --out folder
+    assert f"sleigh invariants {shlex.quote(str(law.resolve()))} --out . --report" in text
     assert not (out / "mine" / search_store.SEARCH_FILE).exists()
     manifest = json.loads((out / "MANIFEST.json").read_text())["files"]
     assert "mine/dimensional_claims_numpy.py" in manifest and "mine/REPORT.md" in manifest
