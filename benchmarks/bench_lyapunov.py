@@ -384,11 +384,11 @@ def nominal_ghz() -> float | None:
 
 
 # ---------------------------------------------------------------- main
-def attractor_points(system, n, rng, steps):
-    """n points spread over a box around the attractor, relaxed onto it for 100 periods."""
+def attractor_points(system, n, rng):
+    """n points spread over a box around the attractor, relaxed onto it for 100 periods (at
+    the steps sleigh chooses for them)."""
     y = np.column_stack([rng.uniform(-1.0, 1.5, n), rng.uniform(-0.6, 0.6, n)])
-    r = lyapunov_spectrum(system, y, periods=2, transient=100, blocks=2,
-                          steps_per_period=steps)
+    r = lyapunov_spectrum(system, y, periods=2, transient=100, blocks=2)
     ok = r.status == 0
     return r.y_final[ok]
 
@@ -447,7 +447,7 @@ def main(argv=None) -> int:
           + "; jax and diffrax have no contender here yet")
 
     # ---- accuracy: steps per period for the fixed-step RK8, tolerances for the peers
-    points = attractor_points(system, args.trajectories, rng, 64)
+    points = attractor_points(system, args.trajectories, rng)
     sample = points[: args.samples]
     ref_y, ref_V = reference_map(sample)
     ref_check, _ = reference_map(sample[:8], rtol=1e-12, atol=1e-14)
