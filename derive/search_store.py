@@ -43,7 +43,8 @@ DERIVE_DIR = Path(__file__).resolve().parent
 #: checking the law file's claims); every other module is part of the digest
 _NOT_SEARCH = {"codegen.py", "codegen_claims.py", "printers.py", "report.py", "claims.py",
                "claims_format.py", "invariants.py", "averages.py", "verify_frame.py",
-               "checks_flow.py", "checks_lyapunov.py", "checks_maps.py", "checks_equation.py"}
+               "checks_flow.py", "checks_lyapunov.py", "checks_maps.py", "checks_equation.py",
+               "notes.py", "dimensions.py"}
 
 
 def _sources_digest() -> str:
