@@ -88,7 +88,7 @@ from derive import codegen
 from derive.law import M, P, omega, t, v1
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_invariants import bench_laws, judge, load_text, print_table  # noqa: E402
+from bench_invariants import bench_laws, judge, load_text, print_table, selected  # noqa: E402
 from bench_invariants import measure as measure_cli  # noqa: E402
 
 SLOW_FIRST_RUN_S = 20.0   # above this, a measurement is not repeated
@@ -382,7 +382,7 @@ def bench_set(only: str, repeat: int, cap: float, log) -> list[dict]:
             for label, cargs, target in (
                     (f"{path.stem}: derive", ["derive", str(path)], 10.0),
                     (f"{path.stem}: generate --out", ["generate", str(path), "--out", tmp], 20.0)):
-                if only not in label:
+                if not selected(label, only):
                     continue
                 log(f"[{label}] ...")
                 res = measure_cli(cargs, repeat, cap)
@@ -396,7 +396,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true",
                     help="one run per row; Kane for n = 1, 2 only")
     ap.add_argument("--repeat", type=int, default=3, help="fresh processes per set row (default 3)")
-    ap.add_argument("--only", default="", help="set rows: only those whose label holds this")
+    ap.add_argument("--only", default="",
+                    help="set rows: only those whose label holds this (or one of these, comma-separated)")
     ap.add_argument("--cap", type=float, default=300.0, help="stop a set run after this many seconds")
     ap.add_argument("--no-set", action="store_true", help="skip the benchmark set")
     ap.add_argument("--no-kane", action="store_true", help="skip the KanesMethod comparison")

@@ -21,7 +21,9 @@ row passes the target to it; otherwise only the process cap applies.
     .venv/bin/python benchmarks/bench_invariants.py --only 'degree 1' --cap 120
     .venv/bin/python benchmarks/bench_invariants.py --shipped        # the shipped-law rows too
 
-The before/after figures are in benchmarks/results_symbolic.md.
+The "cpu" column is the median CPU time (user + system) of the runs: on a loaded machine
+it moves far less than the wall time the targets are stated in. The before/after figures
+are in benchmarks/results_symbolic.md.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -52,6 +55,11 @@ def bench_laws(only: str = "") -> list[Path]:
     return sorted(p for p in LAWS_DIR.glob("*.toml") if only in p.stem or not only)
 
 
+def selected(label: str, only: str) -> bool:
+    """Whether a row's label holds one of the comma-separated parts of ``only``."""
+    return not only or any(part in label for part in only.split(","))
+
+
 def cli(args: list[str]) -> list[str]:
     return [sys.executable, "-m", "sleigh.cli", *args]
 
@@ -62,15 +70,22 @@ def has_flag(command: str, flag: str) -> bool:
     return flag in out.stdout
 
 
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def run_once(args: list[str], cap: float) -> dict:
-    """One fresh process; its wall time, exit status (None when stopped) and last line."""
-    t0 = time.perf_counter()
+    """One fresh process; its wall time, CPU time (user + system: less sensitive than the
+    wall time to other work on the machine), exit status (None when stopped), last line."""
+    t0, c0 = time.perf_counter(), _children_cpu()
     try:
         out = subprocess.run(cli(args), capture_output=True, text=True, timeout=cap)
     except subprocess.TimeoutExpired:
-        return {"s": time.perf_counter() - t0, "rc": None, "last": ""}
+        return {"s": time.perf_counter() - t0, "cpu": _children_cpu() - c0, "rc": None,
+                "last": ""}
     lines = [ln for ln in (out.stdout + out.stderr).splitlines() if ln.strip()]
-    return {"s": time.perf_counter() - t0, "rc": out.returncode,
+    return {"s": time.perf_counter() - t0, "cpu": _children_cpu() - c0, "rc": out.returncode,
             "last": lines[-1].strip() if lines else ""}
 
 
@@ -84,6 +99,7 @@ def measure(args: list[str], repeat: int, cap: float) -> dict:
     stopped = any(r["rc"] is None for r in runs)
     return {"args": args, "runs": runs, "stopped": stopped, "cap": cap,
             "median": None if stopped else statistics.median(r["s"] for r in runs),
+            "cpu": None if stopped else statistics.median(r["cpu"] for r in runs),
             "rc": [r["rc"] for r in runs], "last": runs[-1]["last"]}
 
 
@@ -114,12 +130,14 @@ def print_table(title: str, rows: list[dict], repeat: int) -> None:
     """rows: {label, res, target, mark}; the load average before and after."""
     print(f"{title} (median of {repeat} fresh process(es), seconds)")
     width = max([len(r["label"]) for r in rows] + [20])
-    print(f"{'row':<{width}}  {'median':>22}  {'runs':<24}  {'target':>9}  mark")
+    print(f"{'row':<{width}}  {'median':>22}  {'cpu':>6}  {'runs':<24}  {'target':>9}  mark")
     for r in rows:
         res = r["res"]
         runs = ", ".join(f"{x['s']:.1f}" for x in res["runs"])
         target = f"< {r['target']:g}" if r["target"] is not None else "-"
-        print(f"{r['label']:<{width}}  {seconds_text(res):>22}  {runs:<24}  {target:>9}  {r['mark']}")
+        cpu = "-" if res.get("cpu") is None else f"{res['cpu']:.1f}"
+        print(f"{r['label']:<{width}}  {seconds_text(res):>22}  {cpu:>6}  {runs:<24}  {target:>9}  "
+              f"{r['mark']}")
         if r.get("note"):
             print(f"{'':<{width}}  {r['note']}")
 
@@ -127,7 +145,8 @@ def print_table(title: str, rows: list[dict], repeat: int) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="fresh processes per row (default 3)")
-    ap.add_argument("--only", default="", help="run only the rows whose label holds this")
+    ap.add_argument("--only", default="",
+                    help="run only the rows whose label holds this (or one of these, comma-separated)")
     ap.add_argument("--quick", action="store_true", help="one run per row (--repeat 1)")
     ap.add_argument("--cap", type=float, default=DEFAULT_CAP_S,
                     help="stop a run after this many seconds (default 300)")
@@ -152,7 +171,7 @@ def main(argv=None) -> int:
     start_load = load_text()
     rows = []
     for label, cargs, target, unknown_ok in cases:
-        if args.only not in label:
+        if not selected(label, args.only):
             continue
         print(f"[{label}] ...", file=sys.stderr, flush=True)
         res = measure(cargs, repeat, args.cap)
