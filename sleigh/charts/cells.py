@@ -116,7 +116,7 @@ def _chunk(spec, a, b, threads, backend):
     y0 = np.broadcast_to(np.asarray(spec.y0, dtype=float), (CHUNK, n))
     r = lyapunov_spectrum(system, y0, periods=spec.periods, transient=spec.transient,
                           steps_per_period=spec.steps, blocks=spec.blocks, threads=threads,
-                          backend=backend, record_states=True)
+                          backend=backend, record_states=True, check_steps=False)
     out = empty(spec, CHUNK)
     out["lyapunov"][:] = r.exponents
     out["lyapunov_stderr"][:] = r.stderr

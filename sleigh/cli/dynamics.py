@@ -10,6 +10,9 @@ and show a progress bar on a terminal.
 
 from __future__ import annotations
 
+import sys
+import warnings
+
 import numpy as np
 
 from sleigh.cli import options
@@ -150,13 +153,18 @@ def cmd_lyapunov(args) -> int:
         raise SleighError(f"--blocks {args.blocks}: at most --periods ({args.periods})")
     bar = options.Progress(args.periods + args.transient, "lyapunov")
     try:
-        r = lyapunov_spectrum(system, y0, periods=args.periods, transient=args.transient,
-                              steps_per_period=args.steps_per_period, blocks=args.blocks,
-                              period=period, time_direction=args.time_direction,
-                              backend=args.backend, blowup=args.blowup,
-                              progress=lambda done, total: bar.update(done))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            r = lyapunov_spectrum(system, y0, periods=args.periods, transient=args.transient,
+                                  steps_per_period=args.steps_per_period or "auto",
+                                  blocks=args.blocks, period=period, time_direction=args.time_direction,
+                                  backend=args.backend, blowup=args.blowup,
+                                  progress=lambda done, total: bar.update(done))
     finally:
         bar.close()
+    for w in caught:
+        if issubclass(w.category, RuntimeWarning):
+            print(f"sleigh: warning: {w.message}", file=sys.stderr)
     result = dict(_header(system), y0=y0, **r.to_dict())
     found = None
     if args.find_periodic and r.status == 0:
@@ -189,6 +197,8 @@ def cmd_lyapunov(args) -> int:
     print(f"Lyapunov spectrum of {system} from ({', '.join(system.state)}) = ({start})")
     print(f"{r.periods} periods after {r.transient} transient, {r.steps_per_period} RK8 steps "
           f"per period, {r.blocks.shape[-2]} blocks, backend {r.backend}")
+    if r.steps is not None:
+        print(f"steps: {r.steps.line()}")
     if r.status != 0:
         print(f"status: {r.message}")
         return 0
@@ -238,8 +248,9 @@ def register(sub) -> None:
                                                zero=True), default=100,
                    help="periods discarded first (default 100)")
     p.add_argument("--steps-per-period", type=_number("--steps-per-period", positive=True,
-                                                      whole=True), default=48,
-                   help="RK8 steps per period (default 48)")
+                                                      whole=True), default=None,
+                   help="RK8 steps per period (default: chosen for the run, the fewest whose "
+                        "estimated one-period map error x 8 is <= 1e-9; docs/performance.md)")
     p.add_argument("--blocks", type=_number("--blocks", positive=True, whole=True),
                    default=None,
                    help="blocks for the standard error (default min(10, --periods))")
