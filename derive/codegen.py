@@ -22,7 +22,7 @@ from . import codecheck, codegen_claims, invariants, printers, report, search, s
 from . import folder as folder_tx
 from .law import LAWS_DIR, RESERVED, Law, load_law, shipped_laws
 from .model import Model, System, derive
-from .names import display_text
+from .names import law_label  # noqa: F401  (also derive.codegen.law_label, the API)
 
 DERIVE_DIR = Path(__file__).resolve().parent
 REPO_DIR = DERIVE_DIR.parent
@@ -37,18 +37,6 @@ def inputs_digest(law: Law) -> str:
     for p in sorted(DERIVE_DIR.glob("*.py")):
         h.update(p.name.encode() + b"\0" + p.read_bytes() + b"\0")
     return h.hexdigest()
-
-
-def law_label(law: Law) -> str:
-    """How the header names the law file: relative to the repository for shipped laws,
-    the bare file name otherwise (so output does not depend on where a user keeps it).
-    Free text: a name with anything but printable ASCII, quotes and backslashes is shown
-    escaped (derive.names.display_text), so it cannot end the header's docstring."""
-    try:
-        label = law.path.resolve().relative_to(REPO_DIR).as_posix()
-    except ValueError:
-        label = law.path.name
-    return display_text(label)
 
 
 def _names(syms) -> list[str]:

@@ -18,6 +18,10 @@ from __future__ import annotations
 import builtins
 import keyword
 import unicodedata
+from pathlib import Path
+
+#: the repository root (a shipped law is named relative to it)
+_REPO_DIR = Path(__file__).resolve().parent.parent
 
 #: the longest name a law may give (a folder, a module constant, a Python identifier)
 MAX_NAME = 64
@@ -83,6 +87,18 @@ def doc_text(text: str) -> str:
     return text.encode("unicode_escape").decode("ascii").replace('"', "\\x22")
 
 
+def law_label(law) -> str:
+    """How the header names the law file: relative to the repository for shipped laws,
+    the bare file name otherwise (so output does not depend on where a user keeps it).
+    Free text: a name with anything but printable ASCII, quotes and backslashes is shown
+    escaped (derive.names.display_text), so it cannot end the header's docstring."""
+    try:
+        label = law.path.resolve().relative_to(_REPO_DIR).as_posix()
+    except ValueError:
+        label = law.path.name
+    return display_text(label)
+
+
 def display_text(text: str) -> str:
     """``text`` unchanged when it is printable ASCII without quotes or backslashes, else in
     the escaped form of :func:`doc_text` (for a file name shown in a header or a report)."""
@@ -92,4 +108,4 @@ def display_text(text: str) -> str:
 
 
 __all__ = ["CODE_NAMES", "MAX_NAME", "control_problem", "display_text", "doc_text",
-           "name_problem", "shown"]
+           "law_label", "name_problem", "shown"]

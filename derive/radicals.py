@@ -15,7 +15,8 @@ import random
 import sympy as sp
 
 from .signs import Charts
-from .simplify import numerically_zero, trig_normal
+from .simplify import EXPANSION_BUDGET, numerically_zero, plain_zero, trig_normal
+from .simplify import zero_test as _zero_test
 
 #: functions that the exact test does not handle (besides square roots)
 OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
@@ -86,14 +87,38 @@ def rational_zero(expr: sp.Expr) -> bool | None:
     return sp.expand(num) == 0
 
 
-def is_zero(expr: sp.Expr, charts: Charts | None = None):
-    """The zero test with square roots and parameter charts: a
-    :class:`derive.simplify.Verdict` like derive.simplify.zero_test's, which unpacks as
-    (value, how): (True, how) when ``expr`` vanishes identically, (False, how) when it does
-    not, and (None, why) when neither could be shown."""
-    from .simplify import zero_test
+def zero_test(expr: sp.Expr, charts: Charts | None = None, **options):
+    """The zero test with square roots and parameter charts: derive.simplify.zero_test (the
+    one zero test, with its witness rule) with :func:`charted_zero` as its exact decision. A
+    :class:`derive.simplify.Verdict`, which unpacks as (value, how): (True, how) when
+    ``expr`` vanishes identically, (False, how) with a witness when it does not, and
+    (None, why) when neither could be shown. ``options``: those of zero_test."""
+    charts = charts if charts is not None else _NO_CHARTS
+    return _zero_test(expr, exact=lambda e: charted_zero(e, charts), **options)
 
-    return zero_test(expr, charts=charts if charts is not None else _NO_CHARTS)
+
+#: the same test, by the name the yes/no families use
+is_zero = zero_test
+
+
+def charted_zero(e: sp.Expr, charts) -> tuple[bool | None, str]:
+    """The exact decision for a claim's residual, with the parameters' charts (no witness):
+    rational trigonometric expressions by their normal form, others with their square roots
+    as symbols (:func:`decide`)."""
+    irrational = e.has(*OPAQUE) or any(not p.exp.is_Integer for p in e.atoms(sp.Pow))
+    if not irrational:
+        if sp.count_ops(e) > EXPANSION_BUDGET:
+            # too large to bring to one numerator (two points on two frequencies):
+            # exact rational evaluation at random points (Schwartz-Zippel)
+            return plain_zero(e, False).value is True, "exact evaluation"
+        fast = rational_zero(e)
+        if fast is not None:
+            return fast, "exact"
+        try:
+            return plain_zero(e, False).value is True, "exact"
+        except (sp.PolynomialError, NotImplementedError):
+            pass
+    return decide(e, charts)
 
 
 def decide(expr: sp.Expr, charts) -> tuple[bool | None, str]:
@@ -172,4 +197,4 @@ def sample(charts: Charts, symbols, seed: int = 7) -> dict:
     return out
 
 
-__all__ = ["OPAQUE", "decide", "is_zero", "sample"]
+__all__ = ["OPAQUE", "charted_zero", "decide", "is_zero", "sample", "zero_test"]

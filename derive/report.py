@@ -20,6 +20,7 @@ import sympy as sp
 from .invariants import NOT_CHECKABLE, PROVED, REFUTED, Result
 from .law import I, c1, c2, k, m, v2
 from .model import Model, System
+from .names import law_label
 
 _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 
@@ -234,8 +235,6 @@ def own_law_commands(law) -> list[str]:
 def _for_own_law(law, header: str, note: str | None) -> tuple[str, str | None]:
     """The header and search note of a law that is not shipped, with its own commands in
     place of ``make generate`` and of a folder left to the reader."""
-    from .codegen import law_label
-
     path = _law_file(law)
     header = header.replace("run `make generate`", "regenerate it with the commands below")
     if note:

@@ -92,10 +92,10 @@ class Verdict:
 WITNESS_TRIES = 12
 
 
-def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, charts=None, screen=None,
+def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, exact=None, screen=None,
               points=None) -> Verdict:
     """The one zero test of derive: whether ``expr`` vanishes identically (for every value
-    of its free symbols). Every other zero test delegates to it (derive.radicals.is_zero,
+    of its free symbols). Every other zero test delegates to it (derive.radicals.zero_test,
     derive.verify_frame.Context.zero, :func:`is_zero`).
 
     The witness rule: a verdict False ("not zero") is always backed by a :class:`Witness`
@@ -105,18 +105,19 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, charts=None, scre
     test says "not zero" and no point is a witness, the verdict is None: so angles that
     depend on each other in a way the normal form misses never make a zero expression "not
     zero". ``screen``: points (or a function giving them) tried *before* the exact work; a
-    witness there decides at once ("witness"). ``charts`` (derive.signs.Charts): the
-    parameters' charts, for the exact test with square roots (derive.radicals).
+    witness there decides at once ("witness"). ``exact``: the exact decision, a function
+    ``e -> (value, how)`` (default: the one of this module, without charts);
+    :func:`derive.radicals.zero_test` passes the one with square roots and parameter charts.
 
     * Rational-trigonometric expressions (any number of angles, sin and cos of each one a
       pair of symbols with S**2 + C**2 = 1) are decided exactly: small ones by the reduced
       normal form (:func:`trig_normal`), large ones by exact rational evaluation at random
       points of the variety (:func:`rational_zero`, "exact evaluation").
-    * With parameter charts (derive.signs) and square roots: :func:`derive.radicals.is_zero`,
-      the same test on top of this one, with the same :class:`Verdict` (square roots become
-      symbols reduced by their squares; what is not shown exactly is settled numerically,
-      "numeric", or left undecided, None). It lives there so that this module does not
-      import derive.radicals, which imports it.
+    * With parameter charts (derive.signs) and square roots: :func:`derive.radicals.zero_test`,
+      this test with that module's exact decision, with the same :class:`Verdict` (square
+      roots become symbols reduced by their squares; what is not shown exactly is settled
+      numerically, "numeric", or left undecided, None). It lives there so that this module
+      does not import derive.radicals, which imports it.
     * Otherwise a high-precision numeric test is the last resort when ``numeric_fallback``
       is set; else the verdict is False."""
     expr = sp.sympify(expr)
@@ -126,10 +127,10 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, charts=None, scre
         w = find_witness(expr, screen() if callable(screen) else screen)
         if w is not None:
             return Verdict(False, "witness", w)
-    if charts is not None:
-        value, how = _charted_zero(expr, charts)
+    if exact is not None:
+        value, how = exact(expr)
     else:
-        value, how = _plain_zero(expr, numeric_fallback)
+        value, how = plain_zero(expr, numeric_fallback)
     if value is not False:
         return Verdict(value, how)
     pts = points() if callable(points) else points
@@ -140,28 +141,7 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, charts=None, scre
     return Verdict(False, f"{how}, witness", w)
 
 
-def _charted_zero(e, charts) -> tuple[bool | None, str]:
-    """The exact test for a claim's residual, with the parameters' charts: rational
-    trigonometric expressions by their normal form, others through derive.radicals."""
-    from . import radicals
-
-    irrational = e.has(*radicals.OPAQUE) or any(not p.exp.is_Integer for p in e.atoms(sp.Pow))
-    if not irrational:
-        if sp.count_ops(e) > EXPANSION_BUDGET:
-            # too large to bring to one numerator (two points on two frequencies):
-            # exact rational evaluation at random points (Schwartz-Zippel)
-            return _plain_zero(e, False).value is True, "exact evaluation"
-        fast = radicals.rational_zero(e)
-        if fast is not None:
-            return fast, "exact"
-        try:
-            return _plain_zero(e, False).value is True, "exact"
-        except (sp.PolynomialError, NotImplementedError):
-            pass
-    return radicals.decide(e, charts)
-
-
-def _plain_zero(expr, numeric_fallback: bool) -> Verdict:
+def plain_zero(expr, numeric_fallback: bool) -> Verdict:
     """The exact test without charts (no witness): see :func:`zero_test`."""
     irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
                           sp.atan, sp.sign) or any(not p.exp.is_Integer
@@ -190,7 +170,7 @@ def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
     :func:`zero_test`, the one zero test; this is its yes/no view, and False means only
     "not shown zero", so it needs no witness)."""
     expr = sp.sympify(expr)
-    return expr == 0 or _plain_zero(expr, numeric_fallback).value is True
+    return expr == 0 or plain_zero(expr, numeric_fallback).value is True
 
 
 def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:

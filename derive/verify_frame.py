@@ -19,7 +19,7 @@ from .errors import LawError
 from .expr import parse_expr
 from .law import omega, t, v1, v2
 from .model import Model
-from .simplify import find_witness, zero_test
+from .simplify import find_witness
 
 PROVED, REFUTED, NOT_CHECKABLE = "proved", "refuted", "not_checkable"
 #: a claim (or search) stopped by its time budget: neither proved nor refuted
@@ -269,7 +269,7 @@ class Context:
         witness, so angles that depend on each other in a way the normal form misses can
         never refute a true claim."""
         e = sp.sympify(e)
-        v = zero_test(e, charts=self.charts, screen=lambda: self.points(e, SCREEN_POINTS),
+        v = radicals.zero_test(e, self.charts, screen=lambda: self.points(e, SCREEN_POINTS),
                       points=lambda: self.points(e, WITNESS_POINTS, seed=101))
         if v.witness is not None:
             self.witnesses.append(v.witness)
