@@ -10,6 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sleigh.cli import options
 from sleigh.cli.options import number_option
 from sleigh.core.errors import SleighError
 
@@ -135,6 +136,7 @@ def cmd_invariants(args) -> int:
     start = time.monotonic()             # the budget counts from here (imports included)
     import derive
     from derive import search
+    from derive.search_common import PROGRESS
 
     if args.report:
         return _invariants_report(args, start)
@@ -149,9 +151,10 @@ def cmd_invariants(args) -> int:
         model.form(args.form)
     # the budget counts the derivation too (it is not interrupted)
     left = None if budget is None else max(budget - (time.monotonic() - start), 0.01)
-    rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
-                        depth=args.depth, forms=forms, max_terms=args.max_terms,
-                        timeout=left)
+    with PROGRESS.use(options.Progress(label=f"{law.name}: search")):
+        rep = search.search(model, degree=args.degree, trig_order=args.trig_order,
+                            depth=args.depth, forms=forms, max_terms=args.max_terms,
+                            timeout=left)
     status = EXIT_BUDGET if rep.unfinished else 0
     if args.json:
         print(json.dumps([f.as_dict() for f in rep.findings]
@@ -186,6 +189,7 @@ def _invariants_report(args, start: float) -> int:
 
     import derive
     from derive import codegen, search, search_store
+    from derive.search_common import PROGRESS
 
     budget = args.timeout
     deadline = None if budget is None else start + budget
@@ -205,14 +209,16 @@ def _invariants_report(args, start: float) -> int:
             print(f"{law.name}: every form skipped; the stored result records it as skipped, "
                   "not as nothing found", flush=True)
         elif deadline is not None:
-            data, unfinished = search_store.run_within(
-                model, settings, max(deadline - time.monotonic(), 0.01))
+            with PROGRESS.use(options.Progress(label=f"{law.name}: search")):
+                data, unfinished = search_store.run_within(
+                    model, settings, max(deadline - time.monotonic(), 0.01))
             if data is None:
                 for st in unfinished:
                     print(f"{law.name}: {st}: unknown within the budget ({budget:g} s)")
                 print(f"{law.name}: nothing stored", flush=True)
                 return None, EXIT_BUDGET
-        return codegen.store_search(law, folder, settings, model=model), 0
+        with PROGRESS.use(options.Progress(label=f"{law.name}: search")):
+            return codegen.store_search(law, folder, settings, model=model), 0
 
     folder = Path(args.out) if args.out else codegen.GENERATED_DIR
     if args.law is None:
