@@ -8,13 +8,18 @@ several points; ``simplify()`` on whole right-hand sides would take minutes.
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 #: above this many operations only the linear-time rewrites are applied
 FACTOR_BUDGET = 80
 
 
+@functools.lru_cache(maxsize=4096)
 def _size(e: sp.Expr) -> int:
+    """count_ops of ``e``, remembered: the rewrites below compare the same (large) sums
+    many times, and counting asks sympy's assumptions about every term."""
     return sp.count_ops(e, visual=False)
 
 
@@ -140,13 +145,14 @@ def readable(expr: sp.Expr, variables=()) -> sp.Expr:
     e = pythagoras(expr)
     if variables:
         e = collect(e, variables)
-    best = e
+    best, best_size = e, _size(e)
     cands = [sp.factor_terms(e, radical=False)]
-    if _size(e) <= FACTOR_BUDGET:
+    if best_size <= FACTOR_BUDGET:
         cands.append(sp.factor(sp.cancel(sp.together(e))))
     for c in cands:
-        if _size(c) < _size(best):
-            best = c
+        size = _size(c)
+        if size < best_size:
+            best, best_size = c, size
     return best
 
 
