@@ -46,6 +46,43 @@ def _symbolise_roots(expr: sp.Expr):
     return out, roots
 
 
+def field_element(field, e: sp.Expr):
+    """``e`` as an element of the rational function field ``field`` (a sympy FracField, the
+    ``.field`` of ``QQ.frac_field(...)``), equal to ``field.from_expr(e)``: each term's
+    numerator and denominator are built as polynomials, the terms are brought to the least
+    common denominator and the common factor is cancelled once (``from_expr`` rebuilds ``e``
+    in the field node by node and cancels a GCD at every node, minutes for a large
+    residual). With nested fractions, the numerator and denominator of ``sp.together(e)``
+    are taken instead. Where ``e`` is not a rational function of the field's symbols it
+    raises as ``from_expr`` does (``from_expr`` decides it)."""
+    ring = field.ring
+    groups: dict = {}
+    try:
+        for term in sp.Add.make_args(e):
+            n, d = sp.fraction(term)
+            pn, pd = ring.from_expr(n), ring.from_expr(d)
+            if not pd:
+                return field.from_expr(e)
+            groups[pd] = groups.get(pd, ring.zero) + pn
+    except (ValueError, sp.CoercionFailed, sp.PolynomialError):
+        # nested fractions: one numerator and denominator of the whole
+        n, d = sp.fraction(sp.together(e))
+        try:
+            pn, pd = ring.from_expr(n), ring.from_expr(d)
+        except (ValueError, sp.CoercionFailed, sp.PolynomialError):
+            return field.from_expr(e)
+        if not pd:
+            return field.from_expr(e)
+        groups = {pd: pn}
+    den = ring.one
+    for d in groups:
+        den = den.lcm(d)
+    num = ring.zero
+    for d, n in groups.items():
+        num += n * den.exquo(d)
+    return field.new(num, den)
+
+
 def _numerator(e: sp.Expr):
     """The numerator of ``e`` as a polynomial, with sin and cos of its single angle as
     symbols S, C: (numerator, S, C), computed in a field of rational functions (fast and
@@ -67,7 +104,7 @@ def _numerator(e: sp.Expr):
         return sp.nsimplify(e), S, C
     try:
         K = sp.QQ.frac_field(*gens)
-        f = K.from_sympy(e)
+        f = field_element(K.field, e)
     except (sp.CoercionFailed, ValueError, sp.PolynomialError):
         return None
     return f.numer.as_expr(), S, C
@@ -197,4 +234,4 @@ def sample(charts: Charts, symbols, seed: int = 7) -> dict:
     return out
 
 
-__all__ = ["OPAQUE", "charted_zero", "decide", "is_zero", "sample", "zero_test"]
+__all__ = ["OPAQUE", "charted_zero", "decide", "field_element", "is_zero", "sample", "zero_test"]

@@ -25,6 +25,7 @@ import sympy as sp
 
 from .errors import SearchError
 from .model import System
+from .radicals import field_element
 from .timegens import TimeGens
 
 _TRIG_DEFAULT = 2
@@ -495,7 +496,10 @@ class _Field:
         self.K = sp.QQ.frac_field(*self.params) if self.params else sp.QQ
 
     def of(self, e):
-        return self.K.from_sympy(sp.sympify(e))
+        if not self.params:
+            return self.K.from_sympy(sp.sympify(e))
+        # numerator and denominator once as polynomials, one cancellation (derive.radicals)
+        return field_element(self.K.field, sp.sympify(e))
 
     def expr(self, x):
         return self.K.to_sympy(x)
