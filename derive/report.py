@@ -20,7 +20,6 @@ import sympy as sp
 from .invariants import NOT_CHECKABLE, PROVED, REFUTED, Result
 from .law import I, c1, c2, k, m, v2
 from .model import Model, System
-from .names import law_label
 
 _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 
@@ -31,9 +30,20 @@ _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 PRESENT_DIGITS = 40
 
 
+def _more_nodes_than(e, limit: int) -> bool:
+    """True once ``e`` has more than ``limit`` nodes; stops counting there (cheap, unlike
+    count_ops, which asks sympy's assumptions about every coefficient of a large sum)."""
+    for n, _ in enumerate(sp.preorder_traversal(e)):
+        if n >= limit:
+            return True
+    return False
+
+
 def _presentable(e, small: int) -> bool:
-    """Whether factoring ``e`` for presentation is within the budget."""
-    if sp.count_ops(e) >= small:
+    """Whether factoring ``e`` for presentation is within the budget. An expression of more
+    than 20 nodes per operation of the budget is over it for certain (every operation is at
+    most a few nodes) and is not counted."""
+    if _more_nodes_than(e, 20 * small) or sp.count_ops(e) >= small:
         return False
     return all(max(abs(r.p), r.q) < 10**PRESENT_DIGITS for r in e.atoms(sp.Rational))
 
@@ -72,27 +82,43 @@ def _terms_text(n: int) -> str:
     return rf"\dots\ \text{{({n} more term{'s' if n != 1 else ''})}}"
 
 
-def abbreviate(e, budget: int) -> str:
+def _short_latex(e, limit: int, memo: dict) -> str | None:
+    """``sp.latex(e)`` when it has at most ``limit`` characters, else None; printed once per
+    expression (``memo``), and not at all when ``e`` has more than 4 * ``limit`` nodes: every
+    leaf prints at least one character and a node of one argument (a function) several, so
+    such an expression's LaTeX is longer than ``limit`` for certain."""
+    if e in memo:
+        tex = memo[e]
+    elif _more_nodes_than(e, 4 * limit):
+        return None
+    else:
+        tex = memo[e] = sp.latex(e)
+    return tex if len(tex) <= limit else None
+
+
+def abbreviate(e, budget: int, _memo: dict | None = None) -> str:
     """LaTeX of ``e`` of about ``budget`` characters at most: a fraction as the
     abbreviations of its numerator and denominator, a sum as its leading terms and
     ``\\dots (n more terms)``, a product and a power through their largest factor."""
+    memo = {} if _memo is None else _memo
     e = sp.sympify(e)
-    tex = sp.latex(e)
-    if len(tex) <= budget:
+    tex = _short_latex(e, budget, memo)
+    if tex is not None:
         return tex
     budget = max(budget, 40)
     num, den = sp.fraction(e)
     if den != 1:
-        return rf"\frac{{{abbreviate(num, budget // 2)}}}{{{abbreviate(den, budget // 2)}}}"
+        return (rf"\frac{{{abbreviate(num, budget // 2, memo)}}}"
+                rf"{{{abbreviate(den, budget // 2, memo)}}}")
     if e.is_Add:
         terms = e.as_ordered_terms()
         shown, used = [], 0
         for term in terms:
-            t = sp.latex(term)
-            if shown and used + len(t) > budget:
+            t = _short_latex(term, budget - used if shown else budget, memo)
+            if shown and t is None:
                 break
-            if not shown and len(t) > budget:
-                t = abbreviate(term, budget)
+            if not shown and t is None:
+                t = abbreviate(term, budget, memo)
             shown.append(t)
             used += len(t) + 3
         out = shown[0]
@@ -105,12 +131,12 @@ def abbreviate(e, budget: int) -> str:
         share = max(budget // len(factors), 40)
         parts = []
         for f in factors:
-            t = abbreviate(f, share)
+            t = abbreviate(f, share, memo)
             parts.append(rf"\left({t}\right)" if f.is_Add else t)
         head = "" if coeff == 1 else ("-" if coeff == -1 else sp.latex(coeff) + " ")
         return head + " ".join(parts)
     if e.is_Pow:
-        return rf"\left({abbreviate(e.base, budget - 10)}\right)^{{{sp.latex(e.exp)}}}"
+        return rf"\left({abbreviate(e.base, budget - 10, memo)}\right)^{{{sp.latex(e.exp)}}}"
     if e.args and isinstance(e, sp.Function):
         return rf"\operatorname{{{e.func.__name__}}}\left(\dots\right)"
     return rf"\dots\ \text{{(an expression of {sp.count_ops(e)} operations)}}"
@@ -156,8 +182,6 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     law = model.law
     main = model.dimensionless if model.dimensionless is not None else model.dimensional
     commands = own_law_commands(law)
-    if commands:
-        header, search_note = _for_own_law(law, header, search_note)
     lines = [f"# {law.name}: derivation, tensor invariants and the paper's claims", "",
              header, "", " ".join(law.summary.split()), ""]
     if commands:
@@ -210,7 +234,7 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _law_file(law) -> str | None:
+def law_file(law) -> str | None:
     """The law file as a shell word (absolute, quoted where needed), or None for a shipped
     law (derive/laws/)."""
     from .law import LAWS_DIR
@@ -225,24 +249,11 @@ def own_law_commands(law) -> list[str]:
     """The commands that regenerate, verify and search a law that is not shipped (one
     generated with ``sleigh generate PATH --out DIR``), each run in DIR; none for a shipped
     law (``make generate`` regenerates those)."""
-    path = _law_file(law)
+    path = law_file(law)
     if path is None:
         return []
     return [f"sleigh generate {path} --out .", f"sleigh verify {path}",
             f"sleigh invariants {path} --out . --report"]
-
-
-def _for_own_law(law, header: str, note: str | None) -> tuple[str, str | None]:
-    """The header and search note of a law that is not shipped, with its own commands in
-    place of ``make generate`` and of a folder left to the reader."""
-    path = _law_file(law)
-    header = header.replace("run `make generate`", "regenerate it with the commands below")
-    if note:
-        label = law_label(law)
-        note = note.replace(f"{label} --out <this folder>", f"{path} --out .")
-        if "--out ." in note:
-            note += " Run it in the folder that holds this report's folder."
-    return header, note
 
 
 def _bodies_and_friction(law) -> list[str]:

@@ -8,7 +8,6 @@ numeric commands start without sympy.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import sys
@@ -137,10 +136,10 @@ def cmd_generate(args) -> int:
     if args.check:
         return _check_generated(args, codegen)
     out = options.check_out_folder("--out", args.out) if args.out else None
+    models: dict = {}
     try:
-        with _derived_models(codegen) as models:
-            folder, names = codegen.generate(args.laws or None, out,
-                                             allow_mismatch=args.allow_mismatch)
+        folder, names = codegen.generate(args.laws or None, out,
+                                         allow_mismatch=args.allow_mismatch, derived=models)
     except codegen.invariants.ClaimMismatch as exc:   # nothing was written
         _print_model_notes(models)
         for line in exc.lines:
@@ -165,25 +164,6 @@ def _print_notes(lines) -> None:
     status."""
     for line in lines:
         print(f"sleigh: note: {line}", file=sys.stderr)
-
-
-@contextlib.contextmanager
-def _derived_models(codegen):
-    """The models ``codegen`` derives while the block runs, by law path, so that generate
-    prints their notes without deriving a law twice."""
-    models: dict = {}
-    derive_one = codegen.derive
-
-    def keep(law):
-        model = derive_one(law)
-        models.setdefault(str(law.path), model)
-        return model
-
-    codegen.derive = keep
-    try:
-        yield models
-    finally:
-        codegen.derive = derive_one
 
 
 def _print_model_notes(models: dict) -> None:

@@ -129,6 +129,13 @@ def test_report_of_an_out_law_gives_its_commands(tmp_path, capsys, monkeypatch):
                     f"sleigh invariants {law_file} --out . --report"):
         assert command in text
     assert "make generate" not in text and "make search" not in text and "TODO" not in text
+    assert "regenerate it with the commands below" in text
+    modules = sorted((out / "rotor_phase").glob("*.py"))
+    assert modules
+    for module in modules:
+        source = module.read_text()
+        assert "make generate" not in source, module
+        assert f"sleigh generate {law_file} --out ." in " ".join(source.split()), module
     # no placeholder: the only angle brackets are the HTML of the collapsible blocks
     tags = set(re.findall(r"<[^>]*>", text))
     assert tags <= {"<details>", "</details>", "<summary>", "</summary>"}, tags
@@ -144,3 +151,22 @@ def test_report_of_a_shipped_law_keeps_make_generate():
 
     assert report.own_law_commands(derive.load_law("transverse")) == []
     assert report.own_law_commands(derive.load_law(ROTOR_PHASE))
+
+
+def test_report_note_gives_the_reasons_a_form_is_not_searched(monkeypatch):
+    """A stored search that searched no form says why (its ``skipped`` reasons), not a fixed
+    phrase."""
+    from derive import codegen, search_store
+
+    law = derive.load_law("classic")
+    model = derive.derive(law)
+    monkeypatch.setattr(search_store, "problem", lambda data, name: None)
+    monkeypatch.setattr(search_store, "is_current", lambda model, data: True)
+    data = {"settings": {"forms": []},
+            "skipped": [{"form": "dimensional", "reason": "large: 999 operations"},
+                        {"form": "dimensionless", "reason": "large: 777 operations"}]}
+    text = codegen.law_report(law, model, [], "0" * 64, data)
+    assert "(dimensional form: large: 999 operations; dimensionless form: large: 777 operations)" in text
+    assert "its system is large" not in text
+    data.pop("skipped")
+    assert "its system is large" in codegen.law_report(law, model, [], "0" * 64, data)
