@@ -31,3 +31,24 @@ def test_eq001_of_a_law_with_a_nested_angle_is_zero():
     for w in (v1, v2, omega):
         assert zero_test(sp.diff(gap, w)).value is True
     assert zero_test(sp.diff(gap + omega * sp.sin(2 * sp.sin(3 * t)) / 10**6, omega)).value is False
+
+
+def test_field_element_is_the_field_rebuild_of_the_expression():
+    """derive.radicals.field_element (one cancellation over the least common denominator)
+    gives the same numerator and denominator as sympy's node-by-node rebuild, with nested
+    fractions too, and refuses what is not a rational function of the field's symbols."""
+    import pytest
+
+    from derive.radicals import field_element
+
+    x, y, a = sp.symbols("x y a")
+    K = sp.QQ.frac_field(x, y, a)
+    cases = [x / y + 1 / (2 * y) + a, (x**2 - 1) / (x - 1), x / (y * (1 + 1 / x)) + 3,
+             sp.Rational(2, 3) * x / (4 * y) - x / (6 * y), (a * x - y) / (x**2 - y**2) + 1 / (x + y),
+             sp.Integer(5)]
+    for e in cases:
+        got, want = field_element(K.field, e), K.from_sympy(e)
+        assert (got.numer, got.denom) == (want.numer, want.denom), e
+    assert field_element(K.field, x / y - x / y) == K.zero
+    with pytest.raises(ValueError):
+        field_element(K.field, sp.sqrt(x) + 1 / y)
