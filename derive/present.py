@@ -15,6 +15,20 @@ import sympy as sp
 #: above this many operations only the linear-time rewrites are applied
 FACTOR_BUDGET = 80
 
+#: an expression of more nodes than this is shown as derived, without rewrites: they compare
+#: candidate sizes (count_ops) once per angle and per sum, minutes on a law of 60 harmonics
+#: (sums of thousands of terms), and shorten nothing a reader could take in. The largest
+#: expression of a shipped law has under 1000 nodes; benchmarks/laws/five_points.toml 1500.
+READABLE_NODES = 5000
+
+
+def _more_nodes_than(e: sp.Expr, limit: int) -> bool:
+    """True once ``e`` has more than ``limit`` nodes; stops counting there."""
+    for n, _ in enumerate(sp.preorder_traversal(e)):
+        if n >= limit:
+            return True
+    return False
+
 
 @functools.lru_cache(maxsize=4096)
 def _size(e: sp.Expr) -> int:
@@ -141,7 +155,10 @@ def readable(expr: sp.Expr, variables=()) -> sp.Expr:
     """A short form of ``expr`` for display: Pythagorean identities in every sum, common
     factors pulled out of sums, coefficients of the ``variables`` collected and factored,
     and, for small expressions, the factored rational normal form when it is shorter.
-    Always an identity."""
+    Always an identity. An expression of more than READABLE_NODES nodes is returned as it
+    is."""
+    if _more_nodes_than(sp.sympify(expr), READABLE_NODES):
+        return sp.sympify(expr)
     e = pythagoras(expr)
     if variables:
         e = collect(e, variables)

@@ -87,6 +87,24 @@ def test_pythagoras_on_compound_angles():
     assert pythagoras(sp.sin(w * t) ** 2 + x) == sp.sin(w * t) ** 2 + x
 
 
+def test_readable_leaves_an_expression_over_the_size_bound_as_derived(monkeypatch):
+    """Above present.READABLE_NODES nodes the rewrites are skipped (they compare sizes once
+    per angle and per sum: minutes on a law of many harmonics); below it they apply."""
+    from derive import present
+
+    t, Omega = sp.symbols("t Omega")
+    x = sp.Symbol("x")
+    e = sum(sp.Symbol(f"b_{j}") * x * sp.sin(j * Omega * t) for j in range(1, 40))
+    e += x * sp.sin(Omega * t) ** 2 + x * sp.cos(Omega * t) ** 2
+    nodes = sum(1 for _ in sp.preorder_traversal(e))
+    monkeypatch.setattr(present, "READABLE_NODES", nodes - 1)
+    assert readable(e) == e
+    monkeypatch.setattr(present, "READABLE_NODES", nodes + 1)
+    shown = readable(e)
+    assert sp.expand(shown - e.subs(sp.cos(Omega * t) ** 2, 1 - sp.sin(Omega * t) ** 2)) == 0
+    assert sp.cos(Omega * t) not in shown.atoms(sp.cos)
+
+
 def test_collect_factors_the_coefficients_of_the_variables():
     J, mu, tau, Z = sp.symbols("J mu tau Z", real=True)
     e = J - mu**2 * sp.sin(tau) ** 2 + mu * sp.sin(tau) ** 2
