@@ -52,7 +52,7 @@ from sleigh.core.errors import SleighError
 from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
 from sleigh.tangent import NumpyPeriodMap, period_map  # noqa: F401  (NumpyPeriodMap: API)
-from sleigh.tangent.accuracy import MAP_ERROR, StepsChoice, choose_steps, combine, enough_steps  # noqa: F401  (API)
+from sleigh.tangent.accuracy import MAP_ERROR, PILOT_PERIODS, StepsChoice, choose_steps, combine, enough_steps  # noqa: F401  (API)
 from sleigh.tangent.base import KMAX
 
 #: the steps of a pilot that could not integrate any state (``steps_per_period="auto"``
@@ -213,8 +213,11 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
                                      backend=backend, threads=threads)
             return maps[k]
 
+        # the pilot follows no more periods than the run itself (a short run is not
+        # charged many times its own cost for the estimate)
+        follow = min(PILOT_PERIODS, max(int(periods) + int(transient), 1))
         choices = [choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
-                                steps=None if auto else int(steps_per_period))]
+                                steps=None if auto else int(steps_per_period), follow=follow)]
         steps_per_period = choices[0].steps
     steps_per_period = int(steps_per_period)
     h = per / steps_per_period
@@ -253,7 +256,8 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         # the states after the transient (on the attractor): checked again, more steps
         # for the measured run where they need them
         again = choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
-                             steps=None if auto else steps_per_period, minimum=steps_per_period)
+                             steps=None if auto else steps_per_period, minimum=steps_per_period,
+                             follow=follow)
         choices.append(again)
         if again.steps > steps_per_period:
             steps_per_period = again.steps
