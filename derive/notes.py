@@ -28,11 +28,14 @@ _FALLBACK_PRIMES = (2, 3, 5, 7)
 def unused_parameters(model: Model) -> list[str]:
     """The free parameters of the law (declaration order) that appear in none of the
     derived equations of the dimensional form: the right-hand sides, the velocities and
-    the configuration equations (e.g. a rotor's constant phase offset, since only its
-    rate enters)."""
+    the configuration equations and the actuators other than the prescribed angles (a
+    rotor's motor torque uses its inertia), e.g. a rotor's constant phase offset, since only
+    its rate enters."""
     system = model.dimensional
     used = set()
-    for e in (*system.rhs, *system.velocities.values(), *system.configuration):
+    # the prescribed angles themselves are shown, not used: a constant offset stays unused
+    actuators = [e for name, e in getattr(system, "actuators", ()) if not name.endswith(".angle")]
+    for e in (*system.rhs, *system.velocities.values(), *system.configuration, *actuators):
         used |= sp.sympify(e).free_symbols
     return [p.name for p in model.law.parameters if p.symbol is not None and p.symbol not in used]
 
@@ -178,9 +181,10 @@ def law_notes(law: Law, model: Model | None = None) -> list[str]:
     notes = []
     if model is not None:
         for name in unused_parameters(model):
-            notes.append(f"{law.path}: [parameters] {name}: not in the derived equations "
-                         "of motion (only the rates of angles enter them, so a constant angle "
-                         "offset drops out); remove it or check the law")
+            notes.append(f"{law.path}: [parameters] {name}: enters none of the derived "
+                         "equations (motion, velocities, configuration, motor torques), e.g. a "
+                         "constant angle offset, since only the rates of angles enter; remove "
+                         "it or check the law")
     found = smaller_period(law)
     if found is not None:
         shorter, smallest = found

@@ -43,6 +43,18 @@ def test_a_law_using_every_parameter_has_no_note():
     assert notes.law_notes(law, model) == []
 
 
+def test_an_inertia_that_only_sets_a_motor_torque_is_not_named():
+    """reaction_wheel's J_r drops out of the motion (compensated in the platform's inertia)
+    but sets the wheel's motor torque: it is used, and no note names it."""
+    law = derive.load_law("reaction_wheel")
+    model = derive.derive(law)
+    torque = dict(model.dimensional.actuators)["wheel.torque"]
+    assert sp.Symbol("J_r", positive=True) in torque.free_symbols
+    assert all(sp.Symbol("J_r", positive=True) not in sp.sympify(e).free_symbols
+               for e in model.dimensional.rhs)
+    assert "J_r" not in notes.unused_parameters(model)
+
+
 def test_derive_prints_the_note_on_stderr(capsys):
     assert main(["derive", str(ROTOR_PHASE)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
