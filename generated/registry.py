@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "5be3ebdb9b92994f8923d37606c599c634ded65b2e03696af411f5041049fa0b",
+        "sha256": "4d50208bfa79509bff294f60dd42a286997ed0e3446711185a7eecdaa6660bbc",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "d7797226eb4f39e57b3a9aa809b033f31c7d58d4e87b79580387a50c6217c1c3",
+        "sha256": "59d9e32557975aced2162f4b6fc72247c1589163a84137984196300e26329a04",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "371dafb40f1f6616d4c1534d2253dd03faccb63126269f0cb1282a160a4fe68c",
+        "sha256": "0c8e0654159480b29ebd247dcc7807ce2b57567a682a13f0fe8800dd957539c4",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "28394a1f32499d0c2b762bfc5a807281bcff20c41e1196872c14c33958c0086b",
+        "sha256": "4d5d53b30e40c99fb87f0ac548ef76b81001bde128edc7b66888c3516905f74a",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "41269a83fc0f4d7a71782b8edf6122bb6bdd25545bfadf9d76dc45f8170be43e",
+        "sha256": "e9461f6a4da4afcafa7edb1a1c4e36411c96a701423d7ca8e609288bb5b83845",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "64d1da9d542b5280bd0b90ced9662b1f1a98512cb4a229ab83f0d7a144d90692",
+        "sha256": "a0da16763d686a5c5182f578c29bc02047912558314a281d8c9329a1625c35ae",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "565b0715901d4af0eb6ccab09dedf28597b38dab9a86a3a08e5f62849b3ceb03",
+        "sha256": "022ffeb600ccfd6e279885ad3a5adc959b09aa55ae8d4ed72a7e66aa9379fe3f",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "577f04466f8939b68b2ba6cd4e9fa1e88d4b6e7a91b1df26eea9f43edf740406",
+        "sha256": "1043653f7048f641e1543452708234d29b882cbd02facbf8657a8e942b76dfb7",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "7aa3e6728c099958f7cc714a1726c973c045b7be6d708f2e19b14e53dad80749",
+        "sha256": "423e5f9ab37ae35a61a86c3d4ff3dd99f1fe0c01b5f7a2ffcfd427d908fe5735",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "b0757303aca4ad44a6c6d4d78d64e30d2c7d2087ec7d7c2ecd8239ced69173af",
+        "sha256": "d6daaf5354516fa86e9db901f2c4285f33d577d8516bb4f8a5beeab786a71fc4",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "a69201270b5542069f5bc78158ab2a58624d5754bfe6def6fa1afb04b13f5370",
+        "sha256": "8d59e83f5aaa6b5f119d2d165d4150d8c29a7871e5c32339ccdd5b2bbd697c0b",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "37dc3a5c3a316bdc5d87d5609f68cbe976c4c79d0ffcaa6b13e241f45a050bac",
+        "sha256": "678984eadb08510b3abbd7b23d21d262d5900e4a56394dba6e14ecaa0ce31033",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
