@@ -114,9 +114,13 @@ def test_generated_is_up_to_date_and_regeneration_is_byte_identical(regenerated)
     # check() regenerates every law in memory: the renderings are the session's (conftest)
     assert codegen.check() == [], "generated/ is stale: run make generate"
     # a second derivation and rendering from scratch, byte for byte the session's
+    # (with the search result stored in generated/, as the regeneration renders it)
+    from derive import search_store
+
     law = codegen.load_law("transverse")
-    a, _ = FRESH_RENDER_LAW(law, FRESH_DERIVE(law))
-    b, _ = codegen.render_law(law)
+    stored = search_store.read(codegen.GENERATED_DIR, law.name)
+    a, _ = FRESH_RENDER_LAW(law, FRESH_DERIVE(law), stored_search=stored)
+    b, _ = codegen.render_law(law, stored_search=stored)
     assert a == b
     assert {rel: data for rel, data in regenerated.items() if rel.startswith("transverse/")} == a
 
