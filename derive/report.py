@@ -20,6 +20,7 @@ import sympy as sp
 from .invariants import NOT_CHECKABLE, PROVED, REFUTED, Result
 from .law import I, c1, c2, k, m, v2
 from .model import Model, System
+from .names import display_text
 
 _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 
@@ -236,13 +237,17 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
 
 def law_file(law) -> str | None:
     """The law file as a shell word (absolute, quoted where needed), or None for a shipped
-    law (derive/laws/)."""
+    law (derive/laws/). Free text: a name with anything but printable ASCII, quotes and
+    backslashes is shown escaped (derive.names.display_text), so it can neither end a
+    generated module's docstring nor put control characters into a report."""
     from .law import LAWS_DIR
 
     path = Path(law.path).resolve()
     if path.parent == LAWS_DIR.resolve():
         return None
-    return shlex.quote(str(path))
+    word = shlex.quote(str(path))
+    return word if word.isascii() and word.isprintable() and '"' not in word \
+        and "\\" not in word and "`" not in word else display_text(str(path))
 
 
 def own_law_commands(law) -> list[str]:
