@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "4d50208bfa79509bff294f60dd42a286997ed0e3446711185a7eecdaa6660bbc",
+        "sha256": "75f74e9dbc7167b10346dfd8bff332bf65343a44602a2157eccfc48f14eeb4e2",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "59d9e32557975aced2162f4b6fc72247c1589163a84137984196300e26329a04",
+        "sha256": "40da8947daf4713e5d155f5a123a65818170976df220742cf7268dc41dece20a",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "0c8e0654159480b29ebd247dcc7807ce2b57567a682a13f0fe8800dd957539c4",
+        "sha256": "8bef591abb08868542cf2c85890c00118257f705b5e82fc855f31e809c750764",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "4d5d53b30e40c99fb87f0ac548ef76b81001bde128edc7b66888c3516905f74a",
+        "sha256": "f253178455b846fca19a73de4e1a268436658ad2909a552d0b1bf081799007a7",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "e9461f6a4da4afcafa7edb1a1c4e36411c96a701423d7ca8e609288bb5b83845",
+        "sha256": "080b11623d062f7fb381fd6ffe9d7bd453669e4e2ee439e862b98d8e184c00ab",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "a0da16763d686a5c5182f578c29bc02047912558314a281d8c9329a1625c35ae",
+        "sha256": "77d84780a0e1733b9bf403da734d24c2c7c5e7e0729d9570129041d85f11bc8e",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "022ffeb600ccfd6e279885ad3a5adc959b09aa55ae8d4ed72a7e66aa9379fe3f",
+        "sha256": "b163521a4e9e638af88102defdc7efa82f350d324306dd482ecdc5090e9a1675",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "1043653f7048f641e1543452708234d29b882cbd02facbf8657a8e942b76dfb7",
+        "sha256": "102c35f8510b8ee2a7e668b6e24eb49e4e20d88404d3adcdc11302eba1702ca3",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "423e5f9ab37ae35a61a86c3d4ff3dd99f1fe0c01b5f7a2ffcfd427d908fe5735",
+        "sha256": "a56818c36d8c64a5588d260b080683fe8f7a9e139fe8c1536d5c010ab5322d75",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d6daaf5354516fa86e9db901f2c4285f33d577d8516bb4f8a5beeab786a71fc4",
+        "sha256": "2024ffa74c6379d9199e1875c145366c5b28c416359c95722c179050a6298fb2",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "8d59e83f5aaa6b5f119d2d165d4150d8c29a7871e5c32339ccdd5b2bbd697c0b",
+        "sha256": "f947a8c0388172629ee4de06ad90462969e9824fa19d2e1ed2845db2f319f36c",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "678984eadb08510b3abbd7b23d21d262d5900e4a56394dba6e14ecaa0ce31033",
+        "sha256": "72a76dd23be4015653a27e5c63b1fab78ce8e08dd1630c5f057c76342d4c4aec",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }
