@@ -18,7 +18,7 @@ What is measured, per law (the shipped ``transverse`` and general laws of n = 1,
 points), in one process:
 
 ours
-    wall time of ``derive.load_law`` + ``derive.derive`` + ``derive.codegen.render_law``
+    wall time of ``derive.load_law`` + ``derive.derive`` + ``derive.pipeline.render_law``
     (the numpy and CasADi modules of every form the law declares, kept in memory, nothing
     written). The sympy cache is cleared before every timed run, so each repetition starts
     cold; modules are imported once, before any timing.
@@ -84,8 +84,8 @@ from sympy.core.cache import clear_cache
 from sympy.physics import mechanics as me
 
 import derive
-from derive import codegen
-from derive.law import M, P, omega, t, v1
+from derive import pipeline
+from derive.law.symbols import M, P, omega, t, v1
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_invariants import bench_laws, judge, load_text, print_table, selected  # noqa: E402
@@ -156,7 +156,7 @@ def run_ours(source):
     t1 = time.perf_counter()
     model = derive.derive(law)
     t2 = time.perf_counter()
-    files, _ = codegen.render_law(law, model)
+    files, _ = pipeline.render_law(law, model)
     t3 = time.perf_counter()
     return law, model, files, {"load": t1 - t0, "derive": t2 - t1, "generate": t3 - t2,
                                "total": t3 - t0}

@@ -5,9 +5,9 @@
     model.dimensionless.rhs
 """
 
-from .errors import DerivationError, LawError
-from .law import Law, law_path, load_law, shipped_laws
-from .model import Constraint, Model, System, derive
+from derive.errors import DerivationError, LawError
+from derive.law.format import Law, law_path, load_law, shipped_laws
+from derive.mechanics.model import Constraint, Model, System, derive
 
 __all__ = [
     "Constraint", "DerivationError", "Law", "LawError", "Model", "System", "derive",

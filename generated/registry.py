@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "75f74e9dbc7167b10346dfd8bff332bf65343a44602a2157eccfc48f14eeb4e2",
+        "sha256": "920dfc488e07a4756b6d966af98aed6ea45587d91a032830885fc742833617a0",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "40da8947daf4713e5d155f5a123a65818170976df220742cf7268dc41dece20a",
+        "sha256": "2200d03e523b6cafa35df46611f4ac339a04fdba04161ce5c26ace85e7da5862",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "8bef591abb08868542cf2c85890c00118257f705b5e82fc855f31e809c750764",
+        "sha256": "420f8ccc3ef4222ca4ce71b33781bbde5cd62520fa0872211454cabac85ce0cb",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "f253178455b846fca19a73de4e1a268436658ad2909a552d0b1bf081799007a7",
+        "sha256": "095587d17435b7fad276376c518b6b82dc6b2796e6d8c42b72e381d177012fb8",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "080b11623d062f7fb381fd6ffe9d7bd453669e4e2ee439e862b98d8e184c00ab",
+        "sha256": "38c21ebe80b55ff8494316f4517bd4cf9c0859bd0efc221d59f85d119976cab5",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "77d84780a0e1733b9bf403da734d24c2c7c5e7e0729d9570129041d85f11bc8e",
+        "sha256": "a4177541e2f63e436d06e56e40d91cae94bd7ff9ef2d9fe00e2627e545c3d14f",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "b163521a4e9e638af88102defdc7efa82f350d324306dd482ecdc5090e9a1675",
+        "sha256": "c20f39a6239f3742ee1af7c77513111b748a605ecc25306aea834b5691d3e366",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "102c35f8510b8ee2a7e668b6e24eb49e4e20d88404d3adcdc11302eba1702ca3",
+        "sha256": "9356c3ddcaf9502d475b6aae32cc11a7e383c553f1fe3fbaa212f3440e43297e",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "a56818c36d8c64a5588d260b080683fe8f7a9e139fe8c1536d5c010ab5322d75",
+        "sha256": "40a35c4353398c36673dbb8a008a4aa6c4d2e22736e1c4e0c7a051309584a024",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "2024ffa74c6379d9199e1875c145366c5b28c416359c95722c179050a6298fb2",
+        "sha256": "d0f2c686a658d636adef2843d7368c7835b9c7913a1d0428b27984e7621bb706",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "f947a8c0388172629ee4de06ad90462969e9824fa19d2e1ed2845db2f319f36c",
+        "sha256": "f727d39c2a50f7aa90164c0bc706bb84f20f46261e349cf065831af6702a2479",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "72a76dd23be4015653a27e5c63b1fab78ce8e08dd1630c5f057c76342d4c4aec",
+        "sha256": "472f2fa6ed871a09d425010c35fc168b76f15384f2adb68e98a110c04298340a",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -6,15 +6,15 @@ of the suite; many tests need them (the generated code against the derivation, g
 against a regeneration, the CLI's generate and verify, the search store), none needs its
 own. So, for the whole session (``_shared_derivations``, autouse):
 
-- ``derive.derive`` (and the names ``derive.model.derive``, ``derive.codegen.derive``) of a
+- ``derive.derive`` (and the names ``derive.mechanics.model.derive``, ``derive.pipeline.derive``) of a
   shipped law, exactly as derive/laws/ holds it, returns the session's one model of it
   (:func:`model_of`, also the ``models`` fixture). Any other law (a file in a tmp folder,
   a changed copy, a law built with ``dataclasses.replace``) is derived afresh.
-- ``derive.codegen.render_law`` of such a law, without a model or results of the caller's,
+- ``derive.pipeline.render_law`` of such a law, without a model or results of the caller's,
   is rendered once per (law, inputs digest, stored search result) from that model and its
   claims verified once (:func:`render_of`); the caller gets a copy. The rendering is the
   real ``render_law``; only its repetition is saved. A test that swaps a piece of codegen
-  (``monkeypatch.setattr(codegen, "derive", ...)``) gets the real thing, not the shared one.
+  (``monkeypatch.setattr(pipeline, "derive", ...)``) gets the real thing, not the shared one.
 
 A test that needs a fresh derivation or rendering calls :data:`FRESH_DERIVE` or
 :data:`FRESH_RENDER_LAW` (the functions as derive defines them).
@@ -39,11 +39,12 @@ from pathlib import Path
 import pytest
 
 import derive
-import derive.model
-from derive import codegen, invariants
+import derive.mechanics.model
+from derive import pipeline
+from derive.verify import decide as invariants
 
-FRESH_DERIVE = derive.model.derive
-FRESH_RENDER_LAW = codegen.render_law
+FRESH_DERIVE = derive.mechanics.model.derive
+FRESH_RENDER_LAW = pipeline.render_law
 SHIPPED = tuple(derive.shipped_laws())
 REPO = Path(__file__).resolve().parents[1]
 
@@ -80,10 +81,10 @@ _RENDERED: dict = {}
 
 
 def render_of(name: str, stored_search=None):
-    """render_law of the shipped law ``name`` with ``stored_search`` (see derive.codegen),
+    """render_law of the shipped law ``name`` with ``stored_search`` (see derive.pipeline),
     once per session for each inputs digest and stored search result; a copy each call."""
     law = shipped_law(name)
-    key = (name, codegen.inputs_digest(law), stored_search[0] if stored_search else None)
+    key = (name, pipeline.inputs_digest(law), stored_search[0] if stored_search else None)
     if key not in _RENDERED:
         _RENDERED[key] = FRESH_RENDER_LAW(law, model_of(name), results=list(_results_of(name)),
                                           stored_search=stored_search)
@@ -98,7 +99,7 @@ def _shared_derive(law):
 
 def _shared_render_law(law, model=None, *, results=None, stored_search=None):
     name = shipped_name(law) if model is None and results is None else None
-    if name and codegen.derive is _shared_derive:
+    if name and pipeline.derive is _shared_derive:
         return render_of(name, stored_search)
     return FRESH_RENDER_LAW(law, model, results=results, stored_search=stored_search)
 
@@ -107,9 +108,9 @@ def _shared_render_law(law, model=None, *, results=None, stored_search=None):
 def _shared_derivations():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(derive, "derive", _shared_derive)
-        mp.setattr(derive.model, "derive", _shared_derive)
-        mp.setattr(codegen, "derive", _shared_derive)
-        mp.setattr(codegen, "render_law", _shared_render_law)
+        mp.setattr(derive.mechanics.model, "derive", _shared_derive)
+        mp.setattr(pipeline, "derive", _shared_derive)
+        mp.setattr(pipeline, "render_law", _shared_render_law)
         yield
 
 
@@ -123,15 +124,15 @@ def regenerated() -> dict[str, bytes]:
     """The session's one regeneration of generated/: every file `sleigh generate` would
     write there now ({relative path: bytes}: each shipped law rendered with the search
     result stored in generated/, and the registry, __init__ and manifest of them all), as
-    derive.codegen.check compares them. Rendered here one law after another, so that every
+    derive.pipeline.check compares them. Rendered here one law after another, so that every
     later rendering of the same law and search result (check, generate of a shipped law,
     in this process or in one forked from it) is a copy of it."""
-    from derive import search_store
+    from derive.search import store as search_store
 
     laws = [shipped_law(name) for name in SHIPPED]
-    rendered = [render_of(law.name, search_store.read(codegen.GENERATED_DIR, law.name))
+    rendered = [render_of(law.name, search_store.read(pipeline.GENERATED_DIR, law.name))
                 for law in laws]
-    return codegen.folder_files(laws, rendered)
+    return pipeline.folder_files(laws, rendered)
 
 
 # ------------------------------------------------------------------ the hash-seed generate

@@ -89,7 +89,7 @@ def printable(text: str) -> str:
 def cmd_derive(args) -> int:
 
     import derive
-    from derive.notes import law_notes
+    from derive.mechanics.notes import law_notes
 
     law = derive.load_law(args.law)
     model = derive.derive(law)
@@ -123,24 +123,24 @@ def system_json(system) -> dict:
 
 
 def format_system(law, system, *, latex: bool = False) -> str:
-    from derive.present import format_system as fmt
+    from derive.report.present import format_system as fmt
 
     return fmt(law, system, latex=latex)
 
 
 # ---------------------------------------------------------------- generate
 def cmd_generate(args) -> int:
-    from derive import codegen
+    from derive import pipeline
     from sleigh.cli import options
 
     if args.check:
-        return _check_generated(args, codegen)
+        return _check_generated(args, pipeline)
     out = options.check_out_folder("--out", args.out) if args.out else None
     models: dict = {}
     try:
-        folder, names = codegen.generate(args.laws or None, out,
+        folder, names = pipeline.generate(args.laws or None, out,
                                          allow_mismatch=args.allow_mismatch, derived=models)
-    except codegen.invariants.ClaimMismatch as exc:   # nothing was written
+    except pipeline.invariants.ClaimMismatch as exc:   # nothing was written
         _print_model_notes(models)
         for line in exc.lines:
             print(line, file=sys.stderr)
@@ -151,7 +151,7 @@ def cmd_generate(args) -> int:
     _print_model_notes(models)
     print(f"generated {', '.join(names)} into {folder}")
     if args.allow_mismatch:
-        _say_allowed_mismatches(args.laws, folder, codegen)
+        _say_allowed_mismatches(args.laws, folder, pipeline)
     if args.out:
         more = f" (likewise {', '.join(names[1:])})" if len(names) > 1 else ""
         print(f"use it with sleigh.load({names[0]!r}, path={str(folder)!r}){more} or "
@@ -160,26 +160,26 @@ def cmd_generate(args) -> int:
 
 
 def _print_notes(lines) -> None:
-    """Notes on a law (derive.notes): one line each on stderr; they do not change the exit
+    """Notes on a law (derive.mechanics.notes): one line each on stderr; they do not change the exit
     status."""
     for line in lines:
         print(f"sleigh: note: {line}", file=sys.stderr)
 
 
 def _print_model_notes(models: dict) -> None:
-    from derive.notes import law_notes
+    from derive.mechanics.notes import law_notes
 
     for model in models.values():
         _print_notes(law_notes(model.law, model))
 
 
-def _say_allowed_mismatches(targets, folder, codegen) -> None:
+def _say_allowed_mismatches(targets, folder, pipeline) -> None:
     """With --allow-mismatch: each mismatch that was written anyway, from the registry."""
     import derive
 
-    entries = codegen.read_registry(folder)
+    entries = pipeline.read_registry(folder)
     lines = [line for law in map(derive.load_law, targets or derive.shipped_laws())
-             for line in codegen.invariants.mismatches(
+             for line in pipeline.invariants.mismatches(
                  law, entries.get(law.name, {}).get("claims", {}))]
     for line in lines:
         print(f"{line} (allowed by --allow-mismatch)", file=sys.stderr)
@@ -189,16 +189,16 @@ def _say_allowed_mismatches(targets, folder, codegen) -> None:
               "'Claims without the expected status'", file=sys.stderr)
 
 
-def _check_generated(args, codegen) -> int:
+def _check_generated(args, pipeline) -> int:
     """``generate --check``: regenerate in memory and compare with the folder (``--out`` or
     generated/); with laws named, only what generating those laws there would write."""
-    folder = Path(args.out).expanduser() if args.out else codegen.GENERATED_DIR
+    folder = Path(args.out).expanduser() if args.out else pipeline.GENERATED_DIR
     if not folder.is_dir():
         what = "is a file" if folder.exists() else "does not exist"
         raise SleighError(f"--out {args.out}: {what}; expected a folder written by "
                           "sleigh generate --out")
-    problems = codegen.check(folder, args.laws or None)
-    shown = "generated/" if folder == codegen.GENERATED_DIR else str(folder)
+    problems = pipeline.check(folder, args.laws or None)
+    shown = "generated/" if folder == pipeline.GENERATED_DIR else str(folder)
     laws = f" for {', '.join(args.laws)}" if args.laws else ""
     if problems:
         print("\n".join(problems))

@@ -29,13 +29,13 @@ def _short(text: str, width: int) -> str:
 def _numeric_checks(law_arg: str, law) -> list:
     """Crosscheck on generated code that matches the law file: the shipped generated/
     when it is current, else code generated into a temporary folder."""
-    from derive import codegen
+    from derive import pipeline
     from sleigh.analysis import crosscheck
     from sleigh.core import registry
 
     try:
         entry = registry.find(law.name)
-        current = entry.data.get("sha256") == codegen.inputs_digest(law) and \
+        current = entry.data.get("sha256") == pipeline.inputs_digest(law) and \
             Path(entry.data.get("law_file", "")).name == law.path.name
     except SleighError:
         current = False
@@ -43,7 +43,7 @@ def _numeric_checks(law_arg: str, law) -> list:
         return crosscheck.crosscheck(law.name)
     with tempfile.TemporaryDirectory(prefix="sleigh-verify-") as tmp:
         # verify reports the mismatches itself; the numeric checks still run
-        codegen.generate([str(law.path)], Path(tmp), allow_mismatch=True)
+        pipeline.generate([str(law.path)], Path(tmp), allow_mismatch=True)
         return crosscheck.crosscheck(law.name, path=[tmp])
 
 
@@ -51,13 +51,13 @@ def cmd_verify(args) -> int:
     import time
 
     start = time.monotonic()             # the budget counts from here (imports included)
-    from derive.invariants import UNKNOWN, verify_law
+    from derive.verify.decide import UNKNOWN, verify_law
 
     all_ok = True
     any_unknown = False
     out_json = []
     if not args.law:                       # no law named: every shipped law
-        from derive.law import shipped_laws
+        from derive.law.format import shipped_laws
 
         args.law = shipped_laws()
     budget = getattr(args, "timeout", None)
@@ -136,7 +136,7 @@ def cmd_invariants(args) -> int:
     start = time.monotonic()             # the budget counts from here (imports included)
     import derive
     from derive import search
-    from derive.search_common import PROGRESS
+    from derive.progress import PROGRESS
 
     if args.report:
         return _invariants_report(args, start)
@@ -188,8 +188,9 @@ def _invariants_report(args, start: float) -> int:
     import time
 
     import derive
-    from derive import codegen, search, search_store
-    from derive.search_common import PROGRESS
+    from derive import pipeline, search
+    from derive.progress import PROGRESS
+    from derive.search import store as search_store
 
     budget = args.timeout
     deadline = None if budget is None else start + budget
@@ -197,7 +198,7 @@ def _invariants_report(args, start: float) -> int:
     def store(law, settings=None, model=None, why=None) -> tuple[dict | None, int]:
         """Search (within what is left of the budget) and store: (data, exit status)."""
         model = model or derive.derive(law)
-        settings = settings or codegen.search_settings(model)
+        settings = settings or pipeline.search_settings(model)
         if why is not None:
             print(f"{law.name}: {why}; "
                   + ("searching ..." if settings["forms"] else "not searched"), flush=True)
@@ -218,13 +219,13 @@ def _invariants_report(args, start: float) -> int:
                 print(f"{law.name}: nothing stored", flush=True)
                 return None, EXIT_BUDGET
         with PROGRESS.use(options.Progress(label=f"{law.name}: search")):
-            return codegen.store_search(law, folder, settings, model=model), 0
+            return pipeline.store_search(law, folder, settings, model=model), 0
 
-    folder = Path(args.out) if args.out else codegen.GENERATED_DIR
+    folder = Path(args.out) if args.out else pipeline.GENERATED_DIR
     if args.law is None:
         if args.out:
             raise SleighError("invariants --report --out: name the law generated into that folder")
-        stale = codegen.stale_searches(folder)
+        stale = pipeline.stale_searches(folder)
         if args.check:
             for name, why in stale:
                 print(f"{name}: {why}")
@@ -243,7 +244,7 @@ def _invariants_report(args, start: float) -> int:
         raise SleighError("invariants --check: only without a law (checks every shipped law)")
     law = derive.load_law(args.law)
     model = derive.derive(law)
-    settings = codegen.search_settings(model)
+    settings = pipeline.search_settings(model)
     settings.update(degree=args.degree, trig_order=args.trig_order, depth=args.depth,
                     max_terms=args.max_terms)
     if args.form:

@@ -15,7 +15,7 @@ Why here, in ``sleigh.core``: it is the lowest layer of the runtime, so every la
 (integrate ... cli) may use it (docs/architecture.md, the layers; tests/runtime/test_layers.py
 enforces them). derive/ may not import it: derive uses sympy and the standard library only
 and never imports sleigh. The invariant search in derive therefore reports through a
-duck-typed object, ``derive.search_common.PROGRESS`` (``say(text)``, ``done()``); its
+duck-typed object, ``derive.progress.PROGRESS`` (``say(text)``, ``done()``); its
 default writes a plain status line on a terminal and nothing otherwise, and a command of the
 CLI may hand it a :class:`Reporter` of this module (``PROGRESS.use(Reporter(label=...))``,
 inside a function, as the CLI's derive commands import derive). One reporter, one
@@ -153,7 +153,7 @@ class Reporter:
             self._write(self.line(final=True))
 
     def done(self) -> None:
-        """The end of one job (derive.search_common.PROGRESS's word): :meth:`close`, and
+        """The end of one job (derive.progress.PROGRESS's word): :meth:`close`, and
         ready for the next, from zero (a command that searches law after law)."""
         self.close()
         self.n = self.start = 0

@@ -1,7 +1,7 @@
 """What the optimiser asks of the actuators: limits on the platform's velocities and on the
 prescribed motions, and the actuator effort, all read from the generated ``velocities`` and
 ``actuators`` functions (``ACTUATORS`` names their outputs ``<part>.<quantity>``,
-derive.mechanics.actuators; docs/optimize.md).
+derive.mechanics.equations.actuators; docs/optimize.md).
 
 A limit is ``{name: bound}``:
 

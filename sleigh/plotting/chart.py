@@ -14,7 +14,7 @@ user's curves; under them, optionally, iterations of the period map at chosen ce
 
 Curves are texts: ``"(J + mu*(1 - mu))/delta"`` gives the y parameter as a function of the x
 parameter and the fixed ones; ``"LHS = RHS"`` is the implicit curve ``LHS - RHS = 0`` over
-the plane. They are parsed by the law files' whitelisting parser (``derive.expr``, imported
+the plane. They are parsed by the law files' whitelisting parser (``derive.law.grammar``, imported
 here lazily, inside :func:`parse_curve`: the one use of derive by the runtime outside the
 CLI's derive commands); nothing is ever evaluated as Python.
 """
@@ -142,7 +142,7 @@ class Curve:
 
 def parse_curve(text: str, axes: ChartAxes) -> Curve:
     """Parse a ``--curve`` text for the chart's plane with the law files' whitelisting
-    parser (derive.expr.numeric_expr). ``EXPR`` is the y parameter as a function of the x
+    parser (derive.law.grammar.numeric_expr). ``EXPR`` is the y parameter as a function of the x
     parameter and the fixed ones; ``LHS = RHS`` an implicit curve in both. A mistake is one
     :class:`ParameterError` line naming the curve (an unknown name: the name and the law's
     parameters)."""
@@ -151,7 +151,7 @@ def parse_curve(text: str, axes: ChartAxes) -> Curve:
         raise ParameterError(f"{where}: expected an expression or LHS = RHS")
     try:
         from derive.errors import LawError
-        from derive.expr import numeric_expr
+        from derive.law.grammar import numeric_expr
     except ImportError:  # a runtime installed without derive
         raise SleighError(f"{where}: curves need the derive package (the parser of law files)") from None
     sides = text.split("=")

@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 import sleigh
-from derive.simplify import is_zero
+from derive.algebra.zero import is_zero
 from sleigh import cli
 
 LAWS = Path(__file__).resolve().parents[2] / "derive" / "laws"

@@ -143,17 +143,17 @@ def test_invariants_timeout_prints_each_unfinished_stage_exit_3(capsys):
 def test_a_skipped_search_says_so_and_is_stored_as_skipped(tmp_path, capsys, monkeypatch):
     """`invariants --report` (every stale law) on a law whose forms are all too large: it
     says the law is not searched and why, and stores a result marked skipped."""
-    from derive import codegen, search
+    from derive import pipeline, search
 
     p = tmp_path / "mine.toml"
     p.write_text(derive.law_path("classic").read_text().replace('name = "classic"',
                                                                   'name = "mine"'))
     out = tmp_path / "gen"
-    codegen.generate([str(p)], out)
+    pipeline.generate([str(p)], out)
     load = derive.load_law
     monkeypatch.setattr(search, "REPORT_SIZE_LIMIT", 0)
-    monkeypatch.setattr(codegen, "GENERATED_DIR", out)
-    monkeypatch.setattr(codegen, "stale_searches", lambda folder: [("mine", "no stored result")])
+    monkeypatch.setattr(pipeline, "GENERATED_DIR", out)
+    monkeypatch.setattr(pipeline, "stale_searches", lambda folder: [("mine", "no stored result")])
     monkeypatch.setattr(derive, "load_law", lambda name: load(str(p) if name == "mine" else name))
     rc, text, _ = run(["invariants", "--report"], capsys)
     assert rc == 0

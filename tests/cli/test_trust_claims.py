@@ -8,7 +8,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import derive.law
+import derive.law.format
 
 from ..runner import run
 
@@ -90,7 +90,7 @@ def test_a_refutation_the_law_expects_is_not_a_mismatch(tmp_path, capsys):
 
 
 def test_verify_without_a_law_verifies_every_shipped_law(monkeypatch, capsys):
-    """No law named: the laws of derive/laws/ (derive.law.shipped_laws), here cut to one
+    """No law named: the laws of derive/laws/ (derive.law.format.shipped_laws), here cut to one
     to keep the test short."""
     seen = []
 
@@ -98,7 +98,7 @@ def test_verify_without_a_law_verifies_every_shipped_law(monkeypatch, capsys):
         seen.append(True)
         return ["classic"]
 
-    monkeypatch.setattr(derive.law, "shipped_laws", shipped)
+    monkeypatch.setattr(derive.law.format, "shipped_laws", shipped)
     rc, out, err = run(["verify", "--summary"], capsys)
     assert rc == 0, err
     assert seen and out.startswith("classic: ") and "every status as the law file expects" in out

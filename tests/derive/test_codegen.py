@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 import sleigh
-from derive import codegen
+from derive import pipeline
 from sleigh.core import registry
 
 from ..conftest import FRESH_DERIVE, FRESH_RENDER_LAW, SHIPPED
@@ -112,15 +112,15 @@ def test_batches_broadcast():
 
 def test_generated_is_up_to_date_and_regeneration_is_byte_identical(regenerated):
     # check() regenerates every law in memory: the renderings are the session's (conftest)
-    assert codegen.check() == [], "generated/ is stale: run make generate"
+    assert pipeline.check() == [], "generated/ is stale: run make generate"
     # a second derivation and rendering from scratch, byte for byte the session's
     # (with the search result stored in generated/, as the regeneration renders it)
-    from derive import search_store
+    from derive.search import store as search_store
 
-    law = codegen.load_law("transverse")
-    stored = search_store.read(codegen.GENERATED_DIR, law.name)
+    law = pipeline.load_law("transverse")
+    stored = search_store.read(pipeline.GENERATED_DIR, law.name)
     a, _ = FRESH_RENDER_LAW(law, FRESH_DERIVE(law), stored_search=stored)
-    b, _ = codegen.render_law(law, stored_search=stored)
+    b, _ = pipeline.render_law(law, stored_search=stored)
     assert a == b
     assert {rel: data for rel, data in regenerated.items() if rel.startswith("transverse/")} == a
 
@@ -143,8 +143,8 @@ def test_header_states_inputs_and_orders():
     assert "state order: Z1, Z2" in head
     assert "parameter order: alpha, delta, mu, J" in head
     assert "inputs sha256: " in head
-    law = codegen.load_law("transverse")
-    assert codegen.inputs_digest(law) in head
+    law = pipeline.load_law("transverse")
+    assert pipeline.inputs_digest(law) in head
 
 
 def test_stale_generated_folder_is_reported(tmp_path, regenerated):
@@ -153,13 +153,13 @@ def test_stale_generated_folder_is_reported(tmp_path, regenerated):
     folder = tmp_path / "gen"
     files = {rel: data for rel, data in regenerated.items()
              if rel != "transverse/dimensionless_numpy.py"}
-    codegen.write_files(folder, files, prune=True)
+    pipeline.write_files(folder, files, prune=True)
     assert (folder / "classic/dimensional_numpy.py").read_bytes() == files[
         "classic/dimensional_numpy.py"]
     target = folder / "classic/dimensional_numpy.py"
     target.write_text(target.read_text().replace("numpy.stack", "numpy.hstack"))
     (folder / "stray.py").write_text("")
-    problems = codegen.check(folder)
+    problems = pipeline.check(folder)
     joined = "\n".join(problems)
     assert "classic/dimensional_numpy.py (committed)" in joined
     assert "stray.py: not generated" in joined
@@ -171,7 +171,7 @@ def test_generated_code_grows_linearly_with_points(models):
     sizes = []
     for n in (1, 2, 3):
         law = _n_point_law(n)
-        files, _ = codegen.render_law(law)
+        files, _ = pipeline.render_law(law)
         sizes.append(sum(len(v) for v in files.values()))
     d1, d2 = sizes[1] - sizes[0], sizes[2] - sizes[1]
     assert d2 < 1.5 * d1
@@ -191,4 +191,4 @@ def _n_point_law(n):
                   f'rho = ["a_{i} + b_{i}*cos({i + 1}*Omega*t)", "b_{i}*sin(Omega*t)"]']
     d = Path(tempfile.mkdtemp())
     (d / f"n{n}.toml").write_text("\n".join(lines) + "\n")
-    return codegen.load_law(d / f"n{n}.toml")
+    return pipeline.load_law(d / f"n{n}.toml")

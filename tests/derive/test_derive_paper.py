@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import derive
-from derive.law import M, P, omega, phi, t, v1, v2
-from derive.simplify import is_zero, rational_zero
+from derive.algebra.zero import is_zero, rational_zero
+from derive.law.symbols import M, P, omega, phi, t, v1, v2
 
 from .. import paper
 from ..conftest import SHIPPED

@@ -11,7 +11,7 @@ import pytest
 import sympy as sp
 
 import derive
-from derive.present import collect, format_system, pythagoras, readable, tex_text
+from derive.report.present import collect, format_system, pythagoras, readable, tex_text
 from tests.conftest import SHIPPED
 
 from ..runner import run
@@ -90,7 +90,7 @@ def test_pythagoras_on_compound_angles():
 def test_readable_leaves_an_expression_over_the_size_bound_as_derived(monkeypatch):
     """Above present.READABLE_NODES nodes the rewrites are skipped (they compare sizes once
     per angle and per sum: minutes on a law of many harmonics); below it they apply."""
-    from derive import present
+    from derive.report import present
 
     t, Omega = sp.symbols("t Omega")
     x = sp.Symbol("x")
@@ -145,8 +145,8 @@ def test_tex_text_escapes_specials():
 def test_structure_constants_are_those_of_the_lie_brackets():
     """The constants the derivation uses (computed by X^-1 = X^T) against the brackets
     [X_i, X_j] expressed in the frame by the general inverse and simplify()."""
-    from derive import mechanics
-    from derive.law import phi
+    from derive.law.symbols import phi
+    from derive.mechanics import equations as mechanics
     X = mechanics.frame_fields()
     cols = [X[:, i] for i in range(3)]
     J = [c.jacobian(mechanics.Q) for c in cols]
@@ -160,8 +160,8 @@ def test_structure_constants_are_those_of_the_lie_brackets():
 
 
 def test_reduce_equations_refuses_a_kinetic_energy_that_is_not_quadratic():
-    from derive import mechanics
-    from derive.law import omega, v1
+    from derive.law.symbols import omega, v1
+    from derive.mechanics import equations as mechanics
     T = v1**2 / 2 + omega**2 / 2
     assert mechanics.reduce_equations(T).rhs  # quadratic: reduced
     with pytest.raises(AssertionError, match="not quadratic"):

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 import derive
-from derive import dimensions
 from derive.errors import LawError
+from derive.law import dimensions
 from sleigh.cli.app import main
 
 LAWS = Path(__file__).parent / "laws"

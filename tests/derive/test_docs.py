@@ -8,8 +8,8 @@ import tomllib
 from pathlib import Path
 
 import derive
-from derive import expr
-from derive.law import CLAIM_KINDS, LAWS_DIR
+from derive.law import grammar as expr
+from derive.law.format import CLAIM_KINDS, LAWS_DIR
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 import derive
-from derive.claims import read_claims
 from derive.errors import LawError
-from derive.invariants import verify, verify_law
+from derive.verify.claims import read_claims
+from derive.verify.decide import verify, verify_law
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import sympy as sp
 
 import derive
 from derive import LawError
-from derive.simplify import is_zero
+from derive.algebra.zero import is_zero
 from sleigh import cli
 
 GOOD = """\

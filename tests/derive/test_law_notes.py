@@ -12,9 +12,9 @@ import pytest
 import sympy as sp
 
 import derive
-from derive import notes
 from derive.errors import LawError
-from derive.invariants import verify_law
+from derive.mechanics import notes
+from derive.verify.decide import verify_law
 from sleigh.cli.app import main
 
 LAWS = Path(__file__).parent / "laws"
@@ -159,16 +159,17 @@ def test_report_of_an_out_law_gives_its_commands(tmp_path, capsys, monkeypatch):
 
 
 def test_report_of_a_shipped_law_keeps_make_generate():
-    from derive import report
+    from derive.law.commands import own_law_commands
 
-    assert report.own_law_commands(derive.load_law("transverse")) == []
-    assert report.own_law_commands(derive.load_law(ROTOR_PHASE))
+    assert own_law_commands(derive.load_law("transverse")) == []
+    assert own_law_commands(derive.load_law(ROTOR_PHASE))
 
 
 def test_report_note_gives_the_reasons_a_form_is_not_searched(monkeypatch):
     """A stored search that searched no form says why (its ``skipped`` reasons), not a fixed
     phrase."""
-    from derive import codegen, search_store
+    from derive import pipeline
+    from derive.search import store as search_store
 
     law = derive.load_law("classic")
     model = derive.derive(law)
@@ -177,8 +178,8 @@ def test_report_note_gives_the_reasons_a_form_is_not_searched(monkeypatch):
     data = {"settings": {"forms": []},
             "skipped": [{"form": "dimensional", "reason": "large: 999 operations"},
                         {"form": "dimensionless", "reason": "large: 777 operations"}]}
-    text = codegen.law_report(law, model, [], "0" * 64, data)
+    text = pipeline.law_report(law, model, [], "0" * 64, data)
     assert "(dimensional form: large: 999 operations; dimensionless form: large: 777 operations)" in text
     assert "its system is large" not in text
     data.pop("skipped")
-    assert "its system is large" in codegen.law_report(law, model, [], "0" * 64, data)
+    assert "its system is large" in pipeline.law_report(law, model, [], "0" * 64, data)

@@ -13,7 +13,9 @@ import pytest
 import sympy as sp
 
 import derive
-from derive import codegen, report, search, search_store
+from derive import pipeline, search
+from derive.report import markdown as report
+from derive.search import store as search_store
 
 from ..runner import run
 
@@ -38,7 +40,7 @@ def _law(tmp_path) -> Path:
 def test_generate_never_runs_the_search(tmp_path, no_search):
     out = tmp_path / "gen"
     law = _law(tmp_path)
-    codegen.generate([str(law)], out)
+    pipeline.generate([str(law)], out)
     text = (out / "mine/REPORT.md").read_text()
     assert "has not been run for this law" in text
     # a law outside derive/laws/: the command with its own path, run in the --out folder
@@ -53,7 +55,7 @@ def test_search_step_stores_the_result_and_the_report_shows_it(tmp_path, capsys)
     out = tmp_path / "gen"
     rc, _, err = run(["invariants", str(law), "--report", "--out", str(out)], capsys)
     assert rc == 2 and "not generated here" in err and "sleigh generate" in err
-    codegen.generate([str(law)], out)
+    pipeline.generate([str(law)], out)
     rc, msg, _ = run(["invariants", str(law), "--report", "--out", str(out), "--degree", "1"],
                      capsys)
     assert rc == 0, msg
@@ -66,24 +68,24 @@ def test_search_step_stores_the_result_and_the_report_shows_it(tmp_path, capsys)
     assert f"mine/{search_store.SEARCH_FILE}" in manifest
     # regeneration keeps the stored result and is byte-identical, without searching
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
-    codegen.generate([str(law)], out)
+    pipeline.generate([str(law)], out)
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
 
 
 def test_a_stale_search_result_is_not_shown(tmp_path):
     law = derive.load_law(str(_law(tmp_path)))
     model = derive.derive(law)
-    settings = dict(codegen.search_settings(model), degree=1)
+    settings = dict(pipeline.search_settings(model), degree=1)
     data = search_store.run(model, settings)
     assert search_store.is_current(model, data)
-    results = codegen.invariants.verify(model)
-    digest = codegen.inputs_digest(law)
-    fresh = codegen.law_report(law, model, results, digest, data)
+    results = pipeline.invariants.verify(model)
+    digest = pipeline.inputs_digest(law)
+    fresh = pipeline.law_report(law, model, results, digest, data)
     assert "| first integral |" in fresh
     stale = dict(data, digest="0" * 64)   # as a search of other inputs stored it: sealed
     stale[search_store.SEAL] = search_store.content_digest(stale)
     assert not search_store.is_current(model, stale)
-    text = codegen.law_report(law, model, results, digest, stale)
+    text = pipeline.law_report(law, model, results, digest, stale)
     assert "(stale)" in text and "| first integral |" not in text
     # the digest follows the derived system: another law's system is another digest
     other = derive.derive(derive.load_law("transverse"))
@@ -131,7 +133,7 @@ def test_claims_table_gives_the_reason_of_the_verdict():
     text = (REPO / "generated/classic/REPORT.md").read_text()
     row = next(line for line in text.splitlines() if line.startswith("| `intro-no-measure`"))
     law = derive.load_law("classic")
-    result = next(r for r in codegen.invariants.verify(derive.derive(law))
+    result = next(r for r in pipeline.invariants.verify(derive.derive(law))
                   if r.id == "intro-no-measure")
     assert result.claim.note and result.detail
     reason = row.rstrip(" |").rsplit(" | ", 1)[1]
@@ -143,7 +145,7 @@ def test_verify_table_gives_the_reason_not_the_note(capsys):
     rc, out, _ = run(["verify", "classic"], capsys)
     assert rc == 0
     law = derive.load_law("classic")
-    result = next(r for r in codegen.invariants.verify(derive.derive(law))
+    result = next(r for r in pipeline.invariants.verify(derive.derive(law))
                   if r.id == "intro-no-measure")
     line = next(x for x in out.splitlines() if x.startswith("intro-no-measure"))
     assert result.detail[:40] in line and result.claim.note[:40] not in line
@@ -184,7 +186,7 @@ def test_a_law_with_a_compound_angle_generates_and_runs(tmp_path, no_search):
     law = tmp_path / "swing.toml"
     law.write_text(SWING)
     out = tmp_path / "gen"
-    codegen.generate([str(law)], out)
+    pipeline.generate([str(law)], out)
     s = sleigh.load("swing", path=out, m_s=1.0, I_s=2.0, d1=0.1, m_p=0.3, r=0.5, A=0.7,
                     Omega=2.0)
     f = s.rhs(0.1, [0.2, 0.3])

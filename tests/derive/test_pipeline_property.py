@@ -42,8 +42,9 @@ from hypothesis import strategies as st
 
 import derive
 import sleigh
-from derive import codegen, invariants, search
+from derive import pipeline, search
 from derive.errors import LawError
+from derive.verify import decide as invariants
 from sleigh.core.errors import SleighError
 
 SECTION1 = ("eq001", "eq02", "eq03", "eq004")
@@ -67,7 +68,7 @@ KNOWN: list[tuple[str, type, str]] = []
 
 def _claims_text() -> str:
     """The section-1 claims of two_masses.toml, verbatim (they hold for any law)."""
-    text = (Path(derive.law.LAWS_DIR) / "two_masses.toml").read_text()
+    text = (Path(derive.law.format.LAWS_DIR) / "two_masses.toml").read_text()
     blocks = text.split("[[claims]]")[1:]
     keep = [b for b in blocks if any(f'id = "{c}"' in b for c in SECTION1)]
     assert len(keep) == len(SECTION1)
@@ -349,7 +350,7 @@ def run_pipeline(spec: LawSpec, folder: Path) -> list[tuple[str, str]]:
     def do_generate():
         with _no_search_at_generate():
             # the verify stage judges the claims; a not-checkable one must not stop the rest
-            codegen.generate([str(path)], out, allow_mismatch=True)
+            pipeline.generate([str(path)], out, allow_mismatch=True)
 
     def do_load():
         state["system"] = sleigh.load(name, path=out, form="dimensional",
@@ -486,12 +487,12 @@ def test_section1_claims_of_a_four_point_law_with_a_nested_angle():
     Omega*t)), 1/(3 + cos(Omega*t))). The velocity gradient of T minus the printed eq001 is
     0 to 160 digits at random points (checked here too), yet verify called eq001 refuted:
     the zero test expanded the compound angle 2*sin(3*Omega*t) into angles that depend on
-    each other and treated them as independent (derive/simplify.py, _trig_to_symbols)."""
+    each other and treated them as independent (derive/algebra/zero.py, _trig_to_symbols)."""
     import random
 
     import sympy as sp
 
-    from derive.law import omega, t, v1, v2
+    from derive.law.symbols import omega, t, v1, v2
 
     law = derive.load_law(Path(__file__).resolve().parent / "laws" / "four_points_nested.toml")
     mo = derive.derive(law)

@@ -1,4 +1,4 @@
-"""The code printers of derive/printers.py: every function the law grammar allows prints for
+"""The code printers of derive/codegen/printers.py: every function the law grammar allows prints for
 numpy and for CasADi, with the backend's own names, and the printed functions agree with
 each other and with an mpmath evaluation of the sympy expression, with and without common
 subexpressions."""
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive import expr as law_grammar
-from derive import printers
+from derive.codegen import printers
+from derive.law import grammar as law_grammar
 
 x, y, z = sp.symbols("x y z", real=True)
 ARGS = (x, y, z)

@@ -11,8 +11,8 @@ import pytest
 import sympy as sp
 
 import derive
-from derive.law import M, P, omega, t, v1
-from derive.simplify import is_zero
+from derive.algebra.zero import is_zero
+from derive.law.symbols import M, P, omega, t, v1
 
 
 def _symbols(law):
@@ -89,12 +89,12 @@ def test_friction_enters_the_divergence(models):
 
 
 def test_rayleigh_forces():
-    from derive import mechanics
+    from derive.mechanics import equations as mechanics
 
     law = derive.load_law("reaction_wheel")
     R = mechanics.rayleigh_function(law)
     s = _symbols(law)
-    from derive.law import v2
+    from derive.law.symbols import v2
     assert mechanics.generalised_forces(R) == (-s["c_s"] * v1, 0, -s["c_w"] * omega)
     assert R.subs({v2: 1}) == R      # a force along the edge does no work across it
 
@@ -168,7 +168,7 @@ def test_deforming_rod_is_its_centre_of_mass_plus_its_spin(models):
 
 @pytest.mark.parametrize("name", ["reaction_wheel", "snakeboard_rotor", "deforming_rod"])
 def test_new_laws_prove_their_claims(models, name):
-    from derive import invariants
+    from derive.verify import decide as invariants
 
     results = invariants.verify(models(name))
     expected = {c["id"]: c.get("expected", "proved") for c in models(name).law.claims}

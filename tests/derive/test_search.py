@@ -7,7 +7,7 @@ import sympy as sp
 
 import derive
 from derive import search
-from derive.law import M, P, t
+from derive.law.symbols import M, P, t
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +54,7 @@ def test_classic_energy():
     found = search.first_integrals(model.dimensional, degree=2)
     generic = [f for f in found if not f.conditions]
     assert len(generic) == 1
-    from derive.invariants import Frame
+    from derive.verify.decide import Frame
     T = Frame(model, "dimensional").T_state
     ratio = sp.cancel(generic[0].expr / T)
     assert ratio.free_symbols.isdisjoint({P, M})
@@ -114,7 +114,7 @@ def test_swinging_rotor_compound_angle_is_searched():
 
 
 def test_time_generators_of_compound_and_commensurate_angles():
-    from derive.timegens import TimeGens
+    from derive.algebra.timegens import TimeGens
 
     tau, A = sp.symbols("tau A")
     exprs = [sp.cos(A * sp.sin(tau)) ** 2 * sp.sin(2 * tau), sp.sin(3 * tau) * sp.cos(tau / 2),
@@ -131,8 +131,8 @@ def test_time_generators_of_compound_and_commensurate_angles():
 
 
 def test_search_refuses_non_periodic_time_in_one_line():
+    from derive.algebra.timegens import TimeGens
     from derive.errors import SearchError
-    from derive.timegens import TimeGens
 
     tau = sp.Symbol("tau")
     with pytest.raises(SearchError) as exc:
@@ -149,7 +149,7 @@ def test_three_point_law_degree_1_ends_and_says_what_it_left_out():
 
 # ---------------------------------------------------------------- Darboux duplicates
 def test_darboux_polynomial_times_a_function_of_time_is_not_new(transverse):
-    from derive.search_darboux import _same_up_to_time
+    from derive.search.darboux import _same_up_to_time
 
     n = names(transverse)
     tau = transverse.time
@@ -188,7 +188,7 @@ def test_findings_unchanged_on_a_shipped_law():
 
 
 def test_modular_rank_is_a_lower_bound_and_full_rank_proves_no_solution():
-    from derive.search_common import PRIME, modular_rank
+    from derive.search.coefficients import PRIME, modular_rank
 
     rows = [{0: 1, 1: 2}, {0: 2, 1: 4}, {1: 1}]
     assert modular_rank(rows)[0] == 2
@@ -199,7 +199,8 @@ def test_one_zero_test_for_both_families():
     """simplify.is_zero (yes/no) is a view of simplify.zero_test, and radicals.is_zero (the
     same test with square roots and parameter charts) returns the same Verdict, which reads
     both ways."""
-    from derive import radicals, simplify
+    from derive.algebra import radicals
+    from derive.algebra import zero as simplify
 
     x, a = sp.symbols("x a", positive=True)
     tau = sp.Symbol("tau")

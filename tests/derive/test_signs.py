@@ -5,8 +5,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from derive import signs
+from derive.algebra import signs
 from derive.errors import LawError
+from derive.law.relations import parse_relations
 
 Z1, Z2, tau = sp.symbols("Z1 Z2 tau", real=True)
 alpha, delta, mu, J = sp.symbols("alpha delta mu J", real=True)
@@ -17,7 +18,7 @@ STATE = (Z1, Z2)
 
 
 def rel(text):
-    return signs.parse_relations(text, SCOPE, where="test")
+    return parse_relations(text, SCOPE, where="test")
 
 
 ASSUME = rel(["delta > 0", "J > 0", "0 < mu < 1"])

@@ -1,4 +1,4 @@
-"""A generated folder is all old or all new (docs: README "Files on disk"; derive.folder):
+"""A generated folder is all old or all new (docs: README "Files on disk"; derive.codegen.folder):
 two `sleigh generate --out G` at once keep both laws; a write killed at any file operation
 leaves the old law, the new one, or a law that `sleigh.load` refuses in one line, never a
 mixed law that loads; a full disk leaves the folder as it was, with no temporary file, and
@@ -19,7 +19,7 @@ import pytest
 
 import derive
 import sleigh
-from derive import codegen
+from derive import pipeline
 from sleigh.core.errors import SleighError
 
 from ..runner import run
@@ -48,18 +48,18 @@ def versions(tmp_path_factory):
     its parameters reordered (NEW) writes there (derived once)."""
     tmp = tmp_path_factory.mktemp("versions")
     base = tmp / "base"
-    codegen.generate([str(_law_file(tmp, "a"))], base)
+    pipeline.generate([str(_law_file(tmp, "a"))], base)
     law2 = derive.load_law(str(_law_file(tmp, "a", reordered=True)))
     model2 = derive.derive(law2)
-    existing = codegen.read_registry(base)
-    files2 = codegen.render_all([law2], folder=base, existing=existing, models={"a": model2},
-                                kept=codegen.kept_files(base, existing, {"a"}))
+    existing = pipeline.read_registry(base)
+    files2 = pipeline.render_all([law2], folder=base, existing=existing, models={"a": model2},
+                                kept=pipeline.kept_files(base, existing, {"a"}))
     return base, files2, law2, model2
 
 
 def _parameters(folder: Path) -> dict[str, tuple]:
     """The parameter order each of law a's modules and its registry entry state (as text)."""
-    entry = codegen.read_registry(folder)["a"]["forms"]["dimensional"]
+    entry = pipeline.read_registry(folder)["a"]["forms"]["dimensional"]
     out = {"registry": tuple(entry["parameters"])}
     for b in MODULES:
         text = (folder / entry[b]).read_text()
@@ -83,7 +83,7 @@ def test_two_generates_into_one_folder_at_once_keep_both_laws(tmp_path):
                               stderr=subprocess.PIPE, text=True) for p in laws]
     results = [p.communicate(timeout=300) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], results
-    assert set(codegen.read_registry(out)) == {"a", "b"}
+    assert set(pipeline.read_registry(out)) == {"a", "b"}
     manifest = json.loads((out / "MANIFEST.json").read_text())["files"]
     for name in ("a", "b"):
         assert f"{name}/dimensional_numpy.py" in manifest
@@ -97,7 +97,7 @@ _COUNTED = ("write", "fsync", "replace", "rename", "unlink", "rmdir", "mkdir")
 
 
 def _write_in_child(folder: Path, files: dict, crash_after: int, count_file: Path) -> int:
-    """codegen.write_files(folder, files) in a forked child that ends (os._exit, as a
+    """pipeline.write_files(folder, files) in a forked child that ends (os._exit, as a
     SIGKILL would) right after its ``crash_after``-th file operation (0: never); the child's
     exit status. The number of operations it made is written to ``count_file``."""
     pid = os.fork()
@@ -115,7 +115,7 @@ def _write_in_child(folder: Path, files: dict, crash_after: int, count_file: Pat
                         os._exit(97)
                     return result
                 setattr(os, name, counted)
-            codegen.write_files(folder, files, prune=True)
+            pipeline.write_files(folder, files, prune=True)
             count_file.write_text(str(done[0]))
             status = 0
         finally:
@@ -198,7 +198,7 @@ def _full_after(monkeypatch, calls: int) -> None:
 
 @pytest.mark.parametrize("calls", [0, 3])
 def test_a_full_disk_leaves_the_folder_as_it_was(versions, tmp_path, monkeypatch, calls):
-    from derive.folder import WriteError
+    from derive.codegen.folder import WriteError
 
     base, files2, *_ = versions
     folder = tmp_path / "G"
@@ -206,7 +206,7 @@ def test_a_full_disk_leaves_the_folder_as_it_was(versions, tmp_path, monkeypatch
     before = {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
     _full_after(monkeypatch, calls)
     with pytest.raises(WriteError) as caught:
-        codegen.write_files(folder, files2, prune=True)
+        pipeline.write_files(folder, files2, prune=True)
     message = str(caught.value)
     assert "\n" not in message and "No space left on device" in message
     assert f"{folder}/" in message and "nothing in the folder was changed" in message
@@ -220,7 +220,7 @@ def test_generate_on_a_full_disk_says_so_in_one_line(versions, tmp_path, monkeyp
     base, _files2, law2, model2 = versions
     folder = tmp_path / "G"
     shutil.copytree(base, folder)
-    monkeypatch.setattr(codegen, "derive", lambda law: model2)  # derived once, in versions
+    monkeypatch.setattr(pipeline, "derive", lambda law: model2)  # derived once, in versions
     _full_after(monkeypatch, 2)
     rc, out, err = run(["generate", str(law2.path), "--out", str(folder)], capsys)
     monkeypatch.undo()
@@ -238,7 +238,7 @@ def test_a_leftover_temporary_folder_is_removed_by_the_next_run(versions, tmp_pa
     (folder / ".tmp-killed" / "a").mkdir(parents=True)
     (folder / ".tmp-killed" / "a" / "dimensional_numpy.py").write_text("half")
     (folder / "a" / ".tmp-x1y2.py").write_text("half")  # an older writer's
-    codegen.write_files(folder, files2, prune=True)
+    pipeline.write_files(folder, files2, prune=True)
     assert not _temporaries(folder)
 
 
@@ -250,7 +250,7 @@ def test_generated_files_get_the_umask_modes(versions, tmp_path, mask):
     shutil.copytree(base, folder)
     old = os.umask(mask)
     try:
-        codegen.write_files(folder, files2, prune=True)
+        pipeline.write_files(folder, files2, prune=True)
     finally:
         os.umask(old)
     for rel in ("a/dimensional_numpy.py", "a/REPORT.md", "registry.py", "MANIFEST.json"):

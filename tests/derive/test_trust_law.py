@@ -1,6 +1,6 @@
 """What a law file can make derive emit (DESIGN.md, "Trust"; docs/laws.md, "Names" and
 "Numbers"): a hostile law file either gives one LawError line naming the file and the key
-(the CLI: exit 2, nothing written) or generates modules that pass derive.codecheck and run
+(the CLI: exit 2, nothing written) or generates modules that pass derive.codegen.codecheck and run
 nothing when they are loaded."""
 
 from __future__ import annotations
@@ -15,7 +15,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import derive
-from derive import LawError, codecheck, codegen, invariants, names
+from derive import LawError, pipeline
+from derive.codegen import codecheck, modules
+from derive.law import names
+from derive.verify import decide as invariants
 from sleigh import cli
 
 SENTINEL = "pwned"
@@ -219,7 +222,7 @@ def test_a_file_name_reaches_generated_code_only_escaped(tmp_path, monkeypatch, 
     monkeypatch.chdir(tmp_path)
     law, model, results = tiny
     weird = dataclasses.replace(law, path=tmp_path / file_name)
-    files, entry = codegen.render_law(weird, model, results=results)
+    files, entry = pipeline.render_law(weird, model, results=results)
     modules = _modules(files)
     for rel, text in modules.items():
         tree = ast.parse(text)
@@ -228,13 +231,13 @@ def test_a_file_name_reaches_generated_code_only_escaped(tmp_path, monkeypatch, 
         assert len(tree.body) > 2
     _run_all(modules, tmp_path)
     report = files["tiny/REPORT.md"].decode()
-    assert "\x1b" not in report and "\n" not in codegen.law_label(weird)
+    assert "\x1b" not in report and "\n" not in pipeline.law_label(weird)
     assert not (tmp_path / SENTINEL).exists()
 
 
 def test_a_plain_file_name_prints_as_before():
     law = derive.load_law("transverse")
-    assert codegen.law_label(law) == "derive/laws/transverse.toml"
+    assert pipeline.law_label(law) == "derive/laws/transverse.toml"
     assert names.display_text("my_law-2.toml") == "my_law-2.toml"
     assert names.doc_text("plain text (1.4), eq2312-F+") == "plain text (1.4), eq2312-F+"
 
@@ -265,7 +268,7 @@ def test_free_text_of_claims_is_escaped_in_docstrings(tmp_path, monkeypatch):
     path = tmp_path / "law.toml"
     path.write_text(_with('paper = "a label"', f"paper = '\"\"\" + {PAYLOAD} + \"\"\"\\\\'"))
     law = derive.load_law(path)
-    files, _ = codegen.render_law(law)
+    files, _ = pipeline.render_law(law)
     modules = _modules(files)
     text = modules["tiny/dimensional_claims_numpy.py"]
     assert PAYLOAD.replace('"', "\\x22") in text
@@ -314,10 +317,10 @@ def test_an_emitter_bug_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     path = tmp_path / "law.toml"
     path.write_text(TINY)
-    monkeypatch.setattr(codegen, "NUMPY_HELPERS", codegen.NUMPY_HELPERS + ["import os", ""])
+    monkeypatch.setattr(modules, "NUMPY_HELPERS", modules.NUMPY_HELPERS + ["import os", ""])
     out = tmp_path / "out"
     with pytest.raises(codecheck.EmitterError):
-        codegen.generate([str(path)], out)
+        pipeline.generate([str(path)], out)
     assert not out.exists() or not any(p.is_file() for p in out.rglob("*"))
 
 
@@ -367,7 +370,7 @@ def _oracle(tmp_path: Path, law_name: str, param: str, file_name: str, summary: 
         return
     if not generate:
         return
-    files, _ = codegen.render_law(law)
+    files, _ = pipeline.render_law(law)
     _run_all(_modules(files), folder)
     assert not (folder / SENTINEL).exists()
 
@@ -404,7 +407,7 @@ def test_property_random_laws_generate_safely_long(tmp_path_factory, law_name, p
 
 
 def test_docs_state_the_limits():
-    from derive import expr
+    from derive.law import grammar as expr
 
     text = (Path(__file__).resolve().parents[2] / "docs" / "laws.md").read_text()
     assert f"a literal integer has at most {expr.MAX_DIGITS} digits" in text
@@ -418,7 +421,7 @@ def test_docs_state_the_limits():
 def test_presentation_skips_factoring_huge_numbers():
     import sympy as sp
 
-    from derive import report
+    from derive.report import markdown as report
 
     x = sp.Symbol("x")
     big = 10**50 + 1
@@ -456,12 +459,12 @@ def test_claim_functions_over_the_velocities_run_and_agree(tmp_path):
 
     path = tmp_path / "law.toml"
     path.write_text(TINY + POINT + VELOCITY_CLAIM)
-    files, entry = codegen.render_law(derive.load_law(path))
+    files, entry = pipeline.render_law(derive.load_law(path))
     assert entry["claims"]["eq02"] == "proved"
     for rel, text in _modules(files).items():
         assert codecheck.unbound_names(text) == [], rel
     out = tmp_path / "gen"
-    codegen.generate([str(path)], out)
+    pipeline.generate([str(path)], out)
     law = derive.load_law(path)
     dim = derive.derive(law).dimensional
     params = {str(s): 0.3 + 0.1 * i for i, s in enumerate(dim.parameters)}
@@ -478,7 +481,7 @@ def test_the_validator_knows_every_module_level_name_the_emitters_write(tiny):
     module level (other than the helpers with an underscore and the claim_<id> functions,
     which no law name can shadow) is refused as a law name."""
     law, model, results = tiny
-    files, _ = codegen.render_law(law, model, results=results)
+    files, _ = pipeline.render_law(law, model, results=results)
     defined = set()
     for text in _modules(files).values():
         for node in ast.parse(text).body:

@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 import derive
-from derive import codegen, search_store
+from derive import pipeline
+from derive.search import store as search_store
 
 from ..runner import run
 
@@ -38,7 +39,7 @@ def _edit_a_finding(path: Path) -> None:
 
 def test_a_result_is_sealed_and_reads_back_current(tmp_path):
     model = derive.derive(derive.load_law(str(_law(tmp_path))))
-    settings = dict(codegen.search_settings(model), degree=1)
+    settings = dict(pipeline.search_settings(model), degree=1)
     data = search_store.run(model, settings)
     assert search_store.problem(data) is None and search_store.is_current(model, data)
     back = json.loads(search_store.encode(data))
@@ -55,7 +56,7 @@ def test_a_result_is_sealed_and_reads_back_current(tmp_path):
 def test_an_edited_finding_is_reported_by_generate_and_both_checks(tmp_path, capsys):
     law = _law(tmp_path)
     out = tmp_path / "gen"
-    codegen.generate([str(law)], out)
+    pipeline.generate([str(law)], out)
     rc, msg, err = run(["invariants", str(law), "--report", "--out", str(out), "--degree", "1"],
                        capsys)
     assert rc == 0, msg + err
@@ -91,16 +92,16 @@ def generated_copy(tmp_path, monkeypatch):
     """A copy of generated/ in which classic's search.json is a sealed degree-1 result (so it
     is current), as `invariants --report --check` sees it in place of generated/."""
     copy = tmp_path / "generated"
-    shutil.copytree(codegen.GENERATED_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(pipeline.GENERATED_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
     model = derive.derive(derive.load_law("classic"))
-    data = search_store.run(model, dict(codegen.search_settings(model), degree=1))
+    data = search_store.run(model, dict(pipeline.search_settings(model), degree=1))
     search_store.path(copy, "classic").write_bytes(search_store.encode(data))
-    monkeypatch.setattr(codegen, "GENERATED_DIR", copy)
+    monkeypatch.setattr(pipeline, "GENERATED_DIR", copy)
     return copy
 
 
 def test_invariants_report_check_reports_an_edited_finding(generated_copy, capsys):
-    stale = dict(codegen.stale_searches(generated_copy))
+    stale = dict(pipeline.stale_searches(generated_copy))
     assert "classic" not in stale   # sealed and current
     _edit_a_finding(search_store.path(generated_copy, "classic"))
     rc, msg, err = run(["invariants", "--report", "--check"], capsys)
@@ -109,4 +110,4 @@ def test_invariants_report_check_reports_an_edited_finding(generated_copy, capsy
     assert line and "search.json of classic: its findings do not match their digest" in line[0]
     assert "sleigh invariants classic --report" in line[0]
     # and `invariants --report` (make search) would search it again
-    assert "classic" in dict(codegen.stale_searches(generated_copy))
+    assert "classic" in dict(pipeline.stale_searches(generated_copy))

@@ -1,6 +1,6 @@
 """A false claim is refuted by a witness: an admissible exact point where its residual,
 evaluated in interval arithmetic with the true functions of time, provably is not 0
-(derive.simplify.Witness). A "not zero" without such a point is never a refutation, so
+(derive.algebra.zero.Witness). A "not zero" without such a point is never a refutation, so
 angles that depend on each other in a way the normal form misses cannot refute a true
 claim. A budget (``timeout``) ends in "unknown", never in a wrong verdict."""
 
@@ -12,9 +12,9 @@ import mpmath
 import sympy as sp
 
 import derive
-from derive.invariants import PROVED, REFUTED, UNKNOWN, verify_law
-from derive.law import M, P, t
-from derive.simplify import find_witness, interval_value, witness_at
+from derive.algebra.zero import find_witness, interval_value, witness_at
+from derive.law.symbols import M, P, t
+from derive.verify.decide import PROVED, REFUTED, UNKNOWN, verify_law
 
 LAWS = Path(__file__).resolve().parent / "laws"
 ROD = LAWS / "spinning_rod_friction.toml"

@@ -1,12 +1,12 @@
-"""The one zero test of derive (derive/simplify.py) on compound angles."""
+"""The one zero test of derive (derive/algebra/zero.py) on compound angles."""
 
 from pathlib import Path
 
 import sympy as sp
 
 import derive
-from derive.law import omega, t, v1, v2
-from derive.simplify import zero_test
+from derive.algebra.zero import zero_test
+from derive.law.symbols import omega, t, v1, v2
 
 LAWS = Path(__file__).resolve().parent / "laws"
 
@@ -34,12 +34,12 @@ def test_eq001_of_a_law_with_a_nested_angle_is_zero():
 
 
 def test_field_element_is_the_field_rebuild_of_the_expression():
-    """derive.radicals.field_element (one cancellation over the least common denominator)
+    """derive.algebra.radicals.field_element (one cancellation over the least common denominator)
     gives the same numerator and denominator as sympy's node-by-node rebuild, with nested
     fractions too, and refuses what is not a rational function of the field's symbols."""
     import pytest
 
-    from derive.radicals import field_element
+    from derive.algebra.radicals import field_element
 
     x, y, a = sp.symbols("x y a")
     K = sp.QQ.frac_field(x, y, a)

@@ -1,4 +1,4 @@
-"""The generated ``actuators`` functions (derive.mechanics.actuators, docs/optimize.md)
+"""The generated ``actuators`` functions (derive.mechanics.equations.actuators, docs/optimize.md)
 against finite differences of the law's prescribed motions and of the platform's omega
 along the motion."""
 
@@ -92,7 +92,7 @@ def test_a_law_without_moving_parts_has_no_actuators():
 
 def test_duplicated_part_names_are_refused(tmp_path):
     from derive.errors import LawError
-    from derive.law import load_law
+    from derive.law.format import load_law
 
     src = (tmp_path / "dup.toml")
     src.write_text(

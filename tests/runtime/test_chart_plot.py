@@ -1,5 +1,5 @@
 """The picture of a parameter chart (sleigh.plotting.chart), its curves (the whitelisting
-parser's numeric evaluator, derive.expr.numeric_expr) and the period-map panels
+parser's numeric evaluator, derive.law.grammar.numeric_expr) and the period-map panels
 (sleigh.charts.panels).
 
 The Dataset is built by hand following the chart's contract (docs/architecture.md): a
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from derive.errors import LawError
-from derive.expr import MAX_NODES, numeric_expr, parse_expr
+from derive.law.grammar import MAX_NODES, numeric_expr, parse_expr
 from sleigh.charts.panels import default_starts, inside_region, panel_orbits, parse_cell
 from sleigh.core.errors import ParameterError
 from sleigh.core.system import load

@@ -3,7 +3,7 @@
 - derive -> generated -> sleigh, one way: derive uses sympy and the standard library only,
   generated numpy / casadi / math only, sleigh never sympy or derive outside the CLI's
   derive commands (and there only inside functions), with one exception: the chart's
-  picture parses its curves with the law files' parser, importing ``derive.expr`` (and
+  picture parses its curves with the law files' parser, importing ``derive.law.grammar`` (and
   ``derive.errors``) inside functions of ``sleigh.plotting.chart`` (``LAZY_DERIVE``);
 - inside sleigh the layers import only downwards, cli -> plotting -> optimize -> chart -> analysis ->
   tangent -> integrate -> core, and the package root imports the core only;
@@ -30,7 +30,7 @@ LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "optimize", "plo
 #: the one use of derive by the runtime outside the CLI: module -> the derive modules it may
 #: import, inside its functions only (the curves of a chart are parsed by the whitelisting
 #: parser of law files, docs/architecture.md)
-LAZY_DERIVE = {"sleigh.plotting.chart": ("derive.expr", "derive.errors")}
+LAZY_DERIVE = {"sleigh.plotting.chart": ("derive.law.grammar", "derive.errors")}
 
 
 # ------------------------------------------------------------------ reading the imports
@@ -173,7 +173,7 @@ def _files(folder):
 def test_derive_uses_sympy_and_the_standard_library_only():
     for f in _files("derive"):
         for mod, _ in _imports(f):
-            assert mod in STDLIB or mod in {"sympy", "mpmath"}, f"{f}: imports {mod}"
+            assert mod in STDLIB or mod in {"sympy", "mpmath", "derive"}, f"{f}: imports {mod}"
 
 
 def test_generated_uses_numpy_casadi_math_only():
@@ -271,15 +271,15 @@ def test_matplotlib_and_sympy_outside_their_places_are_reported():
              "sleigh.plotting.base": [("matplotlib", True)],
              "sleigh.cli.app": [("derive", True), ("sympy", False)],
              "sleigh.integrate.flow": [("sympy", True)],
-             "sleigh.plotting.chart": [("derive.expr", True), ("derive.errors", True),
-                                       ("derive.model", True), ("sympy", True),
-                                       ("derive.expr", False)],
-             "sleigh.plotting.analyses": [("derive.expr", True)],
-             "derive.model": [("sympy", False)]}
+             "sleigh.plotting.chart": [("derive.law.grammar", True), ("derive.errors", True),
+                                       ("derive.mechanics.model", True), ("sympy", True),
+                                       ("derive.law.grammar", False)],
+             "sleigh.plotting.analyses": [("derive.law.grammar", True)],
+             "derive.mechanics.model": [("sympy", False)]}
     assert matplotlib_violations(graph) == ["sleigh.analysis.diffusion imports matplotlib"]
     assert symbolic_violations(graph) == ["sleigh.cli.app imports sympy at module level",
                                           "sleigh.integrate.flow imports sympy",
-                                          "sleigh.plotting.analyses imports derive.expr",
-                                          "sleigh.plotting.chart imports derive.model",
+                                          "sleigh.plotting.analyses imports derive.law.grammar",
+                                          "sleigh.plotting.chart imports derive.mechanics.model",
                                           "sleigh.plotting.chart imports sympy",
-                                          "sleigh.plotting.chart imports derive.expr at module level"]
+                                          "sleigh.plotting.chart imports derive.law.grammar at module level"]

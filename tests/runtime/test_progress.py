@@ -114,7 +114,7 @@ def test_format_seconds():
 
 
 def test_the_search_reports_through_an_injected_reporter():
-    from derive.search_common import Progress
+    from derive.progress import Progress
 
     out, clock = io.StringIO(), Clock()
     prog = Progress(stream=io.StringIO())          # not a terminal: silent by default

@@ -1,0 +1,427 @@
+"""Zero tests and normal forms for the expressions of this project.
+
+The equations are rational functions of the state whose coefficients are trigonometric
+polynomials in time. Such an expression is zero exactly when the numerator of its rational
+normal form, with sin and cos of every angle replaced by symbols S, C and reduced modulo
+S**2 + C**2 - 1, is the zero polynomial. That is decided here exactly; a high-precision
+numeric test is kept only as a last resort for expressions outside that class.
+"""
+
+from __future__ import annotations
+
+import random
+
+import sympy as sp
+
+
+def _trig_to_symbols(expr: sp.Expr):
+    """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C.
+
+    Only angles free of trigonometric functions are expanded (sin(3*Omega*t) in powers of
+    sin(Omega*t), cos(Omega*t)). A compound angle such as 2*sin(3*Omega*t) is kept whole, so
+    that sin and cos of it are one pair of symbols with its own relation: expanding it
+    (sin(6*s - 8*s**3) with s = sin(Omega*t)) would turn it into several angles that depend
+    on each other (s, s**3, 6*s - 8*s**3), and a normal form that treats those as
+    independent would call a zero expression nonzero."""
+    expr = expr.rewrite(sp.tan, sp.sin) if expr.has(sp.tan) else expr
+    expr = expr.replace(
+        lambda f: isinstance(f, (sp.sin, sp.cos)) and not f.args[0].has(sp.sin, sp.cos),
+        sp.expand_trig)
+    subs = {}
+    relations = []
+    args = sorted(
+        {f.args[0] for f in expr.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key
+    )
+    for i, a in enumerate(args):
+        s, c = sp.Dummy(f"S{i}"), sp.Dummy(f"C{i}")
+        subs[sp.sin(a)] = s
+        subs[sp.cos(a)] = c
+        relations.append((s, c))
+    return expr.xreplace(subs), relations
+
+
+def trig_normal(expr: sp.Expr) -> sp.Expr:
+    """Numerator of ``expr`` as a polynomial in (S, C) reduced by S**2 + C**2 = 1 per angle;
+    the zero polynomial exactly when ``expr`` vanishes identically."""
+    e, relations = _trig_to_symbols(sp.sympify(expr))
+    num = sp.numer(sp.together(e))
+    num = sp.expand(num)
+    for s, c in relations:
+        if num.has(c):
+            num = sp.rem(num, c**2 + s**2 - 1, c)
+            num = sp.expand(num)
+    return num
+
+
+#: above this many operations, exact expansion is replaced by exact evaluation at points
+EXPANSION_BUDGET = 400
+
+
+class Verdict:
+    """The answer of the zero test: ``value`` True (zero identically), False (not zero) or
+    None (undecided), and ``how`` it was decided ("exact", "exact evaluation", "numeric") or
+    why not. It is truthy exactly when the expression was shown zero, and it unpacks as
+    ``value, how``, so both ``if zero_test(e)`` and ``ok, how = zero_test(e)`` read."""
+
+    __slots__ = ("value", "how", "witness")
+
+    def __init__(self, value: bool | None, how: str, witness=None):
+        self.value, self.how, self.witness = value, how, witness
+
+    def __bool__(self) -> bool:
+        return self.value is True
+
+    def __iter__(self):
+        return iter((self.value, self.how))
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, Verdict):
+            return (self.value, self.how) == (other.value, other.how)
+        if isinstance(other, tuple):
+            return (self.value, self.how) == other
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash((self.value, self.how))
+
+    def __repr__(self) -> str:
+        return f"Verdict({self.value!r}, {self.how!r})"
+
+
+#: random points tried for a witness when no points are given
+WITNESS_TRIES = 12
+
+
+def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, exact=None, screen=None,
+              points=None) -> Verdict:
+    """The one zero test of derive: whether ``expr`` vanishes identically (for every value
+    of its free symbols). Every other zero test delegates to it (derive.algebra.radicals.zero_test,
+    derive.verify.context.Context.zero, :func:`is_zero`).
+
+    The witness rule: a verdict False ("not zero") is always backed by a :class:`Witness`
+    (``verdict.witness``: an exact point where interval arithmetic excludes 0), found among
+    ``points`` (a list of dicts of exact values, or a function that returns one; default
+    :data:`WITNESS_TRIES` random points that respect the symbols' signs). Where the exact
+    test says "not zero" and no point is a witness, the verdict is None: so angles that
+    depend on each other in a way the normal form misses never make a zero expression "not
+    zero". ``screen``: points (or a function giving them) tried *before* the exact work; a
+    witness there decides at once ("witness"). ``exact``: the exact decision, a function
+    ``e -> (value, how)`` (default: the one of this module, without charts);
+    :func:`derive.algebra.radicals.zero_test` passes the one with square roots and parameter charts.
+
+    * Rational-trigonometric expressions (any number of angles, sin and cos of each one a
+      pair of symbols with S**2 + C**2 = 1) are decided exactly: small ones by the reduced
+      normal form (:func:`trig_normal`), large ones by exact rational evaluation at random
+      points of the variety (:func:`rational_zero`, "exact evaluation").
+    * With parameter charts (derive.algebra.signs) and square roots: :func:`derive.algebra.radicals.zero_test`,
+      this test with that module's exact decision, with the same :class:`Verdict` (square
+      roots become symbols reduced by their squares; what is not shown exactly is settled
+      numerically, "numeric", or left undecided, None). It lives there so that this module
+      does not import derive.algebra.radicals, which imports it.
+    * Otherwise a high-precision numeric test is the last resort when ``numeric_fallback``
+      is set; else the verdict is False."""
+    expr = sp.sympify(expr)
+    if expr == 0:
+        return Verdict(True, "exact")
+    if screen is not None:
+        w = find_witness(expr, screen() if callable(screen) else screen)
+        if w is not None:
+            return Verdict(False, "witness", w)
+    if exact is not None:
+        value, how = exact(expr)
+    else:
+        value, how = plain_zero(expr, numeric_fallback)
+    if value is not False:
+        return Verdict(value, how)
+    pts = points() if callable(points) else points
+    w = find_witness(expr, pts, tries=WITNESS_TRIES)
+    if w is None:
+        n = len(pts) if pts is not None else WITNESS_TRIES
+        return Verdict(None, f"not shown zero ({how}), but no witness found at {n} points")
+    return Verdict(False, f"{how}, witness", w)
+
+
+def plain_zero(expr, numeric_fallback: bool) -> Verdict:
+    """The exact test without charts (no witness): see :func:`zero_test`."""
+    irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
+                          sp.atan, sp.sign) or any(not p.exp.is_Integer
+                                                   for p in expr.atoms(sp.Pow))
+    e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
+    if e == 0:
+        return Verdict(True, "exact")
+    rational = not irrational
+    if rational and sp.count_ops(e) > EXPANSION_BUDGET:
+        return Verdict(rational_zero(e), "exact evaluation")
+    try:
+        if trig_normal(e) == 0:
+            return Verdict(True, "exact")
+        exact = rational
+    except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
+        exact = False
+    if exact:
+        return Verdict(False, "exact")
+    if not numeric_fallback:
+        return Verdict(False, "not shown exactly")
+    return Verdict(numerically_zero(e), "numeric")
+
+
+def is_zero(expr: sp.Expr, *, numeric_fallback: bool = True) -> bool:
+    """True when ``expr`` is identically zero: ``bool(zero_test(expr))`` (see
+    :func:`zero_test`, the one zero test; this is its yes/no view, and False means only
+    "not shown zero", so it needs no witness)."""
+    expr = sp.sympify(expr)
+    return expr == 0 or plain_zero(expr, numeric_fallback).value is True
+
+
+def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:
+    """Schwartz-Zippel test in exact arithmetic: replace sin(a), cos(a) of every angle by a
+    rational point (2u/(1+u^2), (1-u^2)/(1+u^2)) of the unit circle and every symbol by a
+    random rational (of the sign its assumptions require); zero at every point means zero
+    identically, up to a probability far below 1e-30 for these degrees."""
+    e, relations = _trig_to_symbols(sp.sympify(expr))
+    rng = random.Random(seed)
+    circle = {s for pair in relations for s in pair}
+    free = sorted(e.free_symbols - circle, key=sp.default_sort_key)
+    tried = 0
+    while tried < points:
+        vals = {}
+        for s in free:
+            v = sp.Rational(rng.randrange(1, 10**12), rng.randrange(1, 10**12))
+            if s.is_negative or (not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5):
+                v = -v
+            vals[s] = v
+        for s, c in relations:
+            u = sp.Rational(rng.randrange(1, 10**12), rng.randrange(1, 10**12))
+            vals[s], vals[c] = 2 * u / (1 + u**2), (1 - u**2) / (1 + u**2)
+        value = e.xreplace(vals)
+        if value.has(sp.zoo, sp.nan, sp.oo):
+            continue  # hit a pole: draw again
+        if value != 0:
+            return False
+        tried += 1
+    return True
+
+
+def sample_point(symbols, rng: random.Random) -> dict:
+    """Random values that respect each symbol's sign assumptions."""
+    vals = {}
+    for s in symbols:
+        v = rng.uniform(0.3, 1.7)
+        if s.is_negative:
+            v = -v
+        elif not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5:
+            v = -v
+        vals[s] = sp.Float(v, 40)
+    return vals
+
+
+def numerically_zero(expr: sp.Expr, *, points: int = 4, seed: int = 1) -> bool:
+    """Evaluate at random points with 40 digits; zero where every value is below 1e-25
+    relative to the size of the terms."""
+    rng = random.Random(seed)
+    syms = sorted(expr.free_symbols, key=sp.default_sort_key)
+    scale_terms = sp.Add.make_args(expr)   # no expansion: it can cost minutes
+    for _ in range(points):
+        vals = sample_point(syms, rng)
+        v = sp.N(expr.xreplace(vals), 40)
+        scale = max(abs(sp.N(term.xreplace(vals), 40)) for term in scale_terms)
+        if not v.is_number or abs(v) > sp.Float(1e-25) * max(scale, 1):
+            return False
+    return True
+
+
+def tidy(expr: sp.Expr) -> sp.Expr:
+    """A compact, readable form: rational normal form with factored numerator and
+    denominator, trigonometric identities applied only where they shorten."""
+    expr = sp.sympify(expr)
+    e = sp.factor(sp.cancel(sp.together(expr)))
+    alt = sp.factor(sp.trigsimp(e))
+    return alt if sp.count_ops(alt) < sp.count_ops(e) else e
+
+
+# ---------------------------------------------------------------- witnesses
+#: digits of the interval arithmetic a witness is evaluated in
+WITNESS_DIGITS = 60
+
+
+class Witness:
+    """Proof that an expression is not identically zero: an exact point (each symbol a
+    rational) where the expression, evaluated with interval arithmetic (mpmath.iv, with the
+    true sin, cos, exp, sqrt of the point's values, never the independent generators of a
+    normal form), lies in an interval ``[lo, hi]`` that excludes 0. ``point`` maps the
+    symbols to sympy Rationals; ``lo`` and ``hi`` are mpmath numbers."""
+
+    __slots__ = ("point", "lo", "hi", "digits")
+
+    def __init__(self, point: dict, lo, hi, digits: int = WITNESS_DIGITS):
+        self.point, self.lo, self.hi, self.digits = dict(point), lo, hi, digits
+
+    def value_text(self, digits: int = 12) -> str:
+        import mpmath
+
+        return f"[{mpmath.nstr(self.lo, digits)}, {mpmath.nstr(self.hi, digits)}]"
+
+    def point_text(self) -> str:
+        return ", ".join(f"{s}={v}" for s, v in
+                         sorted(self.point.items(), key=lambda kv: str(kv[0])))
+
+    def text(self) -> str:
+        return f"at {self.point_text()} the residual lies in {self.value_text()}, not 0"
+
+    def as_dict(self) -> dict:
+        import mpmath
+
+        return {"point": {str(s): str(v) for s, v in self.point.items()},
+                "value": [mpmath.nstr(self.lo, 17), mpmath.nstr(self.hi, 17)],
+                "digits": self.digits}
+
+    def __repr__(self) -> str:
+        return f"Witness({self.text()})"
+
+
+class _NoInterval(Exception):
+    """An expression the interval evaluation does not cover (a function without a
+    rigorous interval version here, a symbol without a value)."""
+
+
+def interval_value(expr, point: dict, digits: int = WITNESS_DIGITS):
+    """``expr`` at ``point`` (symbols to exact rationals) in interval arithmetic: an
+    mpmath.iv interval that contains the exact value, or None when the expression holds
+    something not covered (atan, atan2, sign, a symbol without a value) or is undefined
+    there (a logarithm or square root of a negative number)."""
+    import mpmath
+
+    iv = mpmath.iv
+    old = iv.dps
+    iv.dps = digits
+    try:
+        return _iv(sp.sympify(expr), point, iv, {})
+    except (_NoInterval, ValueError, ZeroDivisionError, TypeError, OverflowError):
+        return None
+    finally:
+        iv.dps = old
+
+
+def _iv_number(v, iv):
+    v = sp.nsimplify(v) if isinstance(v, float) else sp.sympify(v)
+    if v.is_Integer:
+        return iv.mpf(int(v))
+    if v.is_Rational:
+        return iv.mpf(int(v.p)) / iv.mpf(int(v.q))
+    if v.is_Float:
+        return iv.mpf(v._mpf_)   # a binary number: exact
+    raise _NoInterval(f"not an exact number: {v}")
+
+
+def _iv(e, point, iv, cache):
+    hit = cache.get(e)
+    if hit is not None:
+        return hit
+    if e.is_Number:
+        r = _iv_number(e, iv)
+    elif e.is_Symbol:
+        if e not in point:
+            raise _NoInterval(f"no value for {e}")
+        v = sp.sympify(point[e])
+        if v.free_symbols:
+            raise _NoInterval(f"the value of {e} is not a number")
+        r = _iv_number(v, iv) if v.is_Number else _iv(v, {}, iv, {})
+    elif e is sp.pi:
+        r = iv.pi
+    elif e is sp.E:
+        r = iv.e
+    elif e.is_Add:
+        r = iv.mpf(0)
+        for a in e.args:
+            r = r + _iv(a, point, iv, cache)
+    elif e.is_Mul:
+        r = iv.mpf(1)
+        for a in e.args:
+            r = r * _iv(a, point, iv, cache)
+    elif e.is_Pow:
+        b = _iv(e.base, point, iv, cache)
+        x = e.exp
+        if x.is_Integer:
+            n = int(x)
+            if n < 0:
+                if b.a <= 0 <= b.b:
+                    raise ZeroDivisionError
+                r = 1 / b ** (-n)
+            else:
+                r = b ** n
+        else:
+            if not b.a > 0:
+                raise _NoInterval("a power of a number that may not be positive")
+            if x.is_Rational and x.q == 2:
+                r = iv.sqrt(b) ** int(x.p) if x.p > 0 else 1 / iv.sqrt(b) ** int(-x.p)
+            else:
+                r = iv.exp(_iv(x, point, iv, cache) * iv.log(b))
+    elif isinstance(e, (sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh,
+                        sp.Abs)):
+        a = _iv(e.args[0], point, iv, cache)
+        if isinstance(e, sp.sin):
+            r = iv.sin(a)
+        elif isinstance(e, sp.cos):
+            r = iv.cos(a)
+        elif isinstance(e, sp.tan):
+            r = iv.sin(a) / iv.cos(a)
+        elif isinstance(e, sp.exp):
+            r = iv.exp(a)
+        elif isinstance(e, sp.log):
+            if not a.a > 0:
+                raise _NoInterval("a logarithm of a number that may not be positive")
+            r = iv.log(a)
+        elif isinstance(e, sp.sinh):
+            r = (iv.exp(a) - iv.exp(-a)) / 2
+        elif isinstance(e, sp.cosh):
+            r = (iv.exp(a) + iv.exp(-a)) / 2
+        elif isinstance(e, sp.tanh):
+            r = 1 - 2 / (iv.exp(2 * a) + 1)
+        else:
+            r = abs(a)
+    else:
+        raise _NoInterval(f"no interval version of {type(e).__name__}")
+    cache[e] = r
+    return r
+
+
+def witness_at(expr, point: dict, digits: int = WITNESS_DIGITS) -> Witness | None:
+    """A :class:`Witness` that ``expr`` is not zero at ``point``, or None (the interval
+    contains 0, or the expression cannot be evaluated there)."""
+    import mpmath
+
+    val = interval_value(expr, point, digits)
+    if val is None:
+        return None
+    lo, hi = (mpmath.mpf(x) for x in val._mpi_)
+    if not (mpmath.isfinite(lo) and mpmath.isfinite(hi)) or not (lo > 0 or hi < 0):
+        return None
+    return Witness(point, lo, hi, digits)
+
+
+def random_point(symbols, rng: random.Random) -> dict:
+    """Exact random rationals for ``symbols``, each of the sign its assumptions require."""
+    vals = {}
+    for s in symbols:
+        v = sp.Rational(rng.randint(3, 29), rng.randint(4, 13))
+        if s.is_negative or (not (s.is_positive or s.is_nonnegative) and rng.random() < 0.5):
+            v = -v
+        vals[s] = v
+    return vals
+
+
+def find_witness(expr, points=None, *, tries: int = 3, seed: int = 23) -> Witness | None:
+    """The numeric screen of a zero test: ``expr`` evaluated (interval arithmetic) at each
+    of ``points`` (dicts of exact values; default ``tries`` random points that respect the
+    symbols' sign assumptions); the first :class:`Witness` found, or None when it looks zero
+    at every point (or cannot be evaluated)."""
+    expr = sp.sympify(expr)
+    if points is None:
+        rng = random.Random(seed)
+        syms = sorted(expr.free_symbols, key=sp.default_sort_key)
+        points = [random_point(syms, rng) for _ in range(tries)]
+    for pt in points:
+        w = witness_at(expr, pt)
+        if w is not None:
+            return w
+    return None

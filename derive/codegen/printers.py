@@ -1,0 +1,158 @@
+"""Code printers, one per backend of the generated modules.
+
+Each backend is a :class:`sympy.printing.codeprinter.CodePrinter` subclass that names the
+backend's own functions (the way SymForce and PyDy print one expression tree for several
+targets), not a text substitution on another backend's output:
+
+* :class:`NumpyPrinter` prints for numpy arrays (functions broadcast over leading axes);
+* :class:`CasadiPrinter` prints for CasADi ``SX`` symbols (``casadi.fabs``,
+  ``casadi.atan2``, ``casadi.if_else``, ...).
+
+Both print every function the law grammar allows (derive/law/grammar.py: ``sin cos tan exp log
+sqrt sinh cosh tanh atan2 Abs pi``, powers and rationals) and the few more that derived
+expressions can hold (``sign``, inverse trigonometric functions, ``Min``/``Max``,
+``Piecewise``). :func:`body` turns a list of expressions into the lines of a function:
+common subexpressions first (``_c0 = ...``), then the printed outputs.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import sympy as sp
+from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.precedence import precedence
+from sympy.printing.pycode import PythonCodePrinter
+
+_SETTINGS = {"fully_qualified_modules": True, "inline": True}
+
+
+class NumpyPrinter(NumPyPrinter):
+    """numpy: ``numpy.sin``, ``numpy.arctan2``, ``numpy.abs``, ... (sympy's NumPyPrinter,
+    always with fully qualified names so a module needs only ``import numpy``)."""
+
+    backend = "numpy"
+
+    def __init__(self, settings=None):
+        super().__init__({**_SETTINGS, **(settings or {})})
+
+    def _print_Abs(self, expr):
+        return f"numpy.abs({self._print(expr.args[0])})"
+
+    def _fold(self, name, args):
+        out = self._print(args[0])
+        for a in args[1:]:
+            out = f"{name}({out}, {self._print(a)})"
+        return out
+
+    def _print_Min(self, expr):          # no functools.reduce: the module imports numpy only
+        return self._fold("numpy.minimum", expr.args)
+
+    def _print_Max(self, expr):
+        return self._fold("numpy.maximum", expr.args)
+
+
+# sympy class name -> CasADi function
+_CASADI_FUNCTIONS = {
+    "sin": "sin", "cos": "cos", "tan": "tan", "asin": "asin", "acos": "acos", "atan": "atan",
+    "atan2": "atan2", "sinh": "sinh", "cosh": "cosh", "tanh": "tanh", "asinh": "asinh",
+    "acosh": "acosh", "atanh": "atanh", "exp": "exp", "log": "log", "Abs": "fabs",
+    "sign": "sign", "floor": "floor", "ceiling": "ceil", "erf": "erf", "Min": "fmin",
+    "Max": "fmax",
+}
+_CASADI_CONSTANTS = {"Pi": "casadi.pi", "Infinity": "casadi.inf", "NaN": "casadi.nan",
+                     "Exp1": repr(math.e), "E": repr(math.e)}
+
+
+class CasadiPrinter(PythonCodePrinter):
+    """CasADi ``SX``: every function and constant printed as CasADi's own (``casadi.sin``,
+    ``casadi.fabs``, ``casadi.pi``); ``Piecewise`` as nested ``casadi.if_else``. Anything
+    without a CasADi counterpart is refused (sympy's ``strict`` printing)."""
+
+    backend = "casadi"
+    language = "Python (CasADi)"
+    _kf = {k: "casadi." + v for k, v in _CASADI_FUNCTIONS.items()}
+    _kc = dict(_CASADI_CONSTANTS)
+
+    def __init__(self, settings=None):
+        super().__init__({**_SETTINGS, **(settings or {})})
+
+    def _print_casadi_function(self, expr):
+        name = self.known_functions[expr.__class__.__name__]
+        args = ", ".join(self._print(a) for a in expr.args)
+        if name in ("casadi.fmin", "casadi.fmax") and len(expr.args) > 2:
+            # fmin/fmax take two arguments: fold
+            out = self._print(expr.args[0])
+            for a in expr.args[1:]:
+                out = f"{name}({out}, {self._print(a)})"
+            return out
+        return f"{name}({args})"
+
+    def _print_casadi_constant(self, expr):
+        return self.known_constants[expr.__class__.__name__]
+
+    def _print_Pow(self, expr, rational=False):
+        return self._hprint_Pow(expr, rational=rational, sqrt="casadi.sqrt")
+
+    def _print_Piecewise(self, expr):
+        if expr.args[-1].cond != sp.true:
+            raise ValueError("a Piecewise printed for CasADi needs a default (an otherwise "
+                             "branch, condition True)")
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"casadi.if_else({self._print(c)}, {self._print(e)}, {out})"
+        return out
+
+    def _print_Relational(self, expr):
+        ops = {"==": "casadi.eq", "!=": "casadi.ne", "<": "casadi.lt", "<=": "casadi.le",
+               ">": "casadi.gt", ">=": "casadi.ge"}
+        return f"{ops[expr.rel_op]}({self._print(expr.lhs)}, {self._print(expr.rhs)})"
+
+    def _print_And(self, expr):
+        return functools.reduce(lambda a, b: f"casadi.logic_and({a}, {b})",
+                                (self._print(a) for a in expr.args))
+
+    def _print_Or(self, expr):
+        return functools.reduce(lambda a, b: f"casadi.logic_or({a}, {b})",
+                                (self._print(a) for a in expr.args))
+
+    def _print_Not(self, expr):
+        return f"casadi.logic_not({self._print(expr.args[0])})"
+
+    def _print_Mod(self, expr):
+        PREC = precedence(expr)
+        return f"casadi.fmod({self.parenthesize(expr.args[0], PREC)}, {self._print(expr.args[1])})"
+
+
+for _name in CasadiPrinter._kf:
+    setattr(CasadiPrinter, f"_print_{_name}", CasadiPrinter._print_casadi_function)
+for _name in CasadiPrinter._kc:
+    setattr(CasadiPrinter, f"_print_{_name}", CasadiPrinter._print_casadi_constant)
+
+PRINTERS = {"numpy": NumpyPrinter, "casadi": CasadiPrinter}
+
+
+def printer(backend: str):
+    """A fresh printer for ``backend`` ("numpy" or "casadi")."""
+    return PRINTERS[backend]()
+
+
+@functools.lru_cache(maxsize=256)
+def _cse(exprs: tuple):
+    """Common subexpressions of one generated function (shared by both backends)."""
+    return sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"), order="canonical")
+
+
+def body(exprs, pr, indent: str = "    ", *, cse: bool = True):
+    """Lines that compute the common subexpressions (none without ``cse``), and the
+    printed outputs."""
+    exprs = tuple(sp.sympify(e) for e in exprs)
+    if not cse:
+        return [], [pr.doprint(e) for e in exprs]
+    subs, reduced = _cse(exprs)
+    lines = [f"{indent}{s} = {pr.doprint(e)}" for s, e in subs]
+    return lines, [pr.doprint(e) for e in reduced]
+
+
+__all__ = ["CasadiPrinter", "NumpyPrinter", "PRINTERS", "body", "printer"]

@@ -1,0 +1,325 @@
+"""derive.derive(law) -> Model: every equation of a law, dimensional and dimensionless."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from derive.algebra.zero import is_zero
+from derive.errors import DerivationError
+from derive.law.format import Law
+from derive.law.symbols import RESERVED, I, M, P, c1, c2, k, m, phi, t, x, y
+from derive.mechanics import equations as mechanics
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A condition ``expr > 0`` (``>= 0`` when not strict) on the parameters of a form, with
+    the physical statement it comes from."""
+    expr: sp.Expr
+    strict: bool
+    origin: str
+
+    def __str__(self) -> str:
+        return f"{sp.sstr(self.expr)} {'>' if self.strict else '>='} 0"
+
+
+@dataclass(frozen=True)
+class System:
+    """One form of the reduced system: d(state)/d(time) = rhs, with the velocities and the
+    configuration equations (dphi, dx, dy)/d(time) (or dX, dY for the dimensionless form)."""
+    form: str
+    state: tuple[sp.Symbol, ...]
+    time: sp.Symbol
+    parameters: tuple[sp.Symbol, ...]
+    rhs: tuple[sp.Expr, ...]
+    velocities: dict[str, sp.Expr]
+    configuration: tuple[sp.Expr, ...]
+    configuration_state: tuple[sp.Symbol, ...]
+    divergence: sp.Expr
+    period: sp.Expr | None
+    region: tuple[Constraint, ...] = ()
+    substitution: dict = field(default_factory=dict)   # dimensional params -> this form's
+    #: (name, expression in (t, P, M)) of mechanics.actuators; the dimensional form only
+    actuators: tuple[tuple[str, sp.Expr], ...] = ()
+
+    def jacobian(self) -> sp.Matrix:
+        """d(rhs_i)/d(state_j), differentiated with the coefficient functions of time frozen
+        (mechanics.freeze), as the divergence is, so the two share their terms."""
+        rows = []
+        for f in self.rhs:
+            frozen, back = mechanics.freeze(f, self.state)
+            rows.append([sp.diff(frozen, s).xreplace(back) for s in self.state])
+        return sp.Matrix(rows)
+
+
+@dataclass(frozen=True)
+class Model:
+    law: Law
+    m: sp.Expr
+    c1: sp.Expr
+    c2: sp.Expr
+    I: sp.Expr
+    k: sp.Expr
+    T: sp.Expr
+    momenta: dict[str, sp.Expr]
+    dimensional: System
+    dimensionless: System | None
+
+    def form(self, name: str) -> System:
+        if name == "dimensional":
+            return self.dimensional
+        if name == "dimensionless":
+            if self.dimensionless is None:
+                raise DerivationError(
+                    f"{self.law.path}: [dimensionless]: the law declares no dimensionless form"
+                )
+            return self.dimensionless
+        raise DerivationError(f"form: expected 'dimensional' or 'dimensionless', got {name!r}")
+
+    @property
+    def forms(self) -> tuple[System, ...]:
+        return tuple(s for s in (self.dimensional, self.dimensionless) if s is not None)
+
+    def reserved_values(self) -> dict[sp.Symbol, sp.Expr]:
+        return {m: self.m, c1: self.c1, c2: self.c2, I: self.I, k: self.k}
+
+
+def _more_nodes_than(expr: sp.Expr, limit: int) -> bool:
+    """True once ``expr`` has more than ``limit`` nodes; stops counting there (count_ops on a
+    large expression asks sympy's assumptions about every coefficient: tens of seconds for
+    a law of 50 harmonics)."""
+    for n, _ in enumerate(sp.preorder_traversal(expr)):
+        if n >= limit:
+            return True
+    return False
+
+
+def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
+    """Rational normal form (one fraction, common factors cancelled) when that is shorter.
+    No multivariate factorisation: it costs seconds and rarely shortens these. An
+    expression of more than 20 nodes per operation of the budget is over it for certain
+    (every operation is at most a few nodes) and is not counted."""
+    if _more_nodes_than(expr, 20 * budget) or sp.count_ops(expr) > budget:
+        return expr
+    e = sp.cancel(sp.together(expr))
+    return e if sp.count_ops(e) < sp.count_ops(expr) else expr
+
+
+def derive(law: Law) -> Model:
+    """Derive every equation of ``law`` (see derive.mechanics.equations for the chain)."""
+    geo = mechanics.mass_geometry(law)
+    T = mechanics.kinetic_energy(law)
+    red = mechanics.reduce_equations(T, mechanics.rayleigh_function(law))
+    state = (P, M)
+    rhs = tuple(_compact(e) for e in red.rhs)
+    config = tuple(_compact(e) for e in red.configuration)
+    velocities = {name: _compact(e) for name, e in red.velocities.items()}
+    omega_dot = None
+    if law.rotors:          # omega' along the motion, for the rotors' torques
+        w = velocities["omega"]
+        omega_dot = _compact(sp.diff(w, P) * rhs[0] + sp.diff(w, M) * rhs[1] + sp.diff(w, t))
+    dim = System(
+        form="dimensional", state=state, time=t, parameters=law.symbols, rhs=rhs,
+        velocities=velocities, configuration=config, configuration_state=(phi, x, y),
+        divergence=_compact(mechanics.divergence(rhs, state)), period=law.period,
+        region=_dimensional_region(law), actuators=mechanics.actuators(law, omega_dot),
+    )
+    dimless = _dimensionless(law, geo, dim) if law.dimensionless else None
+    return Model(
+        law=law, m=geo.m, c1=sp.cancel(geo.c1), c2=sp.cancel(geo.c2), I=geo.I, k=geo.k, T=T,
+        momenta={n: _compact(e) for n, e in red.momenta.items()},
+        dimensional=dim, dimensionless=dimless,
+    )
+
+
+def _signed(e: sp.Expr, syms, strict: bool) -> bool:
+    """Whether ``e`` is a declared parameter whose assumptions already give it the sign a
+    condition asks (positive where ``strict``, else nonnegative), so the region holds it by
+    that parameter's own entry. A coefficient declared only ``real`` is not: a friction
+    coefficient or a mass declared real gets its own entry, so a negative value is outside."""
+    if not (e.is_Symbol and e in syms):
+        return False
+    return bool(e.is_positive if strict else e.is_nonnegative)
+
+
+def _dimensional_region(law: Law) -> tuple[Constraint, ...]:
+    """Sign assumptions of the parameters, positive point masses, and a positive moment of
+    inertia of the platform about its own centre of mass (I_s - m_s |d|^2 > 0)."""
+    out = []
+    for p in law.parameters:
+        if p.symbol is None:
+            continue
+        if "positive" in p.assumptions:
+            out.append(Constraint(p.symbol, True, f"{p.name} > 0"))
+        elif "nonnegative" in p.assumptions:
+            out.append(Constraint(p.symbol, False, f"{p.name} >= 0"))
+        elif "negative" in p.assumptions:
+            out.append(Constraint(-p.symbol, True, f"{p.name} < 0"))
+    syms = set(law.symbols)
+    for i, pt in enumerate(law.points):
+        if pt.mass.free_symbols - syms or not _signed(pt.mass, syms, True):
+            out.append(Constraint(pt.mass, True, f"mass of point {i + 1} > 0"))
+    for what, bodies in (("rotor", law.rotors), ("body", law.bodies)):
+        for i, b in enumerate(bodies):
+            for label, e, strict in ((f"mass of {what} {i + 1}", b.mass, what == "body"),
+                                     (f"moment of inertia of {what} {i + 1}", b.inertia,
+                                      what == "rotor")):
+                if e.is_number or _signed(e, syms, strict):
+                    continue     # a number was checked when read; a symbol by its assumption
+                out.append(Constraint(sp.expand(e), strict,
+                                      f"{label} {'>' if strict else '>='} 0"))
+    for key in ("along", "turning"):
+        e = getattr(law.dissipation, key)
+        if not (e.is_number or _signed(e, syms, False)):
+            out.append(Constraint(sp.expand(e), False, f"[dissipation] {key} >= 0"))
+    if not law.platform_mass.is_Symbol:
+        out.append(Constraint(law.platform_mass, True, "platform mass > 0"))
+    d1, d2 = law.platform_com
+    central = law.platform_inertia - law.platform_mass * (d1**2 + d2**2)
+    out.append(Constraint(sp.expand(central), True,
+                          "platform moment of inertia about its centre of mass > 0"))
+    return tuple(out)
+
+
+def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System:
+    spec = law.dimensionless
+    where = f"{law.path}: [dimensionless]"
+    reserved = {m: geo.m, c1: geo.c1, c2: geo.c2, I: geo.I, k: geo.k}
+    tau, tau_of_t = spec.time
+    kappa = sp.diff(tau_of_t, t)                       # tau = kappa * t
+    new_state = tuple(s for s, _ in spec.state)
+    phi_map = [e.xreplace(reserved) for _, e in spec.state]
+    # invert the state map for (P, M)
+    sol = sp.solve([s - e for s, e in zip(new_state, phi_map, strict=True)], [P, M], dict=True)
+    if len(sol) != 1:
+        raise DerivationError(f"{where} state: the map to {', '.join(map(str, new_state))} "
+                              f"is not invertible for P, M")
+    inverse = sol[0]
+    # chain rule: dZ/dtau = (dZ/dP P' + dZ/dM M' + dZ/dt) / kappa
+    new_rhs = []
+    for e in phi_map:
+        d = sp.diff(e, P) * dim.rhs[0] + sp.diff(e, M) * dim.rhs[1] + sp.diff(e, t)
+        new_rhs.append(d / kappa)
+    t_of_tau = tau / kappa
+    to_new = {**inverse}
+
+    def in_new_vars(e):
+        return e.xreplace(to_new).subs(t, t_of_tau)
+
+    new_rhs = [in_new_vars(e) for e in new_rhs]
+    # velocities and configuration, rescaled
+    om = in_new_vars(dim.velocities["omega"] / kappa)
+    pos = dict(spec.position)
+    if pos:
+        (Xs, Xe), (Ys, Ye) = spec.position
+        sx, sy = sp.diff(Xe, x), sp.diff(Ye, y)
+        if sx != sp.diff(Ye, y) or sx.free_symbols & {x, y} or sp.diff(Xe, y) != 0:
+            raise DerivationError(f"{where} position: expected X = x/s, Y = y/s with one "
+                                  "constant scale s")
+        v1t = in_new_vars(dim.velocities["v1"] * sx / kappa)
+        config = [in_new_vars(dim.configuration[0] / kappa),
+                  in_new_vars(dim.configuration[1] * sx / kappa),
+                  in_new_vars(dim.configuration[2] * sy / kappa)]
+        cstate = (phi, Xs, Ys)
+    else:
+        v1t = None
+        config, cstate = [], ()
+
+    # parameters: solve the definitions for as many dimensional parameters
+    pi_syms = tuple(s for s, _ in spec.parameters)
+    defs = []
+    for s, e in spec.parameters:
+        e = sp.cancel(e.xreplace(reserved))
+        if t in e.free_symbols:
+            raise DerivationError(f"{where} parameters.{s}: depends on time t ({e})")
+        defs.append((s, e))
+    dimensional = set(law.symbols)
+    used = set().union(*(e.free_symbols for _, e in defs)) & dimensional
+    scales = set().union(tau_of_t.free_symbols, *(e.free_symbols for e in phi_map),
+                         *(e.free_symbols for _, e in spec.position))
+    candidates = sorted(used, key=lambda s: (s in scales, law.symbols.index(s)))
+    allowed = set(new_state) | {tau} | set(pi_syms)
+    first_failure = None
+    for combo in itertools.combinations(candidates, len(defs)):
+        try:
+            sols = sp.solve([s - e for s, e in defs], combo, dict=True)
+        except NotImplementedError:
+            continue
+        if len(sols) != 1 or set(sols[0]) != set(combo):
+            continue
+        sub = sols[0]
+        out = [sp.factor(sp.cancel(sp.together(e.xreplace(sub)))) for e in new_rhs]
+        survivors = set().union(*(e.free_symbols for e in out)) - allowed
+        if survivors:
+            first_failure = first_failure or (combo, survivors)
+            continue
+        extra = [sp.factor(sp.cancel(sp.together(e.xreplace(sub)))) for e in [om, *config]
+                 + ([v1t] if v1t is not None else [])]
+        survivors = set().union(*(e.free_symbols for e in extra)) - allowed - {phi}
+        if survivors:
+            first_failure = first_failure or (combo, survivors)
+            continue
+        om_n, *config_n = extra[: 1 + len(config)]
+        velocities = {"omega": om_n}
+        if v1t is not None:
+            velocities = {"v1": extra[-1], "omega": om_n}
+        period = None
+        if law.period is not None:
+            period = sp.simplify((kappa * law.period).xreplace(sub))
+            if period.free_symbols - set(pi_syms):
+                raise DerivationError(f"{where}: the period in {tau} depends on "
+                                      f"{', '.join(sorted(map(str, period.free_symbols)))}")
+        return System(
+            form="dimensionless", state=new_state, time=tau, parameters=pi_syms,
+            rhs=tuple(out), velocities=velocities, configuration=tuple(config_n),
+            configuration_state=cstate,
+            divergence=sp.factor(sp.cancel(mechanics.divergence(out, new_state))),
+            period=period, region=_region_in(dim.region, sub, set(pi_syms), where),
+            substitution=sub,
+        )
+    if first_failure is None:
+        raise DerivationError(f"{where} parameters: cannot solve the definitions of "
+                              f"{', '.join(map(str, pi_syms))} for dimensional parameters")
+    combo, survivors = first_failure
+    raise DerivationError(
+        f"{where}: the dimensionless system still depends on "
+        f"{', '.join(sorted(map(str, survivors)))} (after eliminating "
+        f"{', '.join(map(str, combo))}); add dimensionless parameters or change the scales"
+    )
+
+
+def _region_in(region, sub, pi_syms, where) -> tuple[Constraint, ...]:
+    """The physical region in the dimensionless parameters: each condition g > 0 with the
+    dimensional parameters eliminated and positive scale factors divided out."""
+    out = []
+    for c in region:
+        g = sp.factor(sp.cancel(sp.together(c.expr.xreplace(sub))))
+        num, den = sp.fraction(g)
+        cn, fn = sp.factor_list(num)
+        cd, fd = sp.factor_list(den)
+        coeff = cn / cd
+        factors = list(fn) + [(b, -e) for b, e in fd]
+        keep = sp.Integer(1) if coeff > 0 else sp.Integer(-1)
+        ok = True
+        for base, e in factors:
+            fs = base.free_symbols
+            if fs and fs <= pi_syms:
+                keep *= base**e
+            elif base.is_positive:
+                continue
+            else:
+                ok = False
+        if not ok or keep.is_number:
+            continue          # trivially true, or not expressible in the new parameters
+        out.append(Constraint(keep, c.strict, c.origin))
+    return tuple(out)
+
+
+def reserved_symbols():
+    return dict(RESERVED)
+
+
+__all__ = ["Constraint", "Model", "System", "derive", "is_zero"]
