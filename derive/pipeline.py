@@ -21,7 +21,8 @@ import sympy as sp
 from derive import search, sources
 from derive.codegen import codecheck
 from derive.codegen import folder as folder_tx
-from derive.codegen.modules import COMMAND, _names, emit_code
+from derive.codegen.backends import BACKENDS, names
+from derive.codegen.modules import COMMAND, emit_code
 from derive.law.commands import law_file, own_law_commands
 from derive.law.format import LAWS_DIR, Law, load_law, shipped_laws
 from derive.law.names import law_label  # noqa: F401  (also derive.pipeline.law_label, the API)
@@ -51,15 +52,16 @@ def _registry_entry(law: Law, model: Model, digest: str) -> dict:
     forms = {}
     for system in model.forms:
         base = f"{law.name}/{system.form}"
+        files = {}
+        for name in BACKENDS:     # each backend's modules (docs/backends.md)
+            files[name] = f"{base}_{name}.py"
+            files[f"claims_{name}"] = f"{base}_claims_{name}.py"
         forms[system.form] = {
-            "numpy": f"{base}_numpy.py",
-            "casadi": f"{base}_casadi.py",
-            "claims_numpy": f"{base}_claims_numpy.py",
-            "claims_casadi": f"{base}_claims_casadi.py",
+            **files,
             "time": str(system.time),
-            "state": _names(system.state),
-            "parameters": _names(system.parameters),
-            "configuration": _names(system.configuration_state),
+            "state": names(system.state),
+            "parameters": names(system.parameters),
+            "configuration": names(system.configuration_state),
         }
     return {"summary": law_summary(law), "law_file": law_label(law), "sha256": digest,
             "forms": forms}

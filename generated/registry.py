@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "920dfc488e07a4756b6d966af98aed6ea45587d91a032830885fc742833617a0",
+        "sha256": "1b17fee70cf626d393b4dc0436ab0ecd9806b4ffcd1e827721cdd18580ce15a0",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "2200d03e523b6cafa35df46611f4ac339a04fdba04161ce5c26ace85e7da5862",
+        "sha256": "76329d7ab3a8c5005d157d4466886b1aadca7a64b86f743e9ff9888498f2ee5b",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "420f8ccc3ef4222ca4ce71b33781bbde5cd62520fa0872211454cabac85ce0cb",
+        "sha256": "49997ec338280103c670a0bfb3d805871933e753c734d2f3be1e08094a8fa117",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "095587d17435b7fad276376c518b6b82dc6b2796e6d8c42b72e381d177012fb8",
+        "sha256": "22434f2b84b3efe76432c616193d14b183995eafe0e35cefca4df035abda270d",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "38c21ebe80b55ff8494316f4517bd4cf9c0859bd0efc221d59f85d119976cab5",
+        "sha256": "ba5b4d74fe2e098ff7ee0c53229e09ba047f5f25b566b5f662aba01b006363ff",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "a4177541e2f63e436d06e56e40d91cae94bd7ff9ef2d9fe00e2627e545c3d14f",
+        "sha256": "7954ceea58ef68a55156ac3ba6e35541a447afa037c3a958ef6470433cc82ebd",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "c20f39a6239f3742ee1af7c77513111b748a605ecc25306aea834b5691d3e366",
+        "sha256": "68d43f5669966a3c1d003b5f8f537ca13a3e40f2f0f64de6acee1fd64100d12f",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "9356c3ddcaf9502d475b6aae32cc11a7e383c553f1fe3fbaa212f3440e43297e",
+        "sha256": "10757927358fa676f9402d9db1189817182c2bbf6a0f023027efe689e213d22d",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "40a35c4353398c36673dbb8a008a4aa6c4d2e22736e1c4e0c7a051309584a024",
+        "sha256": "0490b8b4c9059270d228e887056ecbee5cca99a68f090b9df9475b8e2ee8bf9e",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d0f2c686a658d636adef2843d7368c7835b9c7913a1d0428b27984e7621bb706",
+        "sha256": "35ffcae0f15e7fb31e848ca1805fcff42e009e2c6a0471e8477c529cbd74c5ca",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "f727d39c2a50f7aa90164c0bc706bb84f20f46261e349cf065831af6702a2479",
+        "sha256": "e24ab3228e6ad582c694919a0462639c835317bda1465269d50d22f48876ae70",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "472f2fa6ed871a09d425010c35fc168b76f15384f2adb68e98a110c04298340a",
+        "sha256": "89ec9fd132474b6d3aea84991d1d7ceaf9d65df08ab409f330a12d821eb8eb71",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -77,6 +77,11 @@ def _results_of(name: str):
     return tuple(invariants.verify(model_of(name)))
 
 
+def results_of(name: str) -> list:
+    """The verdicts of the shipped law ``name``'s claims, verified once per session."""
+    return list(_results_of(name))
+
+
 _RENDERED: dict = {}
 
 

@@ -14,13 +14,14 @@ import random
 
 import sympy as sp
 
+from derive.algebra import functions
 from derive.algebra.signs import Charts
 from derive.algebra.zero import EXPANSION_BUDGET, numerically_zero, plain_zero, trig_normal
 from derive.algebra.zero import zero_test as _zero_test
 
-#: functions that the exact test does not handle (besides square roots)
-OPAQUE = (sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh, sp.atan, sp.atan2, sp.Abs, sp.sign)
-_OPAQUE = OPAQUE      # the name it had
+#: functions that the exact test does not handle (besides square roots): the opaque rows
+#: of the one table, derive.algebra.functions
+OPAQUE = functions.OPAQUE
 
 
 def _normalise_roots(expr: sp.Expr) -> sp.Expr:

@@ -13,6 +13,8 @@ import random
 
 import sympy as sp
 
+from derive.algebra import functions
+
 
 def _trig_to_symbols(expr: sp.Expr):
     """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C.
@@ -143,9 +145,8 @@ def zero_test(expr: sp.Expr, *, numeric_fallback: bool = True, exact=None, scree
 
 def plain_zero(expr, numeric_fallback: bool) -> Verdict:
     """The exact test without charts (no witness): see :func:`zero_test`."""
-    irrational = expr.has(sp.exp, sp.log, sp.Abs, sp.atan2, sp.sinh, sp.cosh, sp.tanh,
-                          sp.atan, sp.sign) or any(not p.exp.is_Integer
-                                                   for p in expr.atoms(sp.Pow))
+    irrational = expr.has(*functions.OPAQUE) or any(not p.exp.is_Integer
+                                                    for p in expr.atoms(sp.Pow))
     e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
     if e == 0:
         return Verdict(True, "exact")
@@ -356,29 +357,11 @@ def _iv(e, point, iv, cache):
                 r = iv.sqrt(b) ** int(x.p) if x.p > 0 else 1 / iv.sqrt(b) ** int(-x.p)
             else:
                 r = iv.exp(_iv(x, point, iv, cache) * iv.log(b))
-    elif isinstance(e, (sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh,
-                        sp.Abs)):
-        a = _iv(e.args[0], point, iv, cache)
-        if isinstance(e, sp.sin):
-            r = iv.sin(a)
-        elif isinstance(e, sp.cos):
-            r = iv.cos(a)
-        elif isinstance(e, sp.tan):
-            r = iv.sin(a) / iv.cos(a)
-        elif isinstance(e, sp.exp):
-            r = iv.exp(a)
-        elif isinstance(e, sp.log):
-            if not a.a > 0:
-                raise _NoInterval("a logarithm of a number that may not be positive")
-            r = iv.log(a)
-        elif isinstance(e, sp.sinh):
-            r = (iv.exp(a) - iv.exp(-a)) / 2
-        elif isinstance(e, sp.cosh):
-            r = (iv.exp(a) + iv.exp(-a)) / 2
-        elif isinstance(e, sp.tanh):
-            r = 1 - 2 / (iv.exp(2 * a) + 1)
-        else:
-            r = abs(a)
+    elif functions.interval(e) is not None and len(e.args) == 1:   # the one table
+        try:
+            r = functions.interval(e).interval(iv, _iv(e.args[0], point, iv, cache))
+        except ValueError as exc:
+            raise _NoInterval(str(exc)) from None
     else:
         raise _NoInterval(f"no interval version of {type(e).__name__}")
     cache[e] = r

@@ -1,4 +1,5 @@
-"""Generated functions for the verified claims of a law (used by derive.pipeline).
+"""Generated functions for the verified claims of a law (their specifications, written by
+every backend of derive.codegen.backends; used by derive.codegen.modules).
 
 Every proved claim of a form becomes numpy and CasADi functions in that form's claims
 modules, ``<form>_claims_numpy.py`` and ``<form>_claims_casadi.py`` (next to the dynamics
@@ -20,10 +21,11 @@ the function names) and ``CLAIM_STATUS`` gives the status of every claim of the 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.codegen import printers
+from derive.codegen.backends import Spec
 from derive.law.names import doc_text
 
 _KEYS = {"": "value", "_derivative": "derivative", "_map": "map", "_assume": "assume"}
@@ -44,23 +46,31 @@ def function_name(claim_id: str, taken: set) -> str:
     return name
 
 
-def specs(system, results) -> list[dict]:
-    """One dict per generated function: name, doc, exprs, takes_q, tail, symbols."""
+@dataclass(frozen=True)
+class ClaimSpec(Spec):
+    """A generated function of a claim: the specification and which claim and which of its
+    functions (``suffix``: "", "_derivative", "_map", "_region1", "_assume", ...) it is."""
+    claim: object = None
+    suffix: str = ""
+
+
+def specs(system, results) -> list[ClaimSpec]:
+    """The generated functions of the proved claims of ``system``'s form."""
     out = []
     taken: set = set()
     for r in results:
         if r.claim.form != system.form or r.status != "proved" or not r.functions:
             continue
         base = function_name(r.id, taken)
-        symbols = dict(r.meta.get("symbols", {}))
+        symbols = tuple(dict(r.meta.get("symbols", {})).items())
         for suffix, exprs, doc, takes_q in r.functions:
-            exprs = [in_state(system, sp.sympify(e)) for e in exprs]
-            tail = () if len(exprs) == 1 and suffix in ("", "_derivative") and \
+            exprs = tuple(in_state(system, sp.sympify(e)) for e in exprs)
+            shape = () if len(exprs) == 1 and suffix in ("", "_derivative") and \
                 r.kind != "equation" else (len(exprs),)
-            out.append({"claim": r, "name": base + suffix, "suffix": suffix,
-                        "doc": f"claim {r.id} ({r.claim.paper or r.kind}): {doc}",
-                        "exprs": exprs, "takes_q": takes_q, "tail": tail,
-                        "symbols": symbols})
+            out.append(ClaimSpec(
+                base + suffix, _doc(f"claim {r.id} ({r.claim.paper or r.kind}): {doc}"), exprs,
+                arguments=("t", "y", "q", "p") if takes_q else ("t", "y", "p"), shape=shape,
+                keywords=symbols, claim=r, suffix=suffix))
     return out
 
 
@@ -75,99 +85,6 @@ def in_state(system, expr):
     return expr.xreplace(sub) if sub else expr
 
 
-def _unpack(system, spec, casadi: bool) -> list[str]:
-    lines = [f"    {system.time} = _t"]
-    for i, s in enumerate(system.state):
-        lines.append(f"    {s} = _y[{i}]" if casadi else f"    {s} = _y[..., {i}]")
-    if spec["takes_q"]:
-        for i, s in enumerate(system.configuration_state):
-            lines.append(f"    {s} = _q[{i}]" if casadi else f"    {s} = _q[..., {i}]")
-    for i, s in enumerate(system.parameters):
-        lines.append(f"    {s} = _p[{i}]" if casadi else f"    {s} = _p[..., {i}]")
-    return lines
-
-
-def module(backend: str, system, results, *, header: str, constants: list[str],
-           helpers: list[str]) -> str:
-    """The text of one claims module: ``header``, the import, ``constants`` (LAW, FORM,
-    STATE, ...), for numpy the broadcasting ``helpers``, the claim functions and the
-    CLAIMS and CLAIM_STATUS tables."""
-    pr = printers.printer(backend)
-    lines = [header, f"import {backend}", ""] + list(constants)
-    if backend == "numpy":
-        lines += helpers
-        lines += numpy_lines(system, results, pr, printers.body)
-    else:
-        lines += ["", "_CACHE = {}"]
-        lines += casadi_lines(system, results, pr, printers.body)
-    return "\n".join(lines).rstrip() + "\n"
-
-
-def numpy_lines(system, results, printer, body) -> list[str]:
-    """The numpy functions of the claims and the CLAIMS tables."""
-    lines = []
-    sp_list = specs(system, results)
-    for spec in sp_list:
-        args = "_t, _y, _q, _p" if spec["takes_q"] else "_t, _y, _p"
-        if spec["symbols"]:
-            args += ", *, " + ", ".join(f"{k}={v!r}" for k, v in spec["symbols"].items())
-        lines += ["", "", f"def {spec['name']}({args}):",
-                  f'    """{_doc(spec["doc"])}; broadcasts over leading axes."""',
-                  "    _t = numpy.asarray(_t, dtype=float)",
-                  "    _y = numpy.asarray(_y, dtype=float)",
-                  "    _p = numpy.asarray(_p, dtype=float)"]
-        if spec["takes_q"]:
-            lines.append("    _q = numpy.asarray(_q, dtype=float)")
-        lines += _unpack(system, spec, casadi=False)
-        for k in spec["symbols"]:
-            lines.append(f"    {k} = numpy.asarray({k}, dtype=float)")
-        b, outs = body(spec["exprs"], printer)
-        lines += b
-        shape = "_shape(_t, _y, _p)"
-        if spec["takes_q"]:
-            shape = "numpy.broadcast_shapes(_shape(_t, _y, _p), _q.shape[:-1])"
-        if spec["symbols"]:
-            shape = (f"numpy.broadcast_shapes({shape}, "
-                     + ", ".join(f"{k}.shape" for k in spec["symbols"]) + ")")
-        lines.append(f"    return _out([{', '.join(outs)}], {shape}, {spec['tail']!r})")
-    lines += [""] + tables(system, results, sp_list)
-    return lines
-
-
-def casadi_lines(system, results, printer, body) -> list[str]:
-    """The CasADi functions of the claims (cached builders) and the CLAIMS tables."""
-    n, npar = len(system.state), len(system.parameters)
-    lines = []
-    sp_list = specs(system, results)
-    for spec in sp_list:
-        name = spec["name"]
-        lines += ["", "", f"def _build_{name}():",
-                  f'    _t = casadi.SX.sym("{system.time}")', f'    _y = casadi.SX.sym("y", {n})',
-                  f'    _p = casadi.SX.sym("p", {npar})']
-        ins, innames = ["_t", "_y"], ['"t"', '"y"']
-        if spec["takes_q"]:
-            lines.append(f'    _q = casadi.SX.sym("q", {len(system.configuration_state)})')
-            ins.append("_q")
-            innames.append('"q"')
-        ins.append("_p")
-        innames.append('"p"')
-        for k in spec["symbols"]:
-            lines.append(f'    {k} = casadi.SX.sym("{k}")')
-            ins.append(k)
-            innames.append(f'"{k}"')
-        lines += _unpack(system, spec, casadi=True)
-        b, outs = body(spec["exprs"], printer)
-        lines += b
-        lines.append(f'    return casadi.Function("{name}", [{", ".join(ins)}], '
-                     f'[casadi.vertcat({", ".join(outs)})], [{", ".join(innames)}], ["{name}"])')
-        lines += ["", "", f"def {name}():",
-                  f'    """casadi.Function {name}: {_doc(spec["doc"])}."""',
-                  f'    if "{name}" not in _CACHE:', f'        _CACHE["{name}"] = _build_{name}()',
-                  f'    return _CACHE["{name}"]']
-    lines += [""] + tables(system, results, sp_list)
-    return lines
-
-
 def _doc(text: str) -> str:
     """Free text (a claim's id, paper label and description) for a docstring: one line of
     at most 300 characters, escaped (derive.law.names.doc_text) so it cannot end the string."""
@@ -179,7 +96,7 @@ def tables(system, results, sp_list) -> list[str]:
     """CLAIMS (the generated functions of each proved claim) and CLAIM_STATUS."""
     claims = {}
     for spec in sp_list:
-        r = spec["claim"]
+        r = spec.claim
         entry = claims.setdefault(r.id, {
             "kind": r.kind, "paper": r.claim.paper, "status": r.status,
             "when": dict(r.meta.get("when", {})), "symbols": dict(r.meta.get("symbols", {})),
@@ -191,11 +108,11 @@ def tables(system, results, sp_list) -> list[str]:
             entry["cases"] = dict(r.meta["cases_data"])
         if r.kind == "involution":
             entry["map_layout"] = ["time", *map(str, system.state), *map(str, system.parameters)]
-        key = _KEYS.get(spec["suffix"], spec["suffix"].lstrip("_"))
-        entry["functions"][key] = spec["name"]
-        entry["takes_q"] = entry["takes_q"] or spec["takes_q"]
+        key = _KEYS.get(spec.suffix, spec.suffix.lstrip("_"))
+        entry["functions"][key] = spec.name
+        entry["takes_q"] = entry["takes_q"] or "q" in spec.arguments
     status = {r.id: r.status for r in results if r.claim.form == system.form}
     return [f"CLAIMS = {claims!r}", "", f"CLAIM_STATUS = {status!r}"]
 
 
-__all__ = ["casadi_lines", "function_name", "module", "numpy_lines", "specs", "tables"]
+__all__ = ["ClaimSpec", "function_name", "in_state", "specs", "tables"]

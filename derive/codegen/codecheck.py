@@ -17,9 +17,7 @@ import ast
 import re
 from collections.abc import Iterable
 
-from sympy.printing.numpy import NumPyPrinter
-
-from derive.codegen.printers import CasadiPrinter
+from derive.codegen.printers import CasadiPrinter, NumpyPrinter
 
 
 class EmitterError(RuntimeError):
@@ -34,8 +32,8 @@ def _table_names(printer_class, prefix: str) -> set[str]:
 
 #: attributes of ``numpy`` a module may use: the numpy printer's function and constant
 #: tables, what its methods print (Min/Max, Piecewise, relations, Mod), and the templates
-NUMPY_ATTRIBUTES = frozenset(_table_names(NumPyPrinter, "numpy.") | {
-    "abs", "minimum", "maximum", "amax", "amin", "select", "where", "mod", "sinc",
+NUMPY_ATTRIBUTES = frozenset(_table_names(NumpyPrinter, "numpy.") | {
+    "sqrt", "abs", "minimum", "maximum", "amax", "amin", "select", "where", "mod", "sinc",
     "logical_and", "logical_or", "logical_not", "equal", "not_equal", "less", "less_equal",
     "greater", "greater_equal", "heaviside", "real", "imag", "conjugate", "angle",
     "asarray", "broadcast_shapes", "broadcast_to", "stack", "shape", "zeros", "pi", "e",
@@ -238,9 +236,13 @@ class _Checker:
             self.expr(node.operand)
         elif isinstance(node, ast.Call):
             f = node.func
+            own = isinstance(f, ast.Name) and f.id in self.functions
             if isinstance(f, ast.Attribute):
                 self.attribute(f)
-            elif not (isinstance(f, ast.Name) and f.id in self.functions | {"_shape", "_out"}):
+            elif isinstance(f, ast.Call) and isinstance(f.func, ast.Name) \
+                    and f.func.id in self.functions and not f.args and not f.keywords:
+                pass   # a shared body: the CasADi function of an earlier one, called
+            elif not (own or isinstance(f, ast.Name) and f.id in {"_shape", "_out"}):
                 raise self.fail(node, "a call of something other than the backend, the "
                                 "helpers and the module's functions")
             for a in node.args:
@@ -248,7 +250,8 @@ class _Checker:
                     raise self.fail(a, "a starred argument")
                 self.expr(a)
             for k in node.keywords:
-                if k.arg not in _KEYWORDS:
+                # a claim's symbols, passed on by a function sharing an earlier one's body
+                if k.arg not in _KEYWORDS and not (own and k.arg in self.names):
                     raise self.fail(node, f"keyword argument {k.arg!r}")
                 self.expr(k.value)
         elif isinstance(node, (ast.Tuple, ast.List)):

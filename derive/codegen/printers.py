@@ -8,11 +8,12 @@ targets), not a text substitution on another backend's output:
 * :class:`CasadiPrinter` prints for CasADi ``SX`` symbols (``casadi.fabs``,
   ``casadi.atan2``, ``casadi.if_else``, ...).
 
-Both print every function the law grammar allows (derive/law/grammar.py: ``sin cos tan exp log
-sqrt sinh cosh tanh atan2 Abs pi``, powers and rationals) and the few more that derived
-expressions can hold (``sign``, inverse trigonometric functions, ``Min``/``Max``,
-``Piecewise``). :func:`body` turns a list of expressions into the lines of a function:
-common subexpressions first (``_c0 = ...``), then the printed outputs.
+Both print exactly the functions of the one table, derive.algebra.functions: those the law
+grammar allows (``sin cos tan exp log sqrt sinh cosh tanh atan2 Abs``) and the few that
+derived expressions can hold (``sign``, ``atan``, ``Min``/``Max``), with ``pi``, powers,
+rationals and ``Piecewise``; any other function is refused. :func:`body` turns a list of
+expressions into the lines of a function: common subexpressions first (``_c0 = ...``), then
+the printed outputs.
 """
 
 from __future__ import annotations
@@ -25,17 +26,42 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
+from derive.algebra.functions import BY_CLASS
+
 _SETTINGS = {"fully_qualified_modules": True, "inline": True}
 
 
-class NumpyPrinter(NumPyPrinter):
+class UnknownFunction(ValueError):
+    """An expression holds a function that is not in the one table (a bug: the law grammar
+    cannot produce one, derivation does not)."""
+
+
+class _TableOnly:
+    """Refuse, before printing, any function outside derive.algebra.functions (Piecewise,
+    a construct rather than a function, is printed by each backend's own method)."""
+
+    def doprint(self, expr, *args, **kwargs):
+        for f in sp.sympify(expr).atoms(sp.Function):
+            name = type(f).__name__
+            if name not in BY_CLASS and not isinstance(f, sp.Piecewise):
+                raise UnknownFunction(f"function {name} is not in the table of functions "
+                                      f"(derive.algebra.functions); the {self.backend} printer "
+                                      "prints only those")
+        return super().doprint(expr, *args, **kwargs)
+
+
+class NumpyPrinter(_TableOnly, NumPyPrinter):
     """numpy: ``numpy.sin``, ``numpy.arctan2``, ``numpy.abs``, ... (sympy's NumPyPrinter,
     always with fully qualified names so a module needs only ``import numpy``)."""
 
     backend = "numpy"
+    #: the functions it prints by name: the one table (derive.algebra.functions); any other
+    #: function is refused (strict printing), as the CasADi printer refuses it
+    _kf = {name: "numpy." + f.numpy for name, f in BY_CLASS.items()}
 
     def __init__(self, settings=None):
         super().__init__({**_SETTINGS, **(settings or {})})
+        self.known_functions = dict(NumpyPrinter._kf)    # not the math fallbacks sympy adds
 
     def _print_Abs(self, expr):
         return f"numpy.abs({self._print(expr.args[0])})"
@@ -53,19 +79,13 @@ class NumpyPrinter(NumPyPrinter):
         return self._fold("numpy.maximum", expr.args)
 
 
-# sympy class name -> CasADi function
-_CASADI_FUNCTIONS = {
-    "sin": "sin", "cos": "cos", "tan": "tan", "asin": "asin", "acos": "acos", "atan": "atan",
-    "atan2": "atan2", "sinh": "sinh", "cosh": "cosh", "tanh": "tanh", "asinh": "asinh",
-    "acosh": "acosh", "atanh": "atanh", "exp": "exp", "log": "log", "Abs": "fabs",
-    "sign": "sign", "floor": "floor", "ceiling": "ceil", "erf": "erf", "Min": "fmin",
-    "Max": "fmax",
-}
+# sympy class name -> CasADi function: the one table, derive.algebra.functions
+_CASADI_FUNCTIONS = {name: f.casadi for name, f in BY_CLASS.items()}
 _CASADI_CONSTANTS = {"Pi": "casadi.pi", "Infinity": "casadi.inf", "NaN": "casadi.nan",
                      "Exp1": repr(math.e), "E": repr(math.e)}
 
 
-class CasadiPrinter(PythonCodePrinter):
+class CasadiPrinter(_TableOnly, PythonCodePrinter):
     """CasADi ``SX``: every function and constant printed as CasADi's own (``casadi.sin``,
     ``casadi.fabs``, ``casadi.pi``); ``Piecewise`` as nested ``casadi.if_else``. Anything
     without a CasADi counterpart is refused (sympy's ``strict`` printing)."""

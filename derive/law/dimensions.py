@@ -23,6 +23,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from derive.algebra.functions import TABLE
 from derive.errors import LawError
 from derive.law.grammar import CONSTANTS, FUNCTIONS
 
@@ -50,7 +51,6 @@ RESERVED_DIMS: dict[str, Dim] = {
 FRICTION_ALONG = dim(m=1, t=-1)        # the force -c_s v1
 FRICTION_TURNING = dim(m=1, l=2, t=-1)  # the torque -c_w omega
 
-_TRANSCENDENTAL = {"sin", "cos", "tan", "exp", "log", "sinh", "cosh", "tanh"}
 _FACTOR = re.compile(r"([MLT])(?:\^([+-]?\d+))?")
 _EXAMPLE = '"L", "M L^2", "T^-1", "M L^2 T^-1" or "1"'
 
@@ -150,14 +150,15 @@ class _Walk:
             return tuple(a + sign * b for a, b in zip(da, db, strict=True)), value
         if isinstance(node, ast.Call):
             name = node.func.id
-            if name == "atan2":
-                self.sum(node.args, "the two arguments of atan2")
+            argument = TABLE[name].argument          # derive.algebra.functions
+            if argument == "ratio":
+                self.sum(node.args, f"the two arguments of {name}")
                 return ONE, None
             d, v = self.walk(node.args[0])
             value = None if v is None else FUNCTIONS[name](v)
-            if name == "Abs":
+            if argument == "same":
                 return d, value
-            if name == "sqrt":
+            if argument == "half":
                 return (ANY if d is ANY else tuple(p / 2 for p in d)), value
             if d not in (ANY, ONE):
                 raise self.fail(f"the argument of {name} must be dimensionless, but "

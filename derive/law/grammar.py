@@ -22,30 +22,16 @@ from collections.abc import Callable, Mapping
 
 import sympy as sp
 
+from derive.algebra.functions import LAW, LAW_FUNCTIONS
 from derive.errors import LawError
 
-#: functions a law may call, with the sympy function each one builds
-FUNCTIONS = {
-    "sin": sp.sin,
-    "cos": sp.cos,
-    "tan": sp.tan,
-    "exp": sp.exp,
-    "log": sp.log,
-    "sqrt": sp.sqrt,
-    "sinh": sp.sinh,
-    "cosh": sp.cosh,
-    "tanh": sp.tanh,
-    "atan2": sp.atan2,
-    "Abs": sp.Abs,
-}
+#: functions a law may call, with the sympy function each one builds (the one table:
+#: derive.algebra.functions)
+FUNCTIONS = dict(LAW_FUNCTIONS)
 #: the same functions on floats (the default of :func:`numeric_expr`; pass numpy's for arrays)
-MATH_FUNCTIONS = {
-    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
-    "sqrt": math.sqrt, "sinh": math.sinh, "cosh": math.cosh, "tanh": math.tanh,
-    "atan2": math.atan2, "Abs": abs,
-}
+MATH_FUNCTIONS = {f.name: f.math for f in LAW}
 #: arity of each function
-_ARITY = {name: (2 if name == "atan2" else 1) for name in FUNCTIONS}
+_ARITY = {f.name: f.arity for f in LAW}
 #: named constants
 CONSTANTS = {"pi": sp.pi}
 _NUMERIC_CONSTANTS = {"pi": math.pi}

@@ -27,7 +27,6 @@ from that run.
 
 from __future__ import annotations
 
-import ast
 import math
 import time
 from dataclasses import dataclass, field
@@ -95,50 +94,6 @@ class GaitResult:
                 "total_iterations": self.total_iterations}
 
 
-# ------------------------------------------------------------------ generated strings
-_FUNCS = {"sqrt": "sqrt", "sin": "sin", "cos": "cos", "exp": "exp", "log": "log",
-          "Abs": "fabs", "tan": "tan", "atan": "atan"}
-
-
-def casadi_expr(text: str, env: dict):
-    """A generated formula (``PERIOD``, a ``REGION`` entry: sympy's printed arithmetic of
-    the parameters) as a CasADi expression of ``env``'s symbols, read by walking its syntax
-    tree: numbers, names, + - * / **, and a few functions; anything else is refused. A
-    comparison ``a > b`` gives ``a - b``."""
-    import casadi as ca
-
-    def ev(node):
-        if isinstance(node, ast.Expression):
-            return ev(node.body)
-        if isinstance(node, ast.Compare) and len(node.ops) == 1:
-            return ev(node.left) - ev(node.comparators[0])
-        if isinstance(node, ast.BinOp):
-            a, b = ev(node.left), ev(node.right)
-            ops = {ast.Add: lambda: a + b, ast.Sub: lambda: a - b, ast.Mult: lambda: a * b,
-                   ast.Div: lambda: a / b, ast.Pow: lambda: a ** b}
-            if type(node.op) in ops:
-                return ops[type(node.op)]()
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            v = ev(node.operand)
-            return -v if isinstance(node.op, ast.USub) else v
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-                and not isinstance(node.value, bool):
-            return float(node.value)
-        if isinstance(node, ast.Name):
-            if node.id in env:
-                return env[node.id]
-            if node.id == "pi":
-                return math.pi
-            if node.id == "E":
-                return math.e
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
-                and node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords:
-            return getattr(ca, _FUNCS[node.func.id])(ev(node.args[0]))
-        raise SleighError(f"generated formula {text!r}: cannot read {ast.dump(node)[:60]}")
-
-    return ev(ast.parse(text, mode="eval"))
-
-
 # ------------------------------------------------------------------ the problem
 def _form_for(law, names, form, path):
     entry = registry.entries(path).get(law)
@@ -192,8 +147,8 @@ def friction_parameters(system) -> list[str]:
     t, y = ca.SX.sym("t"), ca.SX.sym("y", system.dimension)
     p = ca.SX.sym("p", len(system.parameters))
     div = mod.divergence()(t, y, p)
-    env = {n: p[i] for i, n in enumerate(system.parameters)}
-    entries = [(casadi_expr(text, env), strict) for text, strict, _ in mod.REGION]
+    region = mod.region()(p)           # the generated margins of the physical region
+    entries = [(region[i], strict) for i, (_, strict, _) in enumerate(mod.REGION)]
 
     def enters(i, strict):
         return any(st == strict and not isinstance(e, float) and ca.depends_on(e, p[i])
@@ -346,8 +301,7 @@ class GaitProblem:
         for name in names:
             pv.append(self.w[vi[name]] if name in vi else self.fixed[name])
         self.p = ca.vertcat(*pv)
-        env = {name: self.p[i] for i, name in enumerate(names)}
-        self.T = casadi_expr(mod.PERIOD, env)
+        self.T = mod.period()(self.p)      # the generated period, of the parameters
         h = self.T * self.periods / (self.K * self.steps)
         self.Y = opti.variable(n, self.K + 1)
         self.Q = opti.variable(self.nq, self.K + 1)
@@ -392,9 +346,10 @@ class GaitProblem:
             opti.subject_to(opti.bounded(lo, self.w[i], hi))
         self.region_rows = []
         if not allow_unphysical:
-            for text, strict, origin in mod.REGION:
-                e = casadi_expr(text, env)
-                if isinstance(e, float) or not ca.depends_on(e, self.w):
+            region = mod.region()(self.p)
+            for i, (text, strict, origin) in enumerate(mod.REGION):
+                e = region[i]
+                if not ca.depends_on(e, self.w):
                     continue
                 opti.subject_to(e >= (STRICT_MARGIN if strict else 0.0))
                 self.region_rows.append((text, origin))

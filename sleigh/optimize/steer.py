@@ -37,7 +37,6 @@ from sleigh.optimize.gait import (
     OptimizationFailed,
     _form_for,
     _words,
-    casadi_expr,
     check_request,
     multistart,
 )
@@ -195,8 +194,7 @@ class SteerProblem:
         rows = []
         for k in range(self.K):
             p = ca.vertcat(*[self.W[vi[nm], k] if nm in vi else self.fixed[nm] for nm in names])
-            env = {nm: p[i] for i, nm in enumerate(names)}
-            T = casadi_expr(mod.PERIOD, env)
+            T = mod.period()(p)             # the generated period, of the parameters
             self.ps.append(p)
             self.Ts.append(T)
             h = T / (self.intervals * self.steps)
@@ -216,9 +214,10 @@ class SteerProblem:
                 opti.subject_to(self.Y[:, col + 1] == yk)
                 opti.subject_to(self.Q[:, col + 1] == qk)
             if not allow_unphysical:
-                for text, strict, _origin in mod.REGION:
-                    e = casadi_expr(text, env)
-                    if not isinstance(e, float) and ca.depends_on(e, self.W):
+                region = mod.region()(p)
+                for i, (_text, strict, _origin) in enumerate(mod.REGION):
+                    e = region[i]
+                    if ca.depends_on(e, self.W):
                         opti.subject_to(e >= (STRICT_MARGIN if strict else 0.0))
             if k:                               # the parts do not jump at a switch
                 gap = place(p) - place(self.ps[k - 1])

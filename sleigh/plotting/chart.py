@@ -38,9 +38,6 @@ REGIME_COLOURS = {"accelerating": "#f28e2b", "periodic": "#4e79a7", "quasi-perio
                   "chaotic": "#e15759", "unresolved": "#bab0ac", "failed": "#222222"}
 _CURVE_STYLES = [("#000000", "--"), ("#7b3294", "-."), ("#008837", ":"), ("#a6611a", "--"),
                  ("#0571b0", "-.")]
-_NUMPY_FUNCTIONS = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp, "log": np.log,
-                    "sqrt": np.sqrt, "sinh": np.sinh, "cosh": np.cosh, "tanh": np.tanh,
-                    "atan2": np.arctan2, "Abs": np.abs}
 
 
 # ---------------------------------------------------------------------- reading the Dataset
@@ -150,6 +147,7 @@ def parse_curve(text: str, axes: ChartAxes) -> Curve:
     if not isinstance(text, str) or not text.strip():
         raise ParameterError(f"{where}: expected an expression or LHS = RHS")
     try:
+        from derive.algebra.functions import LAW
         from derive.errors import LawError
         from derive.law.grammar import numeric_expr
     except ImportError:  # a runtime installed without derive
@@ -159,12 +157,13 @@ def parse_curve(text: str, axes: ChartAxes) -> Curve:
         raise ParameterError(f"{where}: expected an expression or one equation LHS = RHS, "
                              f"got {len(sides) - 1} '='")
     names = axes.parameters
+    numpy_functions = {f.name: getattr(np, f.numpy) for f in LAW}   # the one table
     unknown = ("unknown name {name}: not a parameter of " + axes.law + " (its parameters: "
                + ", ".join(names) + ")")
 
     def parse(side: str):
         try:
-            return numeric_expr(side, names, where=where, functions=_NUMPY_FUNCTIONS,
+            return numeric_expr(side, names, where=where, functions=numpy_functions,
                                 unknown=unknown, show_text=False)
         except LawError as exc:
             raise ParameterError(str(exc)) from None

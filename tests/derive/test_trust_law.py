@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 import derive
 from derive import LawError, pipeline
-from derive.codegen import codecheck, modules
+from derive.codegen import backends, codecheck
 from derive.law import names
 from derive.verify import decide as invariants
 from sleigh import cli
@@ -317,7 +317,7 @@ def test_an_emitter_bug_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     path = tmp_path / "law.toml"
     path.write_text(TINY)
-    monkeypatch.setattr(modules, "NUMPY_HELPERS", modules.NUMPY_HELPERS + ["import os", ""])
+    monkeypatch.setattr(backends, "NUMPY_HELPERS", backends.NUMPY_HELPERS + ["import os", ""])
     out = tmp_path / "out"
     with pytest.raises(codecheck.EmitterError):
         pipeline.generate([str(path)], out)

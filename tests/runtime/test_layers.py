@@ -4,7 +4,7 @@
   generated numpy / casadi / math only, sleigh never sympy or derive outside the CLI's
   derive commands (and there only inside functions), with one exception: the chart's
   picture parses its curves with the law files' parser, importing ``derive.law.grammar`` (and
-  ``derive.errors``) inside functions of ``sleigh.plotting.chart`` (``LAZY_DERIVE``);
+  ``derive.errors``, ``derive.algebra.functions``) inside functions of ``sleigh.plotting.chart`` (``LAZY_DERIVE``);
 - inside sleigh the layers import only downwards, cli -> plotting -> optimize -> chart -> analysis ->
   tangent -> integrate -> core, and the package root imports the core only;
 - only plotting imports matplotlib;
@@ -30,7 +30,8 @@ LAYERS = ("core", "integrate", "tangent", "analysis", "charts", "optimize", "plo
 #: the one use of derive by the runtime outside the CLI: module -> the derive modules it may
 #: import, inside its functions only (the curves of a chart are parsed by the whitelisting
 #: parser of law files, docs/architecture.md)
-LAZY_DERIVE = {"sleigh.plotting.chart": ("derive.law.grammar", "derive.errors")}
+LAZY_DERIVE = {"sleigh.plotting.chart": ("derive.law.grammar", "derive.errors",
+                                         "derive.algebra.functions")}
 
 
 # ------------------------------------------------------------------ reading the imports
