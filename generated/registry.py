@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "1b17fee70cf626d393b4dc0436ab0ecd9806b4ffcd1e827721cdd18580ce15a0",
+        "sha256": "f415889eec5a93d0603621b77614717c50710855a9c68bddebb016a4892ace84",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "76329d7ab3a8c5005d157d4466886b1aadca7a64b86f743e9ff9888498f2ee5b",
+        "sha256": "0a97321ede100a1e9304431196d915159b2e414c848c971644dd401162ea3761",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "49997ec338280103c670a0bfb3d805871933e753c734d2f3be1e08094a8fa117",
+        "sha256": "8a1c893cd139279c1f34f9d48943b6c0f052b8e9d886e7f53b2ae2d686c9fa8e",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "22434f2b84b3efe76432c616193d14b183995eafe0e35cefca4df035abda270d",
+        "sha256": "b64ab4a0aa40349d7d20db48f7c6b71a5b115caf6f967e78197bc65ba3750044",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "ba5b4d74fe2e098ff7ee0c53229e09ba047f5f25b566b5f662aba01b006363ff",
+        "sha256": "ce7d202f1fbf765fe11d319396e14fae5674e8af19646974d4c0f8359e0c8f76",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "7954ceea58ef68a55156ac3ba6e35541a447afa037c3a958ef6470433cc82ebd",
+        "sha256": "8dbe379255e8ca097d547d5aa30c91a4275908b62ce9f234364d819d035297bf",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "68d43f5669966a3c1d003b5f8f537ca13a3e40f2f0f64de6acee1fd64100d12f",
+        "sha256": "48db3ddc5651e76152377fd3ca8122c41c83ef61fd39c4d3bc362c8732e12308",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "10757927358fa676f9402d9db1189817182c2bbf6a0f023027efe689e213d22d",
+        "sha256": "7b0b9ac71889bcdf0288853c733ae7aaba1dcd61a04fd18a10464b9867935843",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "0490b8b4c9059270d228e887056ecbee5cca99a68f090b9df9475b8e2ee8bf9e",
+        "sha256": "e5aea92b272d05b0d39273d101cff1f88e3fddb1e0aeb26d941ba5430b687b80",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "35ffcae0f15e7fb31e848ca1805fcff42e009e2c6a0471e8477c529cbd74c5ca",
+        "sha256": "8d714cda61cc459edce7ec6d41e563c0ba1036c2c88b1a88968d18fb24acbebd",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "e24ab3228e6ad582c694919a0462639c835317bda1465269d50d22f48876ae70",
+        "sha256": "feacef24517cb08a3d2797e6bdd32677e0eda026b92486c560f3136788f604f8",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "89ec9fd132474b6d3aea84991d1d7ceaf9d65df08ab409f330a12d821eb8eb71",
+        "sha256": "2b1242bf220b4099f7590f5d552b51a09b4a790f92578e900d2ccf2b10ed4a53",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

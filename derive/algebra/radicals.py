@@ -16,7 +16,7 @@ import sympy as sp
 
 from derive.algebra import functions
 from derive.algebra.signs import Charts
-from derive.algebra.zero import EXPANSION_BUDGET, numerically_zero, plain_zero, trig_normal
+from derive.algebra.zero import EXPANSION_BUDGET, numerically_zero, ops_above, plain_zero, trig_normal
 from derive.algebra.zero import zero_test as _zero_test
 
 #: functions that the exact test does not handle (besides square roots): the opaque rows
@@ -145,7 +145,7 @@ def charted_zero(e: sp.Expr, charts) -> tuple[bool | None, str]:
     as symbols (:func:`decide`)."""
     irrational = e.has(*OPAQUE) or any(not p.exp.is_Integer for p in e.atoms(sp.Pow))
     if not irrational:
-        if sp.count_ops(e) > EXPANSION_BUDGET:
+        if ops_above(e, EXPANSION_BUDGET):
             # too large to bring to one numerator (two points on two frequencies):
             # exact rational evaluation at random points (Schwartz-Zippel)
             return plain_zero(e, False).value is True, "exact evaluation"

@@ -59,6 +59,23 @@ def trig_normal(expr: sp.Expr) -> sp.Expr:
 EXPANSION_BUDGET = 400
 
 
+def more_nodes_than(expr, limit: int) -> bool:
+    """True once ``expr`` has more than ``limit`` nodes; stops counting there (cheap, unlike
+    count_ops, which asks sympy's assumptions about every coefficient of a large sum)."""
+    for n, _ in enumerate(sp.preorder_traversal(expr)):
+        if n >= limit:
+            return True
+    return False
+
+
+def ops_above(expr, limit: int) -> bool:
+    """``sp.count_ops(expr) > limit``, without counting an expression of more than 20 nodes
+    per operation of ``limit``: every operation is at most a few nodes, so such an
+    expression is over the limit for certain (count_ops of a 60-harmonic residual takes
+    seconds)."""
+    return more_nodes_than(expr, 20 * limit) or sp.count_ops(expr) > limit
+
+
 class Verdict:
     """The answer of the zero test: ``value`` True (zero identically), False (not zero) or
     None (undecided), and ``how`` it was decided ("exact", "exact evaluation", "numeric") or
@@ -147,11 +164,12 @@ def plain_zero(expr, numeric_fallback: bool) -> Verdict:
     """The exact test without charts (no witness): see :func:`zero_test`."""
     irrational = expr.has(*functions.OPAQUE) or any(not p.exp.is_Integer
                                                     for p in expr.atoms(sp.Pow))
-    e = sp.expand(expr) if sp.count_ops(expr) <= EXPANSION_BUDGET else expr
+    small = not ops_above(expr, EXPANSION_BUDGET)
+    e = sp.expand(expr) if small else expr
     if e == 0:
         return Verdict(True, "exact")
     rational = not irrational
-    if rational and sp.count_ops(e) > EXPANSION_BUDGET:
+    if rational and (not small or ops_above(e, EXPANSION_BUDGET)):
         return Verdict(rational_zero(e), "exact evaluation")
     try:
         if trig_normal(e) == 0:
@@ -160,6 +178,11 @@ def plain_zero(expr, numeric_fallback: bool) -> Verdict:
     except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed):
         exact = False
     if exact:
+        # the normal form treats the angles as independent; angles that are multiples of
+        # one base (sin(Omega*t/2) beside sin(Omega*t)) are related, which the modular
+        # evaluation keeps: its "zero" overrules, its "not zero" confirms
+        if modular_zero(e) is True:
+            return Verdict(True, "exact evaluation")
         return Verdict(False, "exact")
     if not numeric_fallback:
         return Verdict(False, "not shown exactly")
@@ -178,7 +201,17 @@ def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:
     """Schwartz-Zippel test in exact arithmetic: replace sin(a), cos(a) of every angle by a
     rational point (2u/(1+u^2), (1-u^2)/(1+u^2)) of the unit circle and every symbol by a
     random rational (of the sign its assumptions require); zero at every point means zero
-    identically, up to a probability far below 1e-30 for these degrees."""
+    identically, up to a probability far below 1e-30 for these degrees.
+
+    The evaluation is in the field of integers modulo the prime 2**61 - 1
+    (:func:`modular_zero`): a value that is not 0 there is not 0 at that rational point
+    either, and a zero function gives 0 at every point, so only a nonzero function that
+    happens to vanish modulo p at every point (probability about deg/p per point) could be
+    taken for zero. An expression the field cannot hold (a multiple of pi in an angle, a
+    function other than sin, cos, tan) is evaluated in the rationals by sympy instead."""
+    fast = modular_zero(expr, points=points, seed=seed)
+    if fast is not None:
+        return fast
     e, relations = _trig_to_symbols(sp.sympify(expr))
     rng = random.Random(seed)
     circle = {s for pair in relations for s in pair}
@@ -197,6 +230,146 @@ def rational_zero(expr: sp.Expr, *, points: int = 3, seed: int = 11) -> bool:
         value = e.xreplace(vals)
         if value.has(sp.zoo, sp.nan, sp.oo):
             continue  # hit a pole: draw again
+        if value != 0:
+            return False
+        tried += 1
+    return True
+
+
+#: the prime of the modular evaluation
+PRIME = 2**61 - 1
+
+
+class _NotInField(Exception):
+    """The expression holds something the modular evaluation does not represent."""
+
+
+def _angle_bases(angles) -> dict:
+    """Each angle as integer multiples of base angles: {angle: ((base, k), ...)}. A base is
+    one monomial of the angles divided by the least common denominator of its
+    coefficients (sin(Omega*t/2) and sin(3*Omega*t) share the base Omega*t/2, with k = 1
+    and 6), so every relation between the multiples of one angle is kept exactly."""
+    terms = {}
+    for a in angles:
+        parts = []
+        for term in sp.Add.make_args(sp.expand(a)):
+            coeff, mono = term.as_coeff_Mul()
+            if not coeff.is_Rational or mono.has(sp.pi) or mono.has(sp.I):
+                raise _NotInField("an angle with pi, or a coefficient that is not rational")
+            parts.append((mono, coeff))
+        terms[a] = parts
+    lcd = {}
+    for parts in terms.values():
+        for mono, coeff in parts:
+            lcd[mono] = sp.ilcm(lcd.get(mono, 1), sp.Rational(coeff).q)
+    return {a: tuple((mono, int(coeff * lcd[mono])) for mono, coeff in parts)
+            for a, parts in terms.items()}, lcd
+
+
+def _unit_power(c, s, k):
+    """(cos, sin) of k times the angle of (c, s), modulo PRIME."""
+    if k < 0:
+        c, s, k = c, -s % PRIME, -k
+    rc, rs = 1, 0
+    while k:
+        if k & 1:
+            rc, rs = (rc * c - rs * s) % PRIME, (rc * s + rs * c) % PRIME
+        c, s = (c * c - s * s) % PRIME, (2 * c * s) % PRIME
+        k >>= 1
+    return rc, rs
+
+
+def _mod_value(e, vals, trig, cache):
+    got = cache.get(e)
+    if got is not None:
+        return got
+    if e.is_Integer:
+        r = int(e) % PRIME
+    elif e.is_Rational:
+        q = int(e.q) % PRIME
+        if q == 0:
+            raise ZeroDivisionError
+        r = int(e.p) * pow(q, PRIME - 2, PRIME) % PRIME
+    elif e.is_Symbol or e is sp.pi:     # pi is transcendental: an independent variable
+        r = vals[e]
+    elif e.is_Add:
+        r = sum(_mod_value(a, vals, trig, cache) for a in e.args) % PRIME
+    elif e.is_Mul:
+        r = 1
+        for a in e.args:
+            r = r * _mod_value(a, vals, trig, cache) % PRIME
+    elif e.is_Pow:
+        if not e.exp.is_Integer:
+            raise _NotInField("a power that is not an integer")
+        b, n = _mod_value(e.base, vals, trig, cache), int(e.exp)
+        if n < 0:
+            if b == 0:
+                raise ZeroDivisionError
+            b, n = pow(b, PRIME - 2, PRIME), -n
+        r = pow(b, n, PRIME)
+    elif isinstance(e, (sp.sin, sp.cos, sp.tan)):
+        c, s = trig[e.args[0]]
+        if isinstance(e, sp.tan):
+            if c == 0:
+                raise ZeroDivisionError
+            r = s * pow(c, PRIME - 2, PRIME) % PRIME
+        else:
+            r = s if isinstance(e, sp.sin) else c
+    else:
+        raise _NotInField(f"{type(e).__name__} is not represented")
+    cache[e] = r
+    return r
+
+
+def modular_zero(expr, *, points: int = 3, seed: int = 11) -> bool | None:
+    """:func:`rational_zero` by evaluation modulo PRIME at random points (each symbol a
+    random residue, each base angle a random rational point of the unit circle, the
+    multiples of an angle by exact powers of that point); None when the expression holds
+    what the field does not represent (see :func:`rational_zero`). A pole is drawn again."""
+    expr = sp.sympify(expr)
+    angles = {f.args[0] for f in expr.atoms(sp.sin, sp.cos, sp.tan)}
+    try:
+        if any(a.has(sp.sin, sp.cos, sp.tan) for a in angles):
+            raise _NotInField("a compound angle")   # its own pair: the sympy path keeps it
+        bases, lcd = _angle_bases(angles)
+    except _NotInField:
+        return None
+    rng = random.Random(seed)
+    syms = sorted(expr.free_symbols, key=sp.default_sort_key) + ([sp.pi] if expr.has(sp.pi) else [])
+    tried = draws = 0
+    while tried < points:
+        draws += 1
+        if draws > 20 * points:
+            return None      # poles everywhere: let the sympy path decide
+        vals = {}
+        for x in syms:
+            v = rng.randrange(1, 10**12) * pow(rng.randrange(1, 10**12), PRIME - 2, PRIME)
+            if x.is_negative or (not (x.is_positive or x.is_nonnegative) and rng.random() < 0.5):
+                v = -v
+            vals[x] = v % PRIME
+        circle = {}
+        for mono in sorted(lcd, key=sp.default_sort_key):
+            u = rng.randrange(2, PRIME - 1)
+            d = (1 + u * u) % PRIME
+            if d == 0:
+                continue
+            inv = pow(d, PRIME - 2, PRIME)
+            circle[mono] = ((1 - u * u) * inv % PRIME, 2 * u * inv % PRIME)
+        if len(circle) < len(lcd):
+            continue
+        trig = {}
+        for a, parts in bases.items():
+            c, s = 1, 0
+            for mono, k in parts:
+                pc, ps = _unit_power(*circle[mono], k)
+                c, s = (c * pc - s * ps) % PRIME, (c * ps + s * pc) % PRIME
+            trig[a] = (c, s)
+        try:
+            value = _mod_value(expr, vals, trig, {})
+        except ZeroDivisionError:
+            continue
+        except (_NotInField, KeyError):
+            return None
         if value != 0:
             return False
         tried += 1

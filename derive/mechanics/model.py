@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from derive.algebra.zero import is_zero
+from derive.algebra.zero import is_zero, ops_above
 from derive.errors import DerivationError
 from derive.law.format import Law
 from derive.law.symbols import RESERVED, I, M, P, c1, c2, k, m, phi, t, x, y
@@ -87,22 +87,12 @@ class Model:
         return {m: self.m, c1: self.c1, c2: self.c2, I: self.I, k: self.k}
 
 
-def _more_nodes_than(expr: sp.Expr, limit: int) -> bool:
-    """True once ``expr`` has more than ``limit`` nodes; stops counting there (count_ops on a
-    large expression asks sympy's assumptions about every coefficient: tens of seconds for
-    a law of 50 harmonics)."""
-    for n, _ in enumerate(sp.preorder_traversal(expr)):
-        if n >= limit:
-            return True
-    return False
-
-
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
     """Rational normal form (one fraction, common factors cancelled) when that is shorter.
     No multivariate factorisation: it costs seconds and rarely shortens these. An
     expression of more than 20 nodes per operation of the budget is over it for certain
     (every operation is at most a few nodes) and is not counted."""
-    if _more_nodes_than(expr, 20 * budget) or sp.count_ops(expr) > budget:
+    if ops_above(expr, budget):
         return expr
     e = sp.cancel(sp.together(expr))
     return e if sp.count_ops(e) < sp.count_ops(expr) else expr

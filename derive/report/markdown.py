@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from derive.algebra.zero import more_nodes_than
 from derive.law.commands import own_law_commands
 from derive.law.symbols import I, c1, c2, k, m, v2
 from derive.mechanics.model import Model, System
@@ -28,20 +29,11 @@ _STATUS = {PROVED: "proved", REFUTED: "refuted", NOT_CHECKABLE: "not checkable"}
 PRESENT_DIGITS = 40
 
 
-def _more_nodes_than(e, limit: int) -> bool:
-    """True once ``e`` has more than ``limit`` nodes; stops counting there (cheap, unlike
-    count_ops, which asks sympy's assumptions about every coefficient of a large sum)."""
-    for n, _ in enumerate(sp.preorder_traversal(e)):
-        if n >= limit:
-            return True
-    return False
-
-
 def _presentable(e, small: int) -> bool:
     """Whether factoring ``e`` for presentation is within the budget. An expression of more
     than 20 nodes per operation of the budget is over it for certain (every operation is at
     most a few nodes) and is not counted."""
-    if _more_nodes_than(e, 20 * small) or sp.count_ops(e) >= small:
+    if more_nodes_than(e, 20 * small) or sp.count_ops(e) >= small:
         return False
     return all(max(abs(r.p), r.q) < 10**PRESENT_DIGITS for r in e.atoms(sp.Rational))
 
@@ -87,7 +79,7 @@ def _short_latex(e, limit: int, memo: dict) -> str | None:
     such an expression's LaTeX is longer than ``limit`` for certain."""
     if e in memo:
         tex = memo[e]
-    elif _more_nodes_than(e, 4 * limit):
+    elif more_nodes_than(e, 4 * limit):
         return None
     else:
         tex = memo[e] = sp.latex(e)

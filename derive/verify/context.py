@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from derive.algebra import radicals, signs
-from derive.algebra.zero import find_witness
+from derive.algebra.zero import find_witness, interval_value, more_nodes_than, ops_above
 from derive.errors import LawError
 from derive.law.grammar import parse_expr
 from derive.law.relations import parse_relations
@@ -77,7 +77,16 @@ def nice(e) -> sp.Expr:
 def show(e) -> str:
     """A short printed form of an expression (factored when small)."""
     e = sp.sympify(e)
-    if sp.count_ops(e) < 120:
+    if more_nodes_than(e, 20 * _MAX_SHOW):
+        # far longer than what is shown: print terms only until the cut (printing a
+        # 60-harmonic residual whole takes seconds)
+        s = ""
+        for term in sp.Add.make_args(e):
+            s += (" + " if s else "") + sp.sstr(term)
+            if len(s) > _MAX_SHOW:
+                break
+        return s[: _MAX_SHOW - 20] + " ... (long expression)"
+    if not ops_above(e, 119):
         e = nice(e)
     s = sp.sstr(e)
     return s if len(s) <= _MAX_SHOW else s[: _MAX_SHOW - 20] + " ... (long expression)"
@@ -383,7 +392,7 @@ class Context:
         vals = []
         for label, e in values.items():
             try:
-                vals.append(f"{label} = {float(sp.N(sp.sympify(e).xreplace(pt), 30)):.10g}")
+                vals.append(f"{label} = {_value_at(e, pt):.10g}")
             except (TypeError, ValueError):
                 vals.append(f"{label} = (not a number)")
         return f"at {shown}: " + ", ".join(vals)
@@ -405,6 +414,16 @@ class Context:
                                 assumptions=self.assumptions + param_rel, split=split)
         label = " and ".join(map(str, state_rel + param_rel)) or "everywhere"
         return (want, got), label
+
+
+def _value_at(e, pt: dict) -> float:
+    """``e`` at the exact point ``pt`` as a float: the middle of its 30-digit interval
+    (derive.algebra.zero.interval_value, one pass over the shared subexpressions), else
+    the exact substitution evaluated (slow on a large expression)."""
+    got = interval_value(e, pt, 30)
+    if got is not None:
+        return float(got.mid)
+    return float(sp.N(sp.sympify(e).xreplace(pt), 30))
 
 
 _DISPLAY = {"omega": "omega", "v1": "v_1", "v2": "v_2", "div": "div", "T": "T"}

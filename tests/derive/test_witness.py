@@ -73,15 +73,17 @@ def test_false_claims_are_refuted_by_witnesses_within_a_budget():
 def test_dependent_angles_never_refute_a_true_claim(tmp_path):
     """c1 written with the half angle (cos(Omega*t) = 1 - 2*sin(Omega*t/2)**2), and
     cos(2*h*sin(Omega*t)) = 1 - 2*sin(h*sin(Omega*t))**2: true claims whose angles the
-    normal form treats as independent. They used to be refuted; now no admissible point
-    is a witness, so they are not refuted (not checkable), while a false one still is."""
+    normal form treats as independent. They used to be refuted. The half angle is now
+    proved: the modular evaluation writes sin(Omega*t) and sin(Omega*t/2) as multiples of
+    one base angle (derive.algebra.zero.modular_zero). The compound angle has no witness at
+    any admissible point, so it is not refuted (not checkable), and a false one still is."""
     law = ROD.read_text().replace('name = "spinning_rod_friction"', 'name = "dependent"')
     law += '''
 [[claims]]
 id = "c1-half-angle"
 kind = "equation"
 form = "dimensional"
-expected = "not_checkable"
+expected = "proved"
 lhs = "c1"
 rhs = "(a*m_r + d1*m_s + h*m_r*(1 - 2*sin(Omega*t/2)**2))/m"
 
@@ -107,6 +109,7 @@ rhs = "(a*m_r + d1*m_s + h*m_r*(1 - sin(Omega*t/2)**2))/m"
     for cid in ("c1-half-angle", "c1-compound"):
         assert got[cid].status != REFUTED, got[cid].detail
         assert "witness" not in got[cid].meta
+    assert got["c1-half-angle"].status == PROVED, got["c1-half-angle"].detail
     assert got["c1-half-angle-wrong"].status == REFUTED
     assert "witness" in got["c1-half-angle-wrong"].meta
 

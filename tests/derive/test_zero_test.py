@@ -52,3 +52,36 @@ def test_field_element_is_the_field_rebuild_of_the_expression():
     assert field_element(K.field, x / y - x / y) == K.zero
     with pytest.raises(ValueError):
         field_element(K.field, sp.sqrt(x) + 1 / y)
+
+
+def test_the_modular_evaluation_keeps_the_relations_of_multiple_angles():
+    """derive.algebra.zero.modular_zero: sin and cos of every angle from powers of one
+    point of the unit circle per base angle, so identities between multiples (triple,
+    half angles) are zero, a wrong one is not, and what the field cannot hold (pi inside
+    an angle, a compound angle) is left to the sympy path (None)."""
+    from derive.algebra.zero import modular_zero
+
+    x, W = sp.symbols("x Omega", positive=True)
+    a = sp.Symbol("a", real=True)
+    assert modular_zero(sp.sin(3 * W * t) - 3 * sp.sin(W * t) + 4 * sp.sin(W * t) ** 3)
+    assert modular_zero(sp.sin(W * t) - 2 * sp.sin(W * t / 2) * sp.cos(W * t / 2))
+    assert modular_zero(sp.sin(W * t) - 2 * sp.sin(W * t / 3) * sp.cos(W * t / 2)) is False
+    assert modular_zero(sp.cos(W * t + a) ** 2 + sp.sin(W * t + a) ** 2 - 1)
+    assert modular_zero(sp.tan(x) * sp.cos(x) - sp.sin(x))
+    assert modular_zero(2 * sp.pi * x / W - x * 2 * sp.pi / W)
+    assert modular_zero(sp.pi * x - x) is False
+    assert modular_zero(sp.sin(x + sp.pi / 3) - sp.sin(x)) is None
+    assert modular_zero(sp.sin(2 * sp.sin(W * t)) - 2 * sp.sin(sp.sin(W * t)) * sp.cos(sp.sin(W * t))) is None
+
+
+def test_a_large_expression_is_decided_in_the_prime_field():
+    """A 60-harmonic identity far above the expansion budget is decided by the modular
+    evaluation (the sympy substitution it replaces took minutes on such expressions:
+    benchmarks/results_symbolic.md), and a perturbed one is not zero."""
+    from derive.algebra.zero import modular_zero, rational_zero
+
+    W = sp.Symbol("Omega", positive=True)
+    s = sum(sp.sin(j * W * t) / j for j in range(1, 61))
+    e = sp.diff(s, t) ** 2 - sum(W * sp.cos(j * W * t) for j in range(1, 61)) ** 2
+    assert modular_zero(e) is True and rational_zero(e)
+    assert modular_zero(e + sp.cos(61 * W * t) / 7) is False
