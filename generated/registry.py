@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "f415889eec5a93d0603621b77614717c50710855a9c68bddebb016a4892ace84",
+        "sha256": "a65c833451bbd3717b024cfa82e84bbe07fb166e536ba0978be9f626370c37da",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "0a97321ede100a1e9304431196d915159b2e414c848c971644dd401162ea3761",
+        "sha256": "687334ee2c4caad2ad822f4af8244b39acada8b040203aeee9f12c2f03ed493b",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "8a1c893cd139279c1f34f9d48943b6c0f052b8e9d886e7f53b2ae2d686c9fa8e",
+        "sha256": "b3fee7dcda5c3b4eb5b418ddaa05a47fb74059c4f7b69a2ab0e779944d3450dc",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "b64ab4a0aa40349d7d20db48f7c6b71a5b115caf6f967e78197bc65ba3750044",
+        "sha256": "0e341f58576b0ff2fbfec63da305f0ad0b11e8389d85e16e4b63e91121bd9ac8",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "ce7d202f1fbf765fe11d319396e14fae5674e8af19646974d4c0f8359e0c8f76",
+        "sha256": "0a4f4fa270b10a39f8ae8a293f7ca462e599c3cc26b44d7ef342a254e016df0d",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "8dbe379255e8ca097d547d5aa30c91a4275908b62ce9f234364d819d035297bf",
+        "sha256": "c01d6f1236273b35f093ad0d0fceeb2ac0ce70262d99da49315e4606d1b4b154",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "48db3ddc5651e76152377fd3ca8122c41c83ef61fd39c4d3bc362c8732e12308",
+        "sha256": "b16dd829af46134bfedb41db15080034f802d385aab7aa6cb5c2a4f2d8573332",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "7b0b9ac71889bcdf0288853c733ae7aaba1dcd61a04fd18a10464b9867935843",
+        "sha256": "b777779f16a1fd55363e9ceb54f2712bde2761dd4d2880572715018ce675c88e",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "e5aea92b272d05b0d39273d101cff1f88e3fddb1e0aeb26d941ba5430b687b80",
+        "sha256": "f563169f7fc4ec7d5ae468b2acad5ea00c57bd11639a0dac5486c26dc1838880",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "8d714cda61cc459edce7ec6d41e563c0ba1036c2c88b1a88968d18fb24acbebd",
+        "sha256": "0497c247e4a336be5fe3cddd7e8e60cea28be010a858295e89278e4a88607540",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "feacef24517cb08a3d2797e6bdd32677e0eda026b92486c560f3136788f604f8",
+        "sha256": "e68e7b46d8263fc19f22dd1a9a24e183783bae2577bdcf7fbead9212a0dee613",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "2b1242bf220b4099f7590f5d552b51a09b4a790f92578e900d2ccf2b10ed4a53",
+        "sha256": "85f57b749ad91e1ed4ba3cfabec3d9a7411a0779e5e22d7eb34f3d194c251ea5",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

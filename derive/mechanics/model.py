@@ -87,6 +87,18 @@ class Model:
         return {m: self.m, c1: self.c1, c2: self.c2, I: self.I, k: self.k}
 
 
+#: the largest cancelled expression of a dimensionless form that is factored (the largest
+#: of the shipped laws has 1833 operations; a two-harmonic ellipse has 19135, and sympy's
+#: multivariate factorisation of it takes most of a minute)
+FACTOR_OPS = 5000
+
+
+def _factored(e: sp.Expr) -> sp.Expr:
+    """``e`` factored, unless it has more than FACTOR_OPS operations (then as it is: one
+    cancelled fraction; the generated code shares its subexpressions either way)."""
+    return e if ops_above(e, FACTOR_OPS) else sp.factor(e)
+
+
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
     """Rational normal form (one fraction, common factors cancelled) when that is shorter.
     No multivariate factorisation: it costs seconds and rarely shortens these. An
@@ -241,12 +253,12 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
         if len(sols) != 1 or set(sols[0]) != set(combo):
             continue
         sub = sols[0]
-        out = [sp.factor(sp.cancel(sp.together(e.xreplace(sub)))) for e in new_rhs]
+        out = [_factored(sp.cancel(sp.together(e.xreplace(sub)))) for e in new_rhs]
         survivors = set().union(*(e.free_symbols for e in out)) - allowed
         if survivors:
             first_failure = first_failure or (combo, survivors)
             continue
-        extra = [sp.factor(sp.cancel(sp.together(e.xreplace(sub)))) for e in [om, *config]
+        extra = [_factored(sp.cancel(sp.together(e.xreplace(sub)))) for e in [om, *config]
                  + ([v1t] if v1t is not None else [])]
         survivors = set().union(*(e.free_symbols for e in extra)) - allowed - {phi}
         if survivors:

@@ -166,3 +166,17 @@ def test_reduce_equations_refuses_a_kinetic_energy_that_is_not_quadratic():
     assert mechanics.reduce_equations(T).rhs  # quadratic: reduced
     with pytest.raises(AssertionError, match="not quadratic"):
         mechanics.reduce_equations(T + v1**3)
+
+
+def test_a_dimensionless_form_is_factored_only_below_the_size_bound(monkeypatch):
+    """derive.mechanics.model._factored: sympy's multivariate factorisation of a large
+    cancelled right-hand side takes most of a minute (a two-harmonic ellipse, 19135
+    operations), so above FACTOR_OPS the cancelled fraction is kept as it is; below, the
+    form is factored as before (every shipped law is below)."""
+    from derive.mechanics import model
+
+    x, y = sp.symbols("x y")
+    e = sp.expand((x + y) ** 2 * (x - 2 * y))
+    assert model._factored(e) == sp.factor(e) != e
+    monkeypatch.setattr(model, "FACTOR_OPS", 3)
+    assert model._factored(e) == e
