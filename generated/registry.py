@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "a65c833451bbd3717b024cfa82e84bbe07fb166e536ba0978be9f626370c37da",
+        "sha256": "0a40104458561a374f30782add16e97168788be1afd490a1dce610af039d0e1d",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "687334ee2c4caad2ad822f4af8244b39acada8b040203aeee9f12c2f03ed493b",
+        "sha256": "cd2cc4d3e591b7d326e93ebbbc4556724a1e0f280d50df8c2102f92578a8632f",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "b3fee7dcda5c3b4eb5b418ddaa05a47fb74059c4f7b69a2ab0e779944d3450dc",
+        "sha256": "8fb035c8e85774b30737157d68dffc99699d6dc3604c3af7359860ca0f97b74e",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0e341f58576b0ff2fbfec63da305f0ad0b11e8389d85e16e4b63e91121bd9ac8",
+        "sha256": "ff05c75fe87385f4f3cd09427de4a5da4d5683012065524aeab2552deb6e4364",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "0a4f4fa270b10a39f8ae8a293f7ca462e599c3cc26b44d7ef342a254e016df0d",
+        "sha256": "67bcdfd9dce8a605a4a2b4476e289d231dc9a7e72ebbc98332c43f5ef5a366c2",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "c01d6f1236273b35f093ad0d0fceeb2ac0ce70262d99da49315e4606d1b4b154",
+        "sha256": "e000fce48679d6c45b9a0ce41f4cbda2a6e1e6ce1cd497c4c5e5dcebeff03e79",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "b16dd829af46134bfedb41db15080034f802d385aab7aa6cb5c2a4f2d8573332",
+        "sha256": "4b1cf4dff4a1d25113ed46a83a34417e04eae5a07639e1a2b1952e90ed6c300d",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "b777779f16a1fd55363e9ceb54f2712bde2761dd4d2880572715018ce675c88e",
+        "sha256": "9abf62b40cd44028021b85c6a2bdfe9626e787e25a0c5cb0baef338751116b24",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "f563169f7fc4ec7d5ae468b2acad5ea00c57bd11639a0dac5486c26dc1838880",
+        "sha256": "b5f8ce066d988950ca6d0030d33adaafd1acf37d8db7e324ebef983a29f5b6a2",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "0497c247e4a336be5fe3cddd7e8e60cea28be010a858295e89278e4a88607540",
+        "sha256": "414d32d9614ad225e163ab72f4df635c1e2004c2011ee434de6c0dde2ca49383",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "e68e7b46d8263fc19f22dd1a9a24e183783bae2577bdcf7fbead9212a0dee613",
+        "sha256": "1dc9094254e30ff59f4bc354d428a38ef43a00db043174a52edb6b310d49bb33",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "85f57b749ad91e1ed4ba3cfabec3d9a7411a0779e5e22d7eb34f3d194c251ea5",
+        "sha256": "98bb3c00985cad4cdcc13231f72f53d2a9ef014853e4014e8d6cf653749da30a",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

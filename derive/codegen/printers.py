@@ -19,6 +19,7 @@ the printed outputs.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 
 import sympy as sp
@@ -158,10 +159,56 @@ def printer(backend: str):
     return PRINTERS[backend]()
 
 
+#: the most terms of one sum or product in one printed line: Python's compiler recurses
+#: once per operator of a chain, and a chain of about 3000 exceeds its limit
+#: ("maximum recursion depth exceeded during compilation"; a 60-harmonic law's cancelled
+#: right-hand side holds sums of thousands of terms)
+CHUNK = 200
+
+
+def _chunked(subs, reduced):
+    """``subs, reduced`` of sp.cse with every sum or product of more than CHUNK terms split
+    into CHUNK-term parts, each a further subexpression (``_c<n>``, numbered after cse's),
+    assigned before its first use."""
+    taken = {int(str(v)[2:]) for v, _ in subs}
+    fresh = iter(sp.Symbol(f"_c{i}") for i in itertools.count(max(taken, default=-1) + 1))
+
+    def split(e, out):
+        if not e.args or not (e.is_Add or e.is_Mul or any(a.args for a in e.args)):
+            return e
+        args = [split(a, out) for a in e.args]
+        if (e.is_Add or e.is_Mul) and len(args) > CHUNK:
+            parts = []
+            for i in range(0, len(args), CHUNK):
+                v = next(fresh)
+                out.append((v, e.func(*args[i:i + CHUNK], evaluate=False)))
+                parts.append(v)
+            return e.func(*parts, evaluate=False)
+        if all(a is b for a, b in zip(args, e.args, strict=True)):
+            return e
+        return e.func(*args, evaluate=False) if (e.is_Add or e.is_Mul) else e.func(*args)
+
+    if not any(_longest_chain(e) > CHUNK for e in [*(x for _, x in subs), *reduced]):
+        return subs, reduced
+    new_subs = []
+    for v, e in subs:
+        e = split(e, new_subs)
+        new_subs.append((v, e))
+    new_reduced = [split(e, new_subs) for e in reduced]
+    return new_subs, new_reduced
+
+
+def _longest_chain(e) -> int:
+    return max((len(x.args) for x in sp.preorder_traversal(e) if x.is_Add or x.is_Mul),
+               default=0)
+
+
 @functools.lru_cache(maxsize=256)
 def _cse(exprs: tuple):
-    """Common subexpressions of one generated function (shared by both backends)."""
-    return sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"), order="canonical")
+    """Common subexpressions of one generated function (shared by both backends), no sum
+    or product longer than CHUNK terms."""
+    subs, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"), order="canonical")
+    return _chunked(subs, reduced)
 
 
 def body(exprs, pr, indent: str = "    ", *, cse: bool = True):

@@ -118,3 +118,25 @@ def test_piecewise_and_min_max_print_without_extra_imports():
 def test_casadi_printer_refuses_what_it_cannot_print():
     with pytest.raises(Exception, match="(?i)not supported|cannot|print"):
         printers.printer("casadi").doprint(sp.besselj(0, x))
+
+
+def test_a_sum_of_thousands_of_terms_is_printed_in_parts_that_compile():
+    """Python's compiler recurses once per operator of a chain: a printed sum of about 3000
+    terms does not compile. printers.body splits every sum or product longer than CHUNK into
+    parts, each a further subexpression, so the function compiles and gives the value."""
+    import numpy as np
+
+    xs = sp.symbols("x0:3000")
+    e = sum((i % 5 + 1) * xs[i] ** (i % 3 + 1) for i in range(3000))
+    assert len(e.args) > 5 * printers.CHUNK
+    for backend in ("numpy", "casadi"):
+        lines, outs = printers.body([e], printers.printer(backend))
+        assert all(line.count(" + ") < 2 * printers.CHUNK for line in lines + outs)
+        if backend == "numpy":
+            src = ("def f(x):\n" + "\n".join(f"    x{i} = x[{i}]" for i in range(3000)) + "\n"
+                   + "\n".join(lines) + f"\n    return {outs[0]}\n")
+            scope = {"numpy": np}
+            exec(compile(src, "generated", "exec"), scope)
+            values = np.linspace(-1, 1, 3000)
+            want = sum((i % 5 + 1) * values[i] ** (i % 3 + 1) for i in range(3000))
+            assert np.isclose(scope["f"](values), want, rtol=1e-12)
