@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "0a40104458561a374f30782add16e97168788be1afd490a1dce610af039d0e1d",
+        "sha256": "687b38aff546f6855f79e6bffad37545a0a0d43333947256de6364f97d0f1ef1",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "cd2cc4d3e591b7d326e93ebbbc4556724a1e0f280d50df8c2102f92578a8632f",
+        "sha256": "0cfb1de256b7982410210f00d93aa2ee52c5e44fb712fca92322fc14abf343de",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "8fb035c8e85774b30737157d68dffc99699d6dc3604c3af7359860ca0f97b74e",
+        "sha256": "0d8e284ea99baebc43fbfafd136af089add2c3d98809d08f564feef7e3890ac3",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "ff05c75fe87385f4f3cd09427de4a5da4d5683012065524aeab2552deb6e4364",
+        "sha256": "375a175e27aaa7501f108c20bb915db05cc79d7bdf55e6bcf597e9b7ff8d692f",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "67bcdfd9dce8a605a4a2b4476e289d231dc9a7e72ebbc98332c43f5ef5a366c2",
+        "sha256": "12f074d7055023901700425ed92b83abae5eb660c1cefba92e40c964ebec2d54",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "e000fce48679d6c45b9a0ce41f4cbda2a6e1e6ce1cd497c4c5e5dcebeff03e79",
+        "sha256": "c94d04a462ee4ca91be00b9c8161954594de8d5f241f6972f51f0d855aed0264",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "4b1cf4dff4a1d25113ed46a83a34417e04eae5a07639e1a2b1952e90ed6c300d",
+        "sha256": "c3f76685052bcfd302ea6f887669f099e655a295dd5005d50d0b581141592789",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "9abf62b40cd44028021b85c6a2bdfe9626e787e25a0c5cb0baef338751116b24",
+        "sha256": "c8f208d0cddf759cde0725e7650d1d45708da3698feb5199e3d6dcbdaaa83b11",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "b5f8ce066d988950ca6d0030d33adaafd1acf37d8db7e324ebef983a29f5b6a2",
+        "sha256": "a78f7c640563e91c2af07bedd5f9c3255f1f11566bbc7c4ccb20adfd285ff6d3",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "414d32d9614ad225e163ab72f4df635c1e2004c2011ee434de6c0dde2ca49383",
+        "sha256": "af6ca2a47783ea28dbdce04ba08c34963caba5bc5c507471686e0b808ce073dc",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "1dc9094254e30ff59f4bc354d428a38ef43a00db043174a52edb6b310d49bb33",
+        "sha256": "d5550b7475b2ffa80faf23fb238d8a97cd2b7d7d2ac26d2a6ee635a0a71ca2a8",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "98bb3c00985cad4cdcc13231f72f53d2a9ef014853e4014e8d6cf653749da30a",
+        "sha256": "04f2dea57d0821f4eff4c79aa2becd2e97980a81a61d84742d0eefdd6c9852ea",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import sympy as sp
-
 from derive.codegen import printers
 
 #: the arguments a generated function may take, in their order
@@ -46,9 +44,11 @@ class Spec:
     direct: bool = False
 
     def body_key(self):
-        """What two specifications with the same generated body share."""
-        return (tuple(sp.srepr(e) for e in self.outputs), self.arguments, self.shape,
-                self.keywords, self.none, self.direct)
+        """What two specifications with the same generated body share (sympy expressions
+        compare structurally and cache their hash; printing them with srepr to compare
+        took 14 s per backend on a 60-harmonic law)."""
+        return (tuple(self.outputs), self.arguments, self.shape, self.keywords, self.none,
+                self.direct)
 
 
 def names(syms) -> list[str]:
