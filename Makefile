@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test test-slow lint \
-	bench-derive bench-invariants bench-generate bench bench-analyses bench-chart bench-optimize clean paper
+	bench-derive bench-invariants bench-generate bench bench-analyses bench-compile bench-chart bench-optimize clean paper
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -84,6 +84,11 @@ bench: $(STAMP)
 
 bench-analyses: $(STAMP)
 	$(PY) benchmarks/bench_analyses.py
+
+# the first build of a law's compiled period map: gcc time and kernel time for sleigh's
+# flags against plain -O3 and -O2
+bench-compile: $(STAMP)
+	$(PY) benchmarks/bench_compile.py
 
 # the chart of the paper's panel (e), 200 x 200 cells x 1200 periods: serial, LocalCluster,
 # jitcode_lyap per cell (extrapolated); the cost per cell at 50^2, 100^2, 200^2

@@ -17,7 +17,13 @@ from pathlib import Path
 
 from sleigh.core.errors import SleighError
 
-CFLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-shared", "-std=gnu11")
+#: -O3 without the two global common-subexpression passes: the emitted C is one long basic
+#: block whose common subexpressions CasADi has already shared, so GCSE and load-CSE after
+#: reload find nothing left to do and took half of gcc's time (``-ftime-report``). Without
+#: them a law compiles about twice as fast, with the same run time and bit-identical
+#: results (measured in docs/performance.md, "Compile flags").
+CFLAGS = ("-O3", "-fno-gcse", "-fno-gcse-after-reload", "-march=native", "-fno-math-errno",
+          "-fPIC", "-shared", "-std=gnu11")
 
 
 def compiler() -> str:
