@@ -127,7 +127,8 @@ def test_a_sum_of_thousands_of_terms_is_printed_in_parts_that_compile():
     import numpy as np
 
     xs = sp.symbols("x0:3000")
-    e = sum((i % 5 + 1) * xs[i] ** (i % 3 + 1) for i in range(3000))
+    # sp.Add of the list, not sum(): adding one term at a time is quadratic (minutes)
+    e = sp.Add(*[(i % 5 + 1) * xs[i] ** (i % 3 + 1) for i in range(3000)])
     assert len(e.args) > 5 * printers.CHUNK
     for backend in ("numpy", "casadi"):
         lines, outs = printers.body([e], printers.printer(backend))
