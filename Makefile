@@ -57,11 +57,13 @@ search: $(STAMP)
 check-search: $(STAMP)
 	$(SLEIGH) invariants --report --check
 
+# one pytest-xdist worker per core; a test that is free lets its worker take the next
+# (worksteal): the suite's durations are uneven, from milliseconds to a minute
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --dist worksteal
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -m slow
+	$(PY) -m pytest -n auto --dist worksteal -m slow
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check derive sleigh tests benchmarks

@@ -22,7 +22,8 @@ A test that needs a fresh derivation or rendering calls :data:`FRESH_DERIVE` or
 The one `sleigh generate` in a fresh process of the suite (another hash seed: the output
 must not depend on it, test_codegen) is started as soon as collection has chosen that test
 (:func:`pytest_collection_finish`), so it runs on the second core while the first works
-through the other tests; the test waits for it (``hash_seed_generation``).
+through the other tests; the test waits for it (``hash_seed_generation``). Under
+pytest-xdist (``make test`` runs one worker per core) it starts when the test asks for it.
 """
 
 from __future__ import annotations
@@ -158,6 +159,10 @@ def _start_hash_seed_generation():
 
 
 def pytest_collection_finish(session):
+    # under pytest-xdist every worker collects every test and only one runs it: there the
+    # generation starts when the test asks for it (hash_seed_generation)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return
     if any(getattr(item, "originalname", item.name) == HASH_SEED_TEST for item in session.items):
         _start_hash_seed_generation()
 

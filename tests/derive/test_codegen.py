@@ -3,6 +3,7 @@ agrees with finite differences; batches broadcast; regeneration is byte-identica
 
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,7 @@ def test_numpy_casadi_and_lambdify_agree(models, name, form):
     sym = _system(models, name, form)
     entry = registry.find(name)
     npm, cam = entry.module(form, "numpy"), entry.module(form, "casadi")
-    rng = np.random.default_rng(hash((name, form)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{name}:{form}".encode()))  # the same points every run
     t, y, q, p = _points(sym, rng)
     checks = [("rhs", list(sym.rhs), npm.rhs(t, y, p)),
               ("jacobian", list(sym.jacobian()), npm.jacobian(t, y, p).reshape(len(t), -1)),

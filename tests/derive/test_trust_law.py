@@ -8,6 +8,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import runpy
+import zlib
 from pathlib import Path
 
 import pytest
@@ -301,7 +302,7 @@ _GOOD = '"""doc."""\nimport numpy\n\nLAW = "x"\n\n\ndef rhs(_t, _y, _p):\n    a 
     _GOOD.replace("    a = _p[..., 0]\n", "    a = _p[..., 0]\n    import os\n"),
     _GOOD + "\nclass X:\n    pass\n",
     "def f(:\n",
-], ids=lambda t: str(hash(t) % 10**6))
+], ids=lambda t: f"{zlib.crc32(t.encode()):08x}")  # stable across processes (xdist)
 def test_codecheck_refuses_what_the_emitters_do_not_write(text):
     with pytest.raises(codecheck.EmitterError) as info:
         codecheck.check_module(text, "numpy", {"a"}, where="law/dimensional_numpy.py")
