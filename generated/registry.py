@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "687b38aff546f6855f79e6bffad37545a0a0d43333947256de6364f97d0f1ef1",
+        "sha256": "b0573b8bf247585d513584b9f347655e8952d8dd0e5a70c5af1cef0a8f587097",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "0cfb1de256b7982410210f00d93aa2ee52c5e44fb712fca92322fc14abf343de",
+        "sha256": "a53c3ec319a8be568208443cf6d7740b6c3044578185f0b29952a8dc1fe1505e",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "0d8e284ea99baebc43fbfafd136af089add2c3d98809d08f564feef7e3890ac3",
+        "sha256": "917fa885c716db7610094896090f8bc9f88fa47d54369838ad245270441d07e5",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "375a175e27aaa7501f108c20bb915db05cc79d7bdf55e6bcf597e9b7ff8d692f",
+        "sha256": "53bc00ef920bbcf62e2de01383189fcfcb17b101199939332e4871f8a655e4ee",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "12f074d7055023901700425ed92b83abae5eb660c1cefba92e40c964ebec2d54",
+        "sha256": "7835157af5538987c3ec6d3fc3b5dc90cdb5f5d6fedf89d94f49bad9676ed093",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "c94d04a462ee4ca91be00b9c8161954594de8d5f241f6972f51f0d855aed0264",
+        "sha256": "a842c09a5c27a9df074738fbf9bd36e018bc4d0f4a7473b110de969c11e1c99f",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "c3f76685052bcfd302ea6f887669f099e655a295dd5005d50d0b581141592789",
+        "sha256": "f24faa3e1485d864244d015b5758ba143f5a69e02c9f8dcd27062b8d8c11049d",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "c8f208d0cddf759cde0725e7650d1d45708da3698feb5199e3d6dcbdaaa83b11",
+        "sha256": "1dd2fec09eaf8fb50923659183a0095d0b74b4b35fd47e6d26251375c888ac21",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "a78f7c640563e91c2af07bedd5f9c3255f1f11566bbc7c4ccb20adfd285ff6d3",
+        "sha256": "dc1ce93664ddb37b86539e171749f17de0bb91cad119246748278980332f2806",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "af6ca2a47783ea28dbdce04ba08c34963caba5bc5c507471686e0b808ce073dc",
+        "sha256": "3d5ab4034ef934a227d7e236d3a3dd1ad2e586a4babeb1b2dab4703c96877874",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "d5550b7475b2ffa80faf23fb238d8a97cd2b7d7d2ac26d2a6ee635a0a71ca2a8",
+        "sha256": "8e9eb2a9c92ba10a05f8ffe55d261929aefff0228d5fe189846d1dd2c19693b1",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "04f2dea57d0821f4eff4c79aa2becd2e97980a81a61d84742d0eefdd6c9852ea",
+        "sha256": "e813c14dc7841d115da2c4dfb645bc03c96112bf7ea2b45442deaa11e161278d",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -124,6 +124,25 @@ def _terms_sign(terms, free_idx) -> int | None:
     return signs.pop() if len(signs) == 1 else None
 
 
+def definite_polynomial(expr, positives) -> int | None:
+    """+1 / -1 when the polynomial ``expr`` in the symbols ``positives`` (each > 0) and in
+    real symbols occurring to even powers only has that strict sign wherever it is defined
+    (see :func:`_terms_sign`: one sign for every coefficient and a monomial in ``positives``
+    only), else None. Cheap: no factoring, so a definite product of indefinite factors is
+    not seen. A system of equations with such a member has no solution in that region."""
+    e = sp.sympify(expr)
+    gens = sorted(e.free_symbols, key=sp.default_sort_key)
+    if not all(g in positives or g.is_real for g in gens):
+        return None
+    if not gens:
+        return None if e == 0 or not e.is_Rational else (1 if e > 0 else -1)
+    try:
+        terms = sp.Poly(e, *gens).terms()
+    except sp.PolynomialError:
+        return None
+    return _terms_sign(terms, [i for i, g in enumerate(gens) if g not in positives]) or None
+
+
 def _ring_sign(p, free_idx, polya_gens) -> int | None:
     """Sign of a polynomial ring element in positive generators (see _terms_sign),
     factor by factor, each failing factor retried multiplied by (1 + r)**n for the
@@ -718,6 +737,6 @@ def positive_under(expr, assumptions, params) -> bool:
 
 __all__ = [
     "CLAIMABLE", "Case", "Charts", "Relation", "Sign", "Undecided", "chart_assumptions",
-    "critical_values", "factor_sign", "order_values", "positive_under",
+    "critical_values", "definite_polynomial", "factor_sign", "order_values", "positive_under",
     "region_sign", "sign_cases", "sign_of",
 ]

@@ -16,6 +16,7 @@ import random
 import sympy as sp
 from sympy.polys.rings import PolyElement
 
+from derive.algebra.signs import definite_polynomial
 from derive.errors import SearchError
 from derive.mechanics.model import System
 from derive.progress import PROGRESS
@@ -300,11 +301,52 @@ def _solve_coeffs(coeffs, ring: _Ring, feasible) -> list[dict]:
     params = [p for p in ring.params if any(c.has(p) for c in coeffs)]
     if not params:
         return []
+    if _no_admissible_zero(coeffs, {p for p in params if p.is_positive}):
+        # sympy's solve takes a minute on a dozen parameters to find only solutions that its
+        # check then drops
+        return []
     try:
         sols = sp.solve(coeffs, params, dict=True)
     except NotImplementedError:
         return []
     return _feasible_sorted(sols, feasible)
+
+
+def _no_admissible_zero(coeffs, positives, depth: int = 2) -> bool:
+    """True when the polynomials ``coeffs`` of the parameters have no common zero at which
+    the parameters of ``positives`` are > 0 and the others real (a proof; False says
+    nothing). One of them of a strict sign there (:func:`definite_polynomial`) proves it;
+    else each factor of the smallest one that is not of one sign and is linear in a
+    parameter with a leading coefficient of one sign is solved for that parameter, and the
+    others, with the solution put in, are tried again (``depth`` times): every common zero
+    makes the smallest vanish, so one of those factors."""
+    if any(definite_polynomial(c, positives) for c in coeffs):
+        return True
+    if depth <= 0 or not coeffs:
+        return False
+    small, rest = coeffs[0], coeffs[1:]
+    for f, _k in sp.factor_list(small)[1]:
+        if definite_polynomial(f, positives):
+            continue
+        branch = None
+        for p in sorted(f.free_symbols, key=sp.default_sort_key):
+            poly = sp.Poly(f, p)
+            if poly.degree() != 1:
+                continue
+            a, b = poly.all_coeffs()
+            if a.is_number or definite_polynomial(a, positives):
+                branch = {p: -b / a}
+                break
+        if branch is None:
+            return False
+        others = [sp.numer(sp.together(c.xreplace(branch))) for c in rest]
+        others = sorted((sp.expand(c) for c in others), key=sp.count_ops)
+        if any(c.is_number and c != 0 for c in others):
+            continue
+        if not _no_admissible_zero([c for c in others if c != 0], positives - set(branch),
+                                   depth - 1):
+            return False
+    return True
 
 
 #: coefficient systems with more terms than this are not handed to sympy's solve (a

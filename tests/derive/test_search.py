@@ -213,3 +213,24 @@ def test_one_zero_test_for_both_families():
     assert ok is True and how == "exact"
     ok, how = radicals.is_zero(sp.sqrt(x) - x)
     assert ok is False
+
+
+def test_a_coefficient_system_without_admissible_zero_is_proved_so():
+    """darboux._no_admissible_zero: a proof that the conditions of a Darboux candidate have
+    no solution with the positive parameters > 0 (then sympy's solve is not run); False
+    whenever an admissible common zero exists, which sympy's solve confirms."""
+    from derive.search.darboux import _no_admissible_zero
+
+    m, r = sp.symbols("m r", positive=True)
+    a, e = sp.symbols("a e", real=True)
+    pos = {m, r}
+    assert _no_admissible_zero([m * r + e**2], pos)                           # one definite
+    assert _no_admissible_zero([a * m**3 * r**3, m + r + a * e], pos)         # a = 0, then m + r
+    assert _no_admissible_zero([(a - e) * m, a**2 * r + m - e * a * r], pos)  # a = e, then m
+    for system in ([a * m, e - a],                    # a = e = 0
+                   [a * m, m - r + a],                # a = 0, m = r
+                   [a * e - m],                       # m = a*e, a*e > 0
+                   [(a - 1) * (a + e), m - r * a]):   # a = 1, m = r
+        assert not _no_admissible_zero(sorted(system, key=sp.count_ops), pos), system
+        sols = sp.solve(system, [a, e, m, r], dict=True)
+        assert sols, system

@@ -105,3 +105,18 @@ def test_order_values():
     assert signs.order_values(vals, ch) == [0, J / delta, (J + mu * (1 - mu)) / delta]
     with pytest.raises(signs.Undecided):
         signs.order_values([J, delta], ch)
+
+
+def test_definite_polynomial_needs_one_sign_and_a_strict_monomial():
+    m, r = sp.symbols("m r", positive=True)
+    a = sp.Symbol("a", real=True)
+    z = sp.Symbol("z")  # no assumption: z**2 may be negative
+    assert signs.definite_polynomial(m * r + a**2, {m, r}) == 1
+    assert signs.definite_polynomial(-m * a**2 - 3 * r, {m, r}) == -1
+    assert signs.definite_polynomial(sp.Integer(5), {m}) == 1
+    assert signs.definite_polynomial(a**2, {m, r}) is None          # zero at a = 0
+    assert signs.definite_polynomial(m - r, {m, r}) is None         # both signs
+    assert signs.definite_polynomial(m + a, {m, r}) is None         # an odd power of a
+    assert signs.definite_polynomial(m + z**2, {m}) is None         # z not known real
+    assert signs.definite_polynomial(m + 1 / r, {m, r}) is None     # not a polynomial
+    assert signs.definite_polynomial(sp.Integer(0), {m}) is None
