@@ -150,7 +150,9 @@ _HASH_SEED: dict = {}
 def _start_hash_seed_generation():
     if not _HASH_SEED:
         folder = Path(tempfile.mkdtemp(prefix="sleigh-hash-seed-"))
-        env = dict(os.environ, PYTHONHASHSEED="12345")
+        # another hash seed, and sympy's pure-Python integers instead of gmpy2's: the
+        # generated code must not depend on either
+        env = dict(os.environ, PYTHONHASHSEED="12345", SYMPY_GROUND_TYPES="python")
         proc = subprocess.Popen([sys.executable, "-m", "sleigh.cli", "generate", HASH_SEED_LAW,
                                  "--out", str(folder / "gen")], env=env, cwd=REPO,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -179,7 +181,7 @@ def pytest_sessionfinish(session, exitstatus):
 @pytest.fixture
 def hash_seed_generation():
     """``sleigh generate transverse --out <folder>/gen`` in a fresh process with
-    PYTHONHASHSEED=12345, finished: (its exit status, its stderr, the folder it wrote)."""
+    PYTHONHASHSEED=12345 and SYMPY_GROUND_TYPES=python, finished: (its exit status, its stderr, the folder it wrote)."""
     started = _start_hash_seed_generation()
     _out, err = started["proc"].communicate()
     return started["proc"].returncode, err.decode(errors="replace"), started["folder"] / "gen"

@@ -127,9 +127,11 @@ def test_generated_is_up_to_date_and_regeneration_is_byte_identical(regenerated)
 
 
 def test_regeneration_does_not_depend_on_the_hash_seed(hash_seed_generation):
-    """sympy orders some sets by hash: generate in a fresh process with another seed
-    (`sleigh generate transverse --out DIR`, PYTHONHASHSEED=12345; started by conftest as
-    soon as this test is collected, so that it runs beside the other tests)."""
+    """sympy orders some sets by hash, and its integers are gmpy2's when gmpy2 is installed:
+    generate in a fresh process with another seed and sympy's pure-Python integers
+    (`sleigh generate transverse --out DIR`, PYTHONHASHSEED=12345, SYMPY_GROUND_TYPES=python;
+    started by conftest as soon as this test is collected, so that it runs beside the other
+    tests)."""
     rc, err, out = hash_seed_generation
     assert rc == 0, err
     for rel in ("transverse/dimensionless_numpy.py", "transverse/dimensional_casadi.py"):
