@@ -301,7 +301,7 @@ def _solve_coeffs(coeffs, ring: _Ring, feasible) -> list[dict]:
     params = [p for p in ring.params if any(c.has(p) for c in coeffs)]
     if not params:
         return []
-    if _no_admissible_zero(coeffs, {p for p in params if p.is_positive}):
+    if _no_admissible_zero(coeffs, params):
         # sympy's solve takes a minute on a dozen parameters to find only solutions that its
         # check then drops
         return []
@@ -312,7 +312,19 @@ def _solve_coeffs(coeffs, ring: _Ring, feasible) -> list[dict]:
     return _feasible_sorted(sols, feasible)
 
 
-def _no_admissible_zero(coeffs, positives, depth: int = 2) -> bool:
+def _no_admissible_zero(coeffs, params) -> bool:
+    """True when the polynomials ``coeffs`` of the parameters ``params`` have no common zero
+    at which the positive ones are > 0 and the others real (see :func:`_no_common_zero`);
+    False when that is not shown, or when a coefficient is not a polynomial in them."""
+    if not all(c.is_polynomial(*params) for c in coeffs):
+        return False
+    try:
+        return _no_common_zero(coeffs, {p for p in params if p.is_positive})
+    except (sp.PolynomialError, sp.CoercionFailed, ZeroDivisionError):
+        return False
+
+
+def _no_common_zero(coeffs, positives, depth: int = 2) -> bool:
     """True when the polynomials ``coeffs`` of the parameters have no common zero at which
     the parameters of ``positives`` are > 0 and the others real (a proof; False says
     nothing). One of them of a strict sign there (:func:`definite_polynomial`) proves it;
@@ -343,8 +355,8 @@ def _no_admissible_zero(coeffs, positives, depth: int = 2) -> bool:
         others = sorted((sp.expand(c) for c in others), key=sp.count_ops)
         if any(c.is_number and c != 0 for c in others):
             continue
-        if not _no_admissible_zero([c for c in others if c != 0], positives - set(branch),
-                                   depth - 1):
+        if not _no_common_zero([c for c in others if c != 0], positives - set(branch),
+                               depth - 1):
             return False
     return True
 

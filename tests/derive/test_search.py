@@ -223,7 +223,7 @@ def test_a_coefficient_system_without_admissible_zero_is_proved_so():
 
     m, r = sp.symbols("m r", positive=True)
     a, e = sp.symbols("a e", real=True)
-    pos = {m, r}
+    pos = [a, e, m, r]
     assert _no_admissible_zero([m * r + e**2], pos)                           # one definite
     assert _no_admissible_zero([a * m**3 * r**3, m + r + a * e], pos)         # a = 0, then m + r
     assert _no_admissible_zero([(a - e) * m, a**2 * r + m - e * a * r], pos)  # a = e, then m
@@ -234,3 +234,4 @@ def test_a_coefficient_system_without_admissible_zero_is_proved_so():
         assert not _no_admissible_zero(sorted(system, key=sp.count_ops), pos), system
         sols = sp.solve(system, [a, e, m, r], dict=True)
         assert sols, system
+    assert not _no_admissible_zero([m + 1 / r], pos)                         # not a polynomial
