@@ -120,6 +120,7 @@ def _search_form(system, *, degree, trig_order, depth, flips, max_terms):
     fl = tuple(p for p in system.parameters if str(p) in set(map(str, flips)))
     darboux.SKIPPED.clear()
     coefficients.UNEXPLORED.clear()
+    coefficients._RINGS.clear()
     pruned: set = set()
     ints = first_integrals(system, degree=degree, trig_order=trig_order, depth=depth,
                            max_terms=max_terms, pruned=pruned)

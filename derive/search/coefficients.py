@@ -78,6 +78,8 @@ class _Ring:
 
     def __init__(self, system: System, sub: dict | None = None):
         self.system = system
+        self._polys: dict = {}         # expression -> PolyElement, from expr_of
+        self._Qdiv = None
         self.state = system.state
         self.time = system.time
         self.sub = dict(sub or {})
@@ -106,11 +108,23 @@ class _Ring:
         for _n, _c, fac in fracs:
             for key, k in fac.items():
                 self._Qf[key] = max(self._Qf.get(key, 0), k)
+        # the divergence's denominator, where sympy writes it with factors of its own (it
+        # keeps a factor the right-hand side cancelled), is a part of Q too
+        self._divfrac = self._fraction(self.to_sc(self.div))
+        for key, k in self._divfrac[2].items():
+            self._Qf[key] = max(self._Qf.get(key, 0), k)
         self.Qp = self.R.one
         for key, k in self._Qf.items():
             self.Qp *= key**k
         self.Np = [self._times_Q(n, c, fac) for n, c, fac in fracs]
         self._Q = self._N = None
+
+    def expr_of(self, p):
+        """The expression of a PolyElement of R, remembered so that :meth:`poly` of it is
+        the element itself (not a new expansion of a large expression)."""
+        e = p.as_expr()
+        self._polys[e] = p
+        return e
 
     def _fraction(self, e):
         """(numerator PolyElement, constant, {monic reduced factor: exponent}) of e."""
@@ -147,6 +161,12 @@ class _Ring:
         """Q*e reduced, as an expression (e's denominator must divide Q)."""
         return self._times_Q(*self._fraction(self.to_sc(e))).as_expr()
 
+    def Q_div(self):
+        """Q times the divergence, reduced (a PolyElement of R; built once)."""
+        if self._Qdiv is None:
+            self._Qdiv = self._times_Q(*self._divfrac)
+        return self._Qdiv
+
     # sympy views of the common denominator and numerators (for the Darboux search)
     @property
     def Q(self):
@@ -163,6 +183,9 @@ class _Ring:
     def poly(self, e):
         """``e`` (a polynomial in the state, the generators and the parameters) in R."""
         e = sp.sympify(e)
+        hit = self._polys.get(e)
+        if hit is not None:
+            return hit
         try:
             return self.R.from_expr(e) if not e.is_Number else self.R(e)
         except (ValueError, sp.CoercionFailed) as exc:
@@ -197,6 +220,20 @@ class _Ring:
         """The same system with parameters substituted (a fresh ring)."""
         return _Ring(self.system, {**{k: sp.sympify(v).xreplace(sub) for k, v in self.sub.items()},
                                    **sub})
+
+    @classmethod
+    def of(cls, system: System, sub: dict | None = None) -> _Ring:
+        """The ring of ``system`` under ``sub``, built once per search (:data:`_RINGS`): the
+        stages of one search (integrals, Darboux polynomials, densities) share it, and a
+        ring is never changed once built."""
+        key = (id(system), tuple(sorted((str(k), sp.srepr(sp.sympify(v)))
+                                        for k, v in (sub or {}).items())))
+        hit = _RINGS.get(key)
+        if hit is not None and hit[0] is system:
+            return hit[1]
+        ring = cls(system, sub)
+        _RINGS[key] = (system, ring)
+        return ring
 
     def to_sc(self, e):
         return self.tg.to_gens(e)
@@ -246,6 +283,33 @@ class _Ring:
             out.setdefault(m[:n], {})[m[n:]] = c
         return out
 
+    def coeffs_field(self, p, fld: _Field) -> dict:
+        """{monomial in (state, generators): element of ``fld``} of a polynomial (a
+        PolyElement of R or an expression), its coefficients taken from the sparse ring
+        without an expression in between; as ``fld.of`` of :meth:`coeffs`."""
+        e = p
+        if not isinstance(p, sp.polys.rings.PolyElement):
+            try:
+                p = self.poly(p)
+            except SearchError:
+                p = None
+        if p is None or fld.params != self.params:
+            if p is not None:
+                e = p.as_expr()
+            return {k: x for k, v in self.coeffs(e).items() if (x := fld.of(v))}
+        p = self.reduce_p(p)
+        K = fld.K
+        ring = K.field.ring if fld.params else None
+        out = {}
+        for k, terms in self.coeffs_p(p).items():
+            if ring is None:
+                x = K.convert(sum(terms.values(), sp.QQ(0)))
+            else:
+                x = K.field.field_new(ring.from_dict(dict(terms)))
+            if x:
+                out[k] = x
+        return out
+
     def coeffs(self, p) -> dict:
         """{monomial in (state, generators): coefficient expression in the parameters}."""
         p = sp.sympify(p)
@@ -265,6 +329,11 @@ class _Ring:
                          for mm, c in terms.items()))
             out[m] = e / den if den != 1 else e
         return out
+
+
+#: the rings built by the search now running ({(id(system), sub): (system, ring)}; the
+#: system is held so that its id is not reused), emptied when a search starts
+_RINGS: dict = {}
 
 
 def _factor_powers(d) -> dict:

@@ -86,12 +86,14 @@ def _candidates(system: System) -> list[sp.Expr]:
     for z in system.state:
         add(z)
     exprs = list(system.rhs) + list(system.velocities.values()) + [system.divergence]
+    factored = set()
     for e in exprs:
         num = sp.numer(sp.together(e))
         for f in sp.Mul.make_args(num):
             f = f.base if f.is_Pow and f.exp.is_Integer and f.exp > 0 else f
-            if sp.count_ops(f) > FACTOR_SIZE_LIMIT:
-                continue   # too large to factor or to test in reasonable time
+            if f in factored or sp.count_ops(f) > FACTOR_SIZE_LIMIT:
+                continue   # factored already; too large to factor or to test in reasonable time
+            factored.add(f)
             for g, _e in sp.factor_list(f)[1]:
                 add(g)
     return out
@@ -185,7 +187,7 @@ def _cofactor_poly(ring: _Ring, gsc, gp, dtp):
         if sp.denom(K).free_symbols & set(ring.state):
             return None, None
         return ring.reduce(sp.expand(K)) if sp.denom(K) == 1 else K, sp.Integer(0)
-    return ring.reduce_p(q).as_expr(), sp.Integer(0)
+    return ring.expr_of(ring.reduce_p(q)), sp.Integer(0)
 
 
 def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
@@ -193,7 +195,7 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
     derivative, generically or under conditions on the parameters."""
     feasible = _feasibility(system)
     out = []
-    base = _Ring(system)
+    base = _Ring.of(system)
     for g in _candidates(system):
         K, rem = _cofactor(base, g)
         if rem is None:
@@ -208,7 +210,7 @@ def darboux_polynomials(system: System, *, depth: int = 1) -> list[tuple]:
                 continue
             if fails_screen(system, gg, cond):
                 continue        # a witness shows dg/dt does not vanish on g = 0 there
-            ring = _Ring(system, cond)
+            ring = _Ring.of(system, cond)
             K2, rem2 = _cofactor(ring, gg)
             if K2 is not None and rem2 == 0:
                 out.append((gg, K2, cond))
@@ -469,7 +471,7 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
     for F in integrals:
         cond = dict(F.conditions)
         try:
-            ring = _Ring(system, cond)
+            ring = _Ring.of(system, cond)
         except ValueError:
             continue
         K, rem = _cofactor(ring, F.expr)
@@ -497,7 +499,7 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
         if any(_same_sub(sub, d) for d in done):
             return
         done.append(sub)
-        ring = _Ring(system, sub)
+        ring = _Ring.of(system, sub)
         fld = _Field(ring.params)
         gs = [(g, K) for g, K, c in dps if _compatible(c, sub)]
         gs = [(sp.sympify(g).xreplace(sub), K) for g, K in gs]
@@ -506,19 +508,19 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
         basis = ring.basis(trig_order)
         cols, labels = [], []
         for g, K in gs:
-            cols.append(ring.coeffs(K))
+            cols.append(ring.coeffs_field(K, fld))
             labels.append(("b", g))
         for lab, b, _db in basis:
-            cols.append(ring.coeffs(b * ring.Q))
+            cols.append(ring.coeffs_field(ring.poly(b) * ring.Qp, fld))
             labels.append(("eta", lab))
-        target = ring.coeffs(-ring.times_Q(ring.div))
+        target = ring.coeffs_field(-ring.Q_div(), fld)
         keys = sorted({k for c in cols for k in c} | set(target))
         index = {k: i for i, k in enumerate(keys)}
         rows = [dict() for _ in keys]
         for j, c in enumerate(cols):
             for k, v in c.items():
-                rows[index[k]][j] = fld.of(v)
-        rhs = [fld.of(target.get(k, 0)) for k in keys]
+                rows[index[k]][j] = v
+        rhs = [target.get(k, fld.K.zero) for k in keys]
         part, nbasis, used = solve_screened(rows, len(cols), fld, rhs, need_pivots=level > 0)
         if part is not None:
             rho, free = _density_expr(part, nbasis, labels, fld, ring)
@@ -556,7 +558,7 @@ def invariant_densities(system: System, *, trig_order: int = _TRIG_DEFAULT, dept
 
 
 def _cofactor_expr(system, K, cond):
-    ring = _Ring(system, cond)
+    ring = _Ring.of(system, cond)
     return ring.from_sc(K) / ring.from_sc(ring.Q)
 
 

@@ -9,10 +9,12 @@ coefficients of those equations.
 from __future__ import annotations
 
 import itertools
+import random
 
 import sympy as sp
 
 from derive.algebra.zero import is_zero
+from derive.errors import SearchError
 from derive.mechanics.model import System
 from derive.progress import PROGRESS
 from derive.search.coefficients import (
@@ -89,6 +91,12 @@ class _Entries:
         if all(sp.sympify(v).is_polynomial(*fld.params) and not
                (sp.sympify(v).free_symbols - set(fld.params)) for v in sub.values()):
             return self._compose(cols, sub, fld)
+        if fld.params and not any(sp.sympify(v).free_symbols - set(fld.params)
+                                  for v in sub.values()):
+            try:
+                return self._compose_rational(cols, sub, fld)
+            except (ZeroDivisionError, sp.PolynomialError, sp.CoercionFailed):
+                pass
         out = []
         for c in cols:
             d = {}
@@ -97,6 +105,64 @@ class _Entries:
                              sp.Mul(*(s**n for s, n in zip(self.params, m, strict=True)))
                              for m, v in terms.items()))
                 x = fld.of(sp.sympify(e).xreplace(sub))
+                if x:
+                    d[k] = x
+            out.append(d)
+        return out
+
+    def _compose_rational(self, cols, sub, fld: _Field):
+        """Rational substitutions p = n_p/d_p, in the sparse rings: over the common
+        denominator D of the values, a coefficient sum_mu c_mu(kept) * prod p**mu becomes
+        sum_mu c_mu * prod (n_p D/d_p)**mu_p * D**(d - |mu|) over D**d, with d its largest
+        degree in the substituted parameters (one cancellation per entry)."""
+        K = fld.K
+        Rt = K.field.ring
+        keep = [i for i, p in enumerate(self.params) if p in fld.params]
+        kept_at = [fld.params.index(self.params[i]) for i in keep]
+        subbed = [i for i, p in enumerate(self.params) if p in sub]
+        vals = [fld.of(sub[self.params[i]]) for i in subbed]
+        D = Rt.one
+        for v in vals:
+            D = D.lcm(v.denom)
+        nums = [v.numer * (D.quo(v.denom)) for v in vals]
+        pows: dict = {}
+        dpow = [Rt.one]
+
+        def power(mu):
+            if mu not in pows:
+                acc = Rt.one
+                for n, k in zip(nums, mu, strict=True):
+                    if k:
+                        acc *= n**k
+                pows[mu] = acc
+            return pows[mu]
+
+        def dp(j):
+            while len(dpow) <= j:
+                dpow.append(dpow[-1] * D)
+            return dpow[j]
+
+        nkept = len(fld.params)
+        out = []
+        for c in cols:
+            d = {}
+            for k, terms in c.items():
+                groups: dict = {}
+                for m, v in terms.items():
+                    mu = tuple(m[i] for i in subbed)
+                    mono = [0] * nkept
+                    for i, j in zip(keep, kept_at, strict=True):
+                        mono[j] = m[i]
+                    g = groups.setdefault(mu, {})
+                    t = tuple(mono)
+                    g[t] = g.get(t, 0) + v
+                top = max(sum(mu) for mu in groups)
+                num = Rt.zero
+                for mu, g in groups.items():
+                    num += Rt.from_dict(g) * power(mu) * dp(top - sum(mu))
+                if not num:
+                    continue
+                x = K.field.new(num, dp(top))
                 if x:
                     d[k] = x
             out.append(d)
@@ -238,7 +304,16 @@ def first_integrals(system: System, *, degree: int = 2, trig_order: int = _TRIG_
     feasible = _feasibility(system)
     found = []
     seen_subs = set()
-    ring0 = _Ring(system)
+    ring0 = _Ring.of(system)
+    if ring0.params:
+        # the root system's entries hold at least the terms of the numerators N_i (the
+        # columns z_i * 1); above the exact-elimination bound the root needs only its rank
+        lower = sum(len(n) for n in ring0.Np)
+        big = too_large(lower, _Field(ring0.params))
+        if (big or depth <= 0) and _full_rank_at_a_point(system, ring0, degree, trig_order):
+            if big and depth > 0:
+                UNEXPLORED.append(lower)
+            return []
     cols0, labels0 = _integral_system(ring0, degree, trig_order)
     entries = _Entries(ring0.params)
     branches = [0]
@@ -280,6 +355,37 @@ def first_integrals(system: System, *, degree: int = 2, trig_order: int = _TRIG_
     run({}, depth, 0, [])
     found.sort(key=lambda f: len(f.conditions))
     return _minimal_integrals(found, system)
+
+
+def _full_rank_at_a_point(system: System, ring0: _Ring, degree: int, order: int,
+                          seed: int = 23) -> bool:
+    """True when the system of the integrals has full column rank modulo PRIME at a random
+    integer point of the parameters, built there from the start (a ring without parameters,
+    a few terms where the generic one has 10**5): the rank at a point is a lower bound of
+    the generic rank, as the system at the point is the generic one evaluated there up to a
+    factor of the common denominator, so no integral exists for generic parameters. False
+    when the point is a pole or its functions of time are not the generic ones specialised
+    (the caller then builds the generic system)."""
+    rng = random.Random(seed)
+    sub = {p: sp.Integer(rng.randrange(2, 2**31)) for p in ring0.params}
+    try:
+        ring = _Ring(system, sub)
+    except (ValueError, ZeroDivisionError, sp.PolynomialError, SearchError):
+        return False
+    if ring.params or len(ring.tgens) != len(ring0.tgens) or (
+            (ring.theta is None) != (ring0.theta is None)) or (
+            ring.theta is not None and sp.expand(ring.theta - ring0.theta.xreplace(sub)) != 0):
+        return False
+    cols, _labels = _integral_system(ring, degree, order)
+    mod = _Modular(())
+    rows: dict = {}
+    for j, c in enumerate(cols):
+        for k, terms in c.items():
+            x = mod._rat(sum(terms.values(), sp.QQ(0)))
+            if x:
+                rows.setdefault(k, {})[j] = x
+    rank, _chosen = modular_rank(list(rows.values()))
+    return rank == len(cols)
 
 
 def _spec(x, fld, cond):

@@ -235,3 +235,87 @@ def test_a_coefficient_system_without_admissible_zero_is_proved_so():
         sols = sp.solve(system, [a, e, m, r], dict=True)
         assert sols, system
     assert not _no_admissible_zero([m + 1 / r], pos)                         # not a polynomial
+
+
+# ---------------------------------------------------------------- large laws
+def test_full_rank_at_a_point_proves_no_integral_and_never_hides_one(transverse):
+    """integrals._full_rank_at_a_point builds the system at an integer point of the
+    parameters: full rank there is a proof that no integral exists for generic parameters
+    (transverse: Z2 only when delta = 0), and where one exists (the classic sleigh's
+    energy) the rank is not full, so the search goes on to find it."""
+    from derive.search.coefficients import _Ring
+    from derive.search.integrals import _full_rank_at_a_point
+
+    assert _full_rank_at_a_point(transverse, _Ring(transverse), 1, 2)
+    classic = derive.derive(derive.load_law("classic")).dimensional
+    assert not _full_rank_at_a_point(classic, _Ring(classic), 2, 2)
+    leaf = search.first_integrals(classic, degree=2, depth=0)
+    assert [f.conditions for f in leaf] == [()]
+
+
+def test_rational_conditions_are_substituted_in_the_sparse_rings(transverse, monkeypatch):
+    """The entries of a branch under a rational condition (mu = delta/(delta - 2)) are the
+    same field elements whether substituted in sympy's sparse rings or as expressions."""
+    from derive.search import integrals
+    from derive.search.coefficients import _Field, _Ring
+
+    n = names(transverse)
+    ring = _Ring(transverse)
+    cols, _labels = integrals._integral_system(ring, 2, 2)
+    sub = {n["mu"]: n["delta"] / (n["delta"] - 2)}
+    fld = _Field(tuple(p for p in ring.params if p not in sub))
+    entries = integrals._Entries(ring.params)
+    fast = entries._compose_rational(cols, sub, fld)
+
+    def refuse(*_a):
+        raise ZeroDivisionError
+
+    monkeypatch.setattr(integrals._Entries, "_compose_rational", refuse)
+    slow = entries.convert(cols, sub, fld)
+    assert any(fast) and fast == slow
+
+
+def test_density_coefficients_come_from_the_sparse_ring(transverse):
+    """_Ring.coeffs_field of a PolyElement equals the field elements of the expression
+    path (coeffs, then _Field.of)."""
+    from derive.search.coefficients import _Field, _Ring
+
+    ring = _Ring(transverse)
+    fld = _Field(ring.params)
+    p = ring.Qp * ring.poly(ring.S) - ring.Q_div()
+    fast = ring.coeffs_field(p, fld)
+    slow = {k: fld.of(v) for k, v in ring.coeffs(p.as_expr()).items()}
+    assert fast and fast == slow
+
+
+def test_a_divergence_with_a_denominator_of_its_own_is_part_of_Q(transverse):
+    """The common denominator Q holds the divergence's denominator where the right-hand
+    side does not (it used to end the density search with 'a denominator does not divide
+    the common denominator')."""
+    import dataclasses
+
+    from derive.search.coefficients import _Ring
+
+    n = names(transverse)
+    extra = dataclasses.replace(transverse,
+                                divergence=transverse.divergence + 1 / (n["mu"] + 7))
+    ring = _Ring(extra)
+    back = ring.from_sc(ring.Q_div().as_expr()) / ring.from_sc(ring.Q)
+    assert sp.cancel(sp.expand_trig(back - extra.divergence)) == 0
+    assert search.invariant_densities(extra) is not None
+
+
+def test_the_symmetry_screen_keeps_symmetries_and_rejects_the_rest(transverse):
+    """symmetries._Screen: the compiled right-hand side at a random point and its image
+    keeps Z1 -> -Z1, tau -> -tau (a symmetry, (3.5)) and rejects Z1 -> -Z1 alone."""
+    import random
+
+    from derive.search.symmetries import _Screen
+
+    n = names(transverse)
+    tau = transverse.time
+    syms = sorted(set(transverse.state) | {tau} | set(transverse.parameters), key=str)
+    screen = _Screen(transverse, syms, random.Random(5))
+    assert screen.fn is not None
+    assert not screen.rejects((-1, 1), -1, {n["Z1"]: -n["Z1"], n["Z2"]: n["Z2"], tau: -tau})
+    assert screen.rejects((-1, 1), 1, {n["Z1"]: -n["Z1"], n["Z2"]: n["Z2"], tau: tau})
