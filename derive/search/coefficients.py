@@ -143,7 +143,36 @@ class _Ring:
             key = f.monic()
             const *= lc ** k
             fac[key] = fac.get(key, 0) + k
-        return self.poly(num), const, fac
+        return self._reduced(sp.sympify(num)), const, fac
+
+    def _reduced(self, e):
+        """poly(e) reduced by the relations, reduced after every product too: a product
+        of sums of multiple-angle expansions keeps C**k, k <= 1, on its way (the normal form
+        is the same as reducing once at the end)."""
+        if not self._rel:
+            return self.poly(e)
+        R = self.R
+        if e.is_Add:
+            acc = R.zero
+            for a in e.args:
+                acc += self._reduced(a)
+            return acc
+        if e.is_Mul:
+            parts = [self._reduced(a) for a in e.args]
+            parts.sort(key=len)
+            acc = parts[0]
+            for q in parts[1:]:
+                acc = acc * q
+                if len(acc) > 64:
+                    acc = self.reduce_p(acc)
+            return self.reduce_p(acc)
+        if e.is_Pow and e.exp.is_Integer and e.exp > 1:
+            base = self._reduced(e.base)
+            acc = base
+            for _ in range(int(e.exp) - 1):
+                acc = self.reduce_p(acc * base)
+            return acc
+        return self.poly(e)
 
     def _times_Q(self, num, const, fac):
         rest = num * (1 / const) if const != 1 else num
@@ -417,6 +446,62 @@ def modular_rank(rows: list[dict], order=None):
                 else:
                     r.pop(c, None)
     return len(piv), chosen
+
+
+# ---------------------------------------------------------------- rational substitution
+class RationalSubstitution:
+    """Parameters p = n_p/d_p (elements of the field of the ``kept`` parameters, ``values``
+    in the order of ``params``) put into polynomials {monomial in ``params``: rational},
+    in sympy's sparse ring ``ring`` of the kept parameters: over the common denominator D,
+    sum_mu c_mu(kept) * prod p**mu is sum_mu c_mu * prod (n_p D/d_p)**mu_p * D**(d - |mu|)
+    over D**d, d its largest degree in the substituted parameters. The polynomial vanishes
+    under the substitution exactly when that numerator is 0."""
+
+    def __init__(self, params, sub, kept, ring, values):
+        self.ring = ring
+        self.subbed = [i for i, p in enumerate(params) if p in sub]
+        keep = [i for i, p in enumerate(params) if p in kept]
+        self.at = list(zip(keep, [list(kept).index(params[i]) for i in keep], strict=True))
+        self.nkept = len(kept)
+        D = ring.one
+        for v in values:
+            D = D.lcm(v.denom)
+        self.nums = [v.numer * D.quo(v.denom) for v in values]
+        self.D = D
+        self._pows: dict = {}
+        self._dpow = [ring.one]
+
+    def power(self, mu):
+        if mu not in self._pows:
+            acc = self.ring.one
+            for n, k in zip(self.nums, mu, strict=True):
+                if k:
+                    acc *= n**k
+            self._pows[mu] = acc
+        return self._pows[mu]
+
+    def dpow(self, j):
+        while len(self._dpow) <= j:
+            self._dpow.append(self._dpow[-1] * self.D)
+        return self._dpow[j]
+
+    def numerator(self, terms: dict):
+        """(numerator, d) of the polynomial ``terms`` under the substitution: it equals
+        numerator / D**d."""
+        groups: dict = {}
+        for m, v in terms.items():
+            mu = tuple(m[i] for i in self.subbed)
+            mono = [0] * self.nkept
+            for i, j in self.at:
+                mono[j] = m[i]
+            g = groups.setdefault(mu, {})
+            t = tuple(mono)
+            g[t] = g.get(t, 0) + v
+        top = max((sum(mu) for mu in groups), default=0)
+        num = self.ring.zero
+        for mu, g in groups.items():
+            num += self.ring.from_dict(g) * self.power(mu) * self.dpow(top - sum(mu))
+        return num, top
 
 
 # ---------------------------------------------------------------- parametric elimination

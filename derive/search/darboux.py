@@ -25,6 +25,7 @@ from derive.search.coefficients import (
     MAX_CONDITION_TERMS,
     PRIME,
     Finding,
+    RationalSubstitution,
     _candidate_conditions,
     _compatible,
     _feasibility,
@@ -404,6 +405,26 @@ def _conditions_by_factors(dicts, params, depth: int = 2) -> list[dict]:
             vals.append(n * pow(d, PRIME - 2, PRIME) % PRIME)
         return vals
 
+    substitutions: dict = {}
+
+    def substitution(sub):
+        """The RationalSubstitution of ``sub`` (None where the values are not rational
+        functions of the free parameters, or none is free)."""
+        key = tuple(sorted((str(k), sp.srepr(sp.sympify(v))) for k, v in sub.items()))
+        if key not in substitutions:
+            free = tuple(p for p in params if p not in sub)
+            rs = None
+            if free and not any(sp.sympify(v).free_symbols - set(free) for v in sub.values()):
+                fld = _Field(free)
+                try:
+                    rs = RationalSubstitution(params, sub, free, fld.K.field.ring,
+                                              [fld.of(sub[p]) for p in params if p in sub])
+                except (ZeroDivisionError, sp.PolynomialError, sp.CoercionFailed,
+                        ValueError, TypeError):
+                    rs = None
+            substitutions[key] = rs
+        return substitutions[key]
+
     def vanishes(d, sub) -> bool:
         if not sub:
             return False
@@ -411,6 +432,9 @@ def _conditions_by_factors(dicts, params, depth: int = 2) -> list[dict]:
             vals = point(sub)
             if vals is not None and value_mod(d, vals):
                 return False
+        rs = substitution(sub)
+        if rs is not None:
+            return not rs.numerator(d)[0]
         e = sp.expand(sp.numer(sp.together(_expr(d, params).xreplace(sub))))
         return e == 0
 

@@ -22,6 +22,7 @@ from derive.search.coefficients import (
     MAX_CONDITION_TERMS,
     UNEXPLORED,
     Finding,
+    RationalSubstitution,
     _candidate_conditions,
     _debug,
     _feasibility,
@@ -111,58 +112,20 @@ class _Entries:
         return out
 
     def _compose_rational(self, cols, sub, fld: _Field):
-        """Rational substitutions p = n_p/d_p, in the sparse rings: over the common
-        denominator D of the values, a coefficient sum_mu c_mu(kept) * prod p**mu becomes
-        sum_mu c_mu * prod (n_p D/d_p)**mu_p * D**(d - |mu|) over D**d, with d its largest
-        degree in the substituted parameters (one cancellation per entry)."""
+        """Rational substitutions in the sparse rings (coefficients.RationalSubstitution:
+        one numerator over a power of the common denominator, one cancellation per
+        entry)."""
         K = fld.K
-        Rt = K.field.ring
-        keep = [i for i, p in enumerate(self.params) if p in fld.params]
-        kept_at = [fld.params.index(self.params[i]) for i in keep]
-        subbed = [i for i, p in enumerate(self.params) if p in sub]
-        vals = [fld.of(sub[self.params[i]]) for i in subbed]
-        D = Rt.one
-        for v in vals:
-            D = D.lcm(v.denom)
-        nums = [v.numer * (D.quo(v.denom)) for v in vals]
-        pows: dict = {}
-        dpow = [Rt.one]
-
-        def power(mu):
-            if mu not in pows:
-                acc = Rt.one
-                for n, k in zip(nums, mu, strict=True):
-                    if k:
-                        acc *= n**k
-                pows[mu] = acc
-            return pows[mu]
-
-        def dp(j):
-            while len(dpow) <= j:
-                dpow.append(dpow[-1] * D)
-            return dpow[j]
-
-        nkept = len(fld.params)
+        rs = RationalSubstitution(self.params, sub, fld.params, K.field.ring,
+                                  [fld.of(sub[p]) for p in self.params if p in sub])
         out = []
         for c in cols:
             d = {}
             for k, terms in c.items():
-                groups: dict = {}
-                for m, v in terms.items():
-                    mu = tuple(m[i] for i in subbed)
-                    mono = [0] * nkept
-                    for i, j in zip(keep, kept_at, strict=True):
-                        mono[j] = m[i]
-                    g = groups.setdefault(mu, {})
-                    t = tuple(mono)
-                    g[t] = g.get(t, 0) + v
-                top = max(sum(mu) for mu in groups)
-                num = Rt.zero
-                for mu, g in groups.items():
-                    num += Rt.from_dict(g) * power(mu) * dp(top - sum(mu))
+                num, top = rs.numerator(terms)
                 if not num:
                     continue
-                x = K.field.new(num, dp(top))
+                x = K.field.new(num, rs.dpow(top))
                 if x:
                     d[k] = x
             out.append(d)

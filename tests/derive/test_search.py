@@ -319,3 +319,38 @@ def test_the_symmetry_screen_keeps_symmetries_and_rejects_the_rest(transverse):
     assert screen.fn is not None
     assert not screen.rejects((-1, 1), -1, {n["Z1"]: -n["Z1"], n["Z2"]: n["Z2"], tau: -tau})
     assert screen.rejects((-1, 1), 1, {n["Z1"]: -n["Z1"], n["Z2"]: n["Z2"], tau: tau})
+
+
+def test_products_are_reduced_on_the_way_to_the_same_normal_form(transverse):
+    """_Ring._reduced (C**2 -> 1 - S**2 after every product) gives the normal form that
+    reducing the full expansion once gives."""
+    from derive.search.coefficients import _Ring
+
+    ring = _Ring(transverse)
+    S, C = ring.S, ring.C
+    Z1, Z2 = transverse.state
+    e = ((C**3 + 2 * S * C + Z1) ** 3 * (C**2 - S + Z2) * (S**2 * C + 3)
+         + (C + Z1 * Z2) ** 2 * C**5)
+    fast = ring._reduced(e)
+    assert fast == ring.reduce_p(ring.poly(sp.expand(e)))
+    assert max(m[ring.R.gens.index(ring.R(C))] for m in fast.keys()) == 1
+
+
+def test_a_rational_substitution_vanishes_exactly_where_the_expression_does():
+    """coefficients.RationalSubstitution: the numerator of a polynomial under p = n/d is 0
+    exactly when the substituted expression cancels to 0."""
+    from derive.search.coefficients import RationalSubstitution, _Field
+
+    a, b, c = sp.symbols("a b c")
+    sub = {a: b / (c - 1)}
+    fld = _Field((b, c))
+    rs = RationalSubstitution((a, b, c), sub, (b, c), fld.K.field.ring, [fld.of(sub[a])])
+    R = sp.polys.rings.ring((a, b, c), sp.QQ)[0]
+    for e in (a * (c - 1) - b, a**2 * (c - 1) ** 2 - b**2, a * c - a - b + b * c,
+              3 * a**3 * (c - 1) ** 2 - 3 * a * b**2 + c, sp.Integer(0) * a + b):
+        terms = dict(R.from_expr(sp.expand(e)).items())
+        num, top = rs.numerator(terms)
+        exact = sp.cancel(e.xreplace(sub))
+        assert (not num) == (exact == 0), e
+        if num:
+            assert sp.cancel(num.as_expr() / rs.dpow(top).as_expr() - exact) == 0
