@@ -128,7 +128,7 @@ class _Ring:
 
     def _fraction(self, e):
         """(numerator PolyElement, constant, {monic reduced factor: exponent}) of e."""
-        num, den = sp.fraction(sp.together(e))
+        num, den = _as_fraction(sp.sympify(e))
         const = sp.QQ(1)
         fac: dict = {}
         for b, k in _factor_powers(den).items():
@@ -363,6 +363,30 @@ class _Ring:
 #: the rings built by the search now running ({(id(system), sub): (system, ring)}; the
 #: system is held so that its id is not reused), emptied when a search starts
 _RINGS: dict = {}
+
+
+def _as_fraction(e):
+    """(numerator, denominator) of e: read off a product of polynomials and inverse powers
+    of polynomials as it stands (the derived right-hand sides are written so), else by
+    sympy's together."""
+    if e.is_Mul:
+        num, den = [], []
+        for f in e.args:
+            if f.is_Pow and f.exp.is_Integer and f.exp < 0:
+                if _has_inverse(f.base):
+                    break
+                den.append(f.base ** -f.exp)
+            elif _has_inverse(f):
+                break
+            else:
+                num.append(f)
+        else:
+            return sp.Mul(*num), sp.Mul(*den)
+    return sp.fraction(sp.together(e))
+
+
+def _has_inverse(e) -> bool:
+    return any(not (p.exp.is_Integer and p.exp > 0) for p in e.atoms(sp.Pow))
 
 
 def _factor_powers(d) -> dict:

@@ -354,3 +354,18 @@ def test_a_rational_substitution_vanishes_exactly_where_the_expression_does():
         assert (not num) == (exact == 0), e
         if num:
             assert sp.cancel(num.as_expr() / rs.dpow(top).as_expr() - exact) == 0
+
+
+def test_a_written_fraction_is_read_off_and_nested_ones_go_through_together():
+    """coefficients._as_fraction: a product of polynomials and inverse powers is split as
+    it stands; anything with an inverse inside a factor is left to together; both give the
+    same rational function."""
+    from derive.search.coefficients import _as_fraction
+
+    x, y, a = sp.symbols("x y a")
+    flat = sp.Mul(x + y, sp.Pow(a**2 + 1, -2), sp.Rational(1, 3), evaluate=False)
+    num, den = _as_fraction(flat)
+    assert den == (a**2 + 1) ** 2 and sp.expand(num - (x + y) / 3) == 0
+    nested = (x + 1 / y) / (a + 1)
+    num, den = _as_fraction(nested)
+    assert not num.has(1 / y) and sp.cancel(num / den - nested) == 0
