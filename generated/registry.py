@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "b0573b8bf247585d513584b9f347655e8952d8dd0e5a70c5af1cef0a8f587097",
+        "sha256": "ad0cf18fe5624c3c34522135b354e8320d6f83f0cf09ceda6642b86200ad5284",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "a53c3ec319a8be568208443cf6d7740b6c3044578185f0b29952a8dc1fe1505e",
+        "sha256": "565d6c5036f02fb656dd277fbc08d7ded6a904a95a24998e3ec1811947af4a76",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "917fa885c716db7610094896090f8bc9f88fa47d54369838ad245270441d07e5",
+        "sha256": "b4397015214aae0d16b8c6fe541ae606755c42584c94b7db8966c83a1bf9b3ce",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "53bc00ef920bbcf62e2de01383189fcfcb17b101199939332e4871f8a655e4ee",
+        "sha256": "9b1a369407eb9b8393387a74e604bc88bd6619c84f30a76c56abf42e8035b6c9",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "7835157af5538987c3ec6d3fc3b5dc90cdb5f5d6fedf89d94f49bad9676ed093",
+        "sha256": "9842361f6c36a6a840ca7142639c90c552b40b9d15d944bc58fd6280e43651cd",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "a842c09a5c27a9df074738fbf9bd36e018bc4d0f4a7473b110de969c11e1c99f",
+        "sha256": "0ddee13a00ade4c4d2efe250db15c99b59f41413bb3f6ae3a6edd8b773171fb3",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "f24faa3e1485d864244d015b5758ba143f5a69e02c9f8dcd27062b8d8c11049d",
+        "sha256": "0b31e784f179dbf5755d1087bf598cbb206005be358be8ec9121ff6010943236",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "1dd2fec09eaf8fb50923659183a0095d0b74b4b35fd47e6d26251375c888ac21",
+        "sha256": "d234afa41960869250c99361b891ac82cbf583207f6209eabef7373adeb480d3",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "dc1ce93664ddb37b86539e171749f17de0bb91cad119246748278980332f2806",
+        "sha256": "e70c2199e3b94d65576fde0690493a0ee13447eec880e965cbbf3edcd8900fc1",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "3d5ab4034ef934a227d7e236d3a3dd1ad2e586a4babeb1b2dab4703c96877874",
+        "sha256": "a2b883bf0710298985440011042ef1e4129edf01989ae154dc25de0adb108a50",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "8e9eb2a9c92ba10a05f8ffe55d261929aefff0228d5fe189846d1dd2c19693b1",
+        "sha256": "1db2c072f3ef31b71b9bc71b8ed8acb60f1f81408fae03530919b9c8c84381a9",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "e813c14dc7841d115da2c4dfb645bc03c96112bf7ea2b45442deaa11e161278d",
+        "sha256": "80103d5c1f5e9d5bf785ba5b27ffcb9b7054a6ccdb57450cf09c87bd774f2dd5",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -26,6 +26,7 @@ import sympy as sp
 from derive.algebra.functions import TABLE
 from derive.errors import LawError
 from derive.law.grammar import CONSTANTS, FUNCTIONS
+from derive.law.names import path_text
 
 #: a dimension: the powers of (M, L, T)
 Dim = tuple[Fraction, Fraction, Fraction]
@@ -231,7 +232,7 @@ def check_law(path, data: dict, dims: dict[str, Dim]) -> None:
     reserved = dict(RESERVED_DIMS, **dims)
 
     def at(where: str) -> str:
-        return f"{path}: {where}"
+        return f"{path_text(path)}: {where}"
 
     head = data.get("law", {})
     if "period" in head:

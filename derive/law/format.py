@@ -19,7 +19,7 @@ from derive.errors import LawError
 from derive.law import dimensions
 from derive.law.dimensions import parse_dim
 from derive.law.grammar import CONSTANTS, FUNCTIONS, parse_expr
-from derive.law.names import control_problem, display_text, name_problem, shown
+from derive.law.names import control_problem, display_text, name_problem, path_text, shown
 from derive.law.symbols import RESERVED, I, M, P, c1, c2, k, m, t, x, y
 
 LAWS_DIR = Path(__file__).resolve().parents[1] / "laws"
@@ -122,7 +122,7 @@ class Law:
         return tuple(p.symbol for p in self.parameters if p.symbol is not None)
 
     def where(self, table: str) -> str:
-        return f"{self.path}: {table}"
+        return f"{self.label}: {table}"
 
 
 def shipped_laws() -> list[str]:
@@ -157,9 +157,9 @@ def load_law(name_or_path: str | Path) -> Law:
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
-        raise LawError(f"{path}: not UTF-8 text") from None
+        raise LawError(f"{path_text(path)}: not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
-        raise LawError(f"{path}: TOML syntax error: {exc}") from None
+        raise LawError(f"{path_text(path)}: TOML syntax error: {exc}") from None
     return _Reader(path, data, raw).read()
 
 
@@ -171,17 +171,18 @@ _CONTRADICTIONS = (("positive", "negative"), ("positive", "nonpositive"),
 class _Reader:
     def __init__(self, path: Path, data: dict, raw: bytes):
         self.path = path
+        self.label = path_text(path)      # the path as messages show it
         self.data = data
         self.raw = raw
         self.names: dict[str, str] = {}   # every name defined, -> where
 
     def err(self, where: str, what: str) -> LawError:
-        return LawError(f"{self.path}: {where}: {what}")
+        return LawError(f"{self.label}: {where}: {what}")
 
     def table(self, key: str, *, required: bool) -> dict:
         if key not in self.data:
             if required:
-                raise LawError(f"{self.path}: missing table [{key}]")
+                raise LawError(f"{self.label}: missing table [{key}]")
             return {}
         value = self.data[key]
         if not isinstance(value, dict):
@@ -224,7 +225,7 @@ class _Reader:
         unknown = set(self.data) - _TOP_TABLES
         if unknown:
             raise LawError(
-                f"{self.path}: unknown table(s) {', '.join(sorted(unknown))} "
+                f"{self.label}: unknown table(s) {', '.join(sorted(unknown))} "
                 f"(expected: {', '.join(sorted(_TOP_TABLES))})"
             )
         head = self.table("law", required=True)
@@ -282,7 +283,7 @@ class _Reader:
         )
 
     def expr(self, text, scope, where) -> sp.Expr:
-        return parse_expr(text, scope, where=f"{self.path}: {where}")
+        return parse_expr(text, scope, where=f"{self.label}: {where}")
 
     def const_expr(self, text, scope, where) -> sp.Expr:
         e = self.expr(text, dict(scope, t=t), where)
@@ -341,7 +342,7 @@ class _Reader:
                 v = spec["value"]
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     raise self.err(f"{where} value", f"expected a number, got {v!r}")
-                value = parse_expr(v, {}, where=f"{self.path}: {where} value")
+                value = parse_expr(v, {}, where=f"{self.label}: {where} value")
                 wrong = [a for a in flags if getattr(value, f"is_{a}") is not True]
                 if wrong:
                     raise self.err(where, f"the value {v!r} is not {' and '.join(wrong)}")

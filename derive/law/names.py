@@ -87,6 +87,14 @@ def doc_text(text: str) -> str:
     return text.encode("unicode_escape").decode("ascii").replace('"', "\\x22")
 
 
+def path_text(path) -> str:
+    """A law file's path for a one-line message: as it is when printable, else escaped
+    (:func:`display_text`), so a file named with a control or a non-breaking space cannot
+    break or blank the line."""
+    text = str(path)
+    return text if text.isprintable() else display_text(text)
+
+
 def law_label(law) -> str:
     """How the header names the law file: relative to the repository for shipped laws,
     the bare file name otherwise (so output does not depend on where a user keeps it).
@@ -108,4 +116,4 @@ def display_text(text: str) -> str:
 
 
 __all__ = ["CODE_NAMES", "MAX_NAME", "control_problem", "display_text", "doc_text",
-           "law_label", "name_problem", "shown"]
+           "law_label", "name_problem", "path_text", "shown"]

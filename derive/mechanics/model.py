@@ -10,6 +10,7 @@ import sympy as sp
 from derive.algebra.zero import is_zero, ops_above
 from derive.errors import DerivationError
 from derive.law.format import Law
+from derive.law.names import path_text
 from derive.law.symbols import RESERVED, I, M, P, c1, c2, k, m, phi, t, x, y
 from derive.mechanics import equations as mechanics
 
@@ -74,7 +75,7 @@ class Model:
         if name == "dimensionless":
             if self.dimensionless is None:
                 raise DerivationError(
-                    f"{self.law.path}: [dimensionless]: the law declares no dimensionless form"
+                    f"{path_text(self.law.path)}: [dimensionless]: the law declares no dimensionless form"
                 )
             return self.dimensionless
         raise DerivationError(f"form: expected 'dimensional' or 'dimensionless', got {name!r}")
@@ -188,7 +189,7 @@ def _dimensional_region(law: Law) -> tuple[Constraint, ...]:
 
 def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System:
     spec = law.dimensionless
-    where = f"{law.path}: [dimensionless]"
+    where = f"{path_text(law.path)}: [dimensionless]"
     reserved = {m: geo.m, c1: geo.c1, c2: geo.c2, I: geo.I, k: geo.k}
     tau, tau_of_t = spec.time
     kappa = sp.diff(tau_of_t, t)                       # tau = kappa * t

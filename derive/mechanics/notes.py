@@ -19,6 +19,7 @@ from math import gcd
 import sympy as sp
 
 from derive.law.format import Law
+from derive.law.names import path_text
 from derive.law.symbols import t
 from derive.mechanics.model import Model
 
@@ -182,7 +183,7 @@ def law_notes(law: Law, model: Model | None = None) -> list[str]:
     notes = []
     if model is not None:
         for name in unused_parameters(model):
-            notes.append(f"{law.path}: [parameters] {name}: enters none of the derived "
+            notes.append(f"{path_text(law.path)}: [parameters] {name}: enters none of the derived "
                          "equations (motion, velocities, configuration, motor torques), e.g. a "
                          "constant angle offset, since only the rates of angles enter; remove "
                          "it or check the law")
@@ -190,7 +191,7 @@ def law_notes(law: Law, model: Model | None = None) -> list[str]:
     if found is not None:
         shorter, smallest = found
         what = "the smallest period" if smallest else "a period"
-        notes.append(f"{law.path}: [law] period: {sp.sstr(law.period)} is not the smallest "
+        notes.append(f"{path_text(law.path)}: [law] period: {sp.sstr(law.period)} is not the smallest "
                      f"period; {sp.sstr(shorter)} is {what} of every function of time of the "
                      "law")
     return notes

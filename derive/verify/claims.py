@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from derive.errors import LawError
 from derive.law.format import Law
+from derive.law.names import path_text
 
 EXPECTED = ("proved", "refuted", "not_checkable")
 COMMON = {"id", "kind", "form", "expected", "paper", "note", "when", "define", "symbols",
@@ -68,7 +69,7 @@ def read_claims(law: Law) -> list[Claim]:
     out = []
     for i, raw in enumerate(law.claims):
         cid = raw.get("id", "")
-        where = f"{law.path}: [[claims]][{i}] ({cid})"
+        where = f"{path_text(law.path)}: [[claims]][{i}] ({cid})"
         kind = raw.get("kind")
         allowed = COMMON | KEYS.get(kind, set())
         unknown = sorted(set(raw) - allowed)

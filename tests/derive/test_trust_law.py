@@ -508,3 +508,17 @@ def test_a_friction_coefficient_declared_real_gets_its_own_region_entry(tmp_path
     assert ("[dissipation] along >= 0" in origins) is entry
     c_s = [c for c in region if "c_s" in str(c.expr)]
     assert c_s and all(not c.strict for c in c_s)
+
+
+@pytest.mark.parametrize("file_name", ["\xa0", "a\u2028b", "tab\there"])
+def test_a_file_name_that_is_not_printable_is_shown_escaped(tmp_path, file_name):
+    """The one error line names the file escaped when its name holds a non-breaking space
+    (found by the property test above: printable to TOML, not to a terminal), a line
+    separator or a tab."""
+    path = tmp_path / (file_name + ".toml")
+    path.write_text(TINY.replace('name = "tiny"', 'name = "1bad"'))
+    with pytest.raises(LawError) as exc:
+        derive.load_law(path)
+    message = str(exc.value)
+    assert message.isprintable() and "\n" not in message
+    assert names.display_text(str(path)) in message
