@@ -20,6 +20,7 @@ from derive.progress import PROGRESS
 from derive.search.coefficients import (
     _TRIG_DEFAULT,
     MAX_CONDITION_TERMS,
+    PRIME,
     UNEXPLORED,
     Finding,
     RationalSubstitution,
@@ -344,7 +345,10 @@ def _full_rank_at_a_point(system: System, ring0: _Ring, degree: int, order: int,
     rows: dict = {}
     for j, c in enumerate(cols):
         for k, terms in c.items():
-            x = mod._rat(sum(terms.values(), sp.QQ(0)))
+            v = sum(terms.values(), sp.QQ(0))
+            if int(v.denominator) % PRIME == 0:
+                return False          # not a residue modulo the prime: no proof here
+            x = mod._rat(v)
             if x:
                 rows.setdefault(k, {})[j] = x
     rank, _chosen = modular_rank(list(rows.values()))
