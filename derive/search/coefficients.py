@@ -186,10 +186,6 @@ class _Ring:
             raise ValueError("a denominator does not divide the common denominator")
         return self.reduce_p(rest)
 
-    def times_Q(self, e):
-        """Q*e reduced, as an expression (e's denominator must divide Q)."""
-        return self._times_Q(*self._fraction(self.to_sc(e))).as_expr()
-
     def Q_div(self):
         """Q times the divergence, reduced (a PolyElement of R; built once)."""
         if self._Qdiv is None:
