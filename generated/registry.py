@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "ad0cf18fe5624c3c34522135b354e8320d6f83f0cf09ceda6642b86200ad5284",
+        "sha256": "a268346079ecdfeb90d3944867c933782b1211dbae3fbca320a4d49311c4625e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "565d6c5036f02fb656dd277fbc08d7ded6a904a95a24998e3ec1811947af4a76",
+        "sha256": "628ec7ade4760b0a427919a5a0ae0cb4d4b4696df1665d206872e1a279835646",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "b4397015214aae0d16b8c6fe541ae606755c42584c94b7db8966c83a1bf9b3ce",
+        "sha256": "8a2e61fb39bcc853209dfd550d45abcae8252034c8c532f43c10f8140db51bf4",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "9b1a369407eb9b8393387a74e604bc88bd6619c84f30a76c56abf42e8035b6c9",
+        "sha256": "1d5a60bdeec4730b0564d2fed1fc174f65ee61860908fd3ffb6735d46c77c579",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "9842361f6c36a6a840ca7142639c90c552b40b9d15d944bc58fd6280e43651cd",
+        "sha256": "602c4836df6247064d95c45c93ce6151abe4002623375458ec55d0acfe035da3",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "0ddee13a00ade4c4d2efe250db15c99b59f41413bb3f6ae3a6edd8b773171fb3",
+        "sha256": "232ea08e44bf473b2ca4cec8c305c26ce0dddc9c3b7de7781412fd0d1fc3de5b",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "0b31e784f179dbf5755d1087bf598cbb206005be358be8ec9121ff6010943236",
+        "sha256": "cb5dccb905631e5d832b69a30465267877187c4ff9e404d0e281e15399e3aea8",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "d234afa41960869250c99361b891ac82cbf583207f6209eabef7373adeb480d3",
+        "sha256": "4d989d52eb6b233efbaa2aaf1bca63d6300e7d734ebd5f36a908a359aab99c54",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "e70c2199e3b94d65576fde0690493a0ee13447eec880e965cbbf3edcd8900fc1",
+        "sha256": "751e9ad2355bf2acd16b284cd81399dc56106c54d9fafc2e5fc75560df876071",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "a2b883bf0710298985440011042ef1e4129edf01989ae154dc25de0adb108a50",
+        "sha256": "6d6e82dcb2f7d43a75b29d8371659ed2ecf09117abbb2140dcaabf38c3a9936d",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "1db2c072f3ef31b71b9bc71b8ed8acb60f1f81408fae03530919b9c8c84381a9",
+        "sha256": "370977fe501dcb02073a54c2fc08ca3d752f31e92dd2dfffe4fcd4f7af0faf9f",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "80103d5c1f5e9d5bf785ba5b27ffcb9b7054a6ccdb57450cf09c87bd774f2dd5",
+        "sha256": "0c9cee3c7e0c3c788fe52cb90103e098ab5d08b92784f34cc13629356bfa456d",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

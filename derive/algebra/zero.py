@@ -76,6 +76,61 @@ def ops_above(expr, limit: int) -> bool:
     return more_nodes_than(expr, 20 * limit) or sp.count_ops(expr) > limit
 
 
+def fraction_terms(expr) -> int | None:
+    """How many terms the numerator and the denominator of the rational normal form of
+    ``expr`` have together, at most (before their common factors are cancelled), with
+    every function application and fractional power one more generator; None for what
+    the count does not cover. Counted by multiplying out ``together(expr)`` in sympy's
+    sparse polynomial ring, which takes a tenth of a second where ``sp.cancel`` of the same
+    expression takes seconds (most of it multiplying out in expressions)."""
+    num, den = sp.fraction(sp.together(sp.sympify(expr)))
+    gens: set = set()
+
+    def collect(x):
+        if x.is_Symbol or x.is_Function or (x.is_Pow and not x.exp.is_Integer):
+            gens.add(x)
+        elif not x.is_Atom:
+            for a in x.args:
+                collect(a)
+
+    collect(num)
+    collect(den)
+    ordered = sorted(gens, key=sp.default_sort_key)
+    if not ordered:
+        return 2
+    ring, *elements = sp.ring(ordered, sp.QQ)
+    known = dict(zip(ordered, elements, strict=True))
+    memo: dict = {}
+
+    def value(x):
+        if x in memo:
+            return memo[x]
+        if x in known:
+            r = known[x]
+        elif x.is_Rational:
+            r = ring(x)
+        elif x.is_Add or x.is_Mul:
+            parts = [value(a) for a in x.args]
+            r = parts[0]
+            for q in parts[1:]:
+                r = r + q if x.is_Add else r * q
+        elif x.is_Pow and x.exp.is_Integer and x.exp > 0:
+            r = value(x.base) ** int(x.exp)
+        else:
+            raise _Uncounted
+        memo[x] = r
+        return r
+
+    try:
+        return len(value(num)) + len(value(den))
+    except _Uncounted:
+        return None
+
+
+class _Uncounted(Exception):
+    """A part of an expression that :func:`fraction_terms` does not multiply out."""
+
+
 class Verdict:
     """The answer of the zero test: ``value`` True (zero identically), False (not zero) or
     None (undecided), and ``how`` it was decided ("exact", "exact evaluation", "numeric") or

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from derive.algebra.zero import fraction_terms
 from derive.law.format import Law
 from derive.law.symbols import M, P, omega, phi, t, v1, v2, x, y
 
@@ -166,6 +167,21 @@ class Reduced:
     configuration: tuple[sp.Expr, ...]  # dphi/dt, dx/dt, dy/dt in (P, M, t, phi)
 
 
+#: a coefficient of T whose expansion would have more than this many terms is kept as
+#: written (the moment of inertia of a point on a sum of 60 harmonics: 665 operations as
+#: written, 21663 expanded; the largest of the shipped laws expands to 77 operations)
+EXPANSION_TERMS = 400
+
+
+def _multiplied_out(e: sp.Expr) -> sp.Expr:
+    """A coefficient of T expanded, unless that would have more than EXPANSION_TERMS terms
+    (counted in a sparse polynomial ring, :func:`derive.algebra.zero.fraction_terms`): the
+    square of a long sum is its products two by two, and every expression of the system
+    built from them would carry all of those."""
+    n = fraction_terms(e)
+    return e if n is not None and n > EXPANSION_TERMS else sp.expand(e)
+
+
 def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     """Restrict eq01 to v2 = 0, drop the equation carrying the multiplier, pass to the
     momenta (P, M) and solve the linear relation for the velocities (v1, omega).
@@ -194,9 +210,9 @@ def reduce_equations(T: sp.Expr, R: sp.Expr | None = None) -> Reduced:
     hsym = [sp.Dummy(f"g{i}") for i in range(3)]
     back = {}
     for (i, j), s in gsym.items():
-        back[s] = sp.expand(G[i, j])
+        back[s] = _multiplied_out(G[i, j])
     for i, s in enumerate(hsym):
-        back[s] = sp.expand(g[i])
+        back[s] = _multiplied_out(g[i])
     Gs = sp.Matrix(3, 3, lambda i, j: gsym[(min(i, j), max(i, j))])
     grad_s = list(Gs * sp.Matrix(W) + sp.Matrix(hsym))  # dT/dw in placeholder form
     # eq01 from T (in the placeholder form of T - T0, whose gradient in w is T's): drop

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from derive.algebra.zero import is_zero, ops_above
+from derive.algebra.zero import fraction_terms, is_zero, modular_zero, ops_above
 from derive.errors import DerivationError
 from derive.law.format import Law
 from derive.law.names import path_text
@@ -98,6 +98,88 @@ def _factored(e: sp.Expr) -> sp.Expr:
     """``e`` factored, unless it has more than FACTOR_OPS operations (then as it is: one
     cancelled fraction; the generated code shares its subexpressions either way)."""
     return e if ops_above(e, FACTOR_OPS) else sp.factor(e)
+
+
+#: above this many terms in the numerator and denominator of its rational normal form
+#: (:func:`derive.algebra.zero.fraction_terms`) an output of the dimensionless form is not
+#: brought to that form (the largest of the shipped laws has 388, whose fraction has 1833
+#: operations; a two-harmonic ellipse has 1399, 19135 operations, against 493 as written)
+FRACTION_TERMS = 600
+
+
+def _in_new_parameters(e: sp.Expr, allowed: set, dynamic: set,
+                       scale_values: dict) -> tuple[sp.Expr, bool]:
+    """``e``, an output of the dimensionless form with the dimensional parameters
+    eliminated, in the new variables, and whether it is kept as written.
+
+    * Normally its cancelled fraction, factored (:func:`_factored`). The fraction shows
+      which symbols outside ``allowed`` (the scales) it still depends on; the caller
+      refuses those.
+    * Where that fraction would have more than FRACTION_TERMS terms, ``e`` as written,
+      with each scale given its value in ``scale_values`` (:func:`_scale_values`) and its
+      parameter-only parts cancelled (:func:`_tidy_parameters`): the same function, shown
+      independent of the scales by exact evaluation at random points
+      (:func:`derive.algebra.zero.modular_zero`, the zero test of large expressions),
+      without multiplying out products of trigonometric polynomials. A scale it does
+      depend on is left in, for the caller to refuse."""
+    terms = fraction_terms(e)
+    scales = sorted(e.free_symbols - allowed, key=sp.default_sort_key)
+    if terms is not None and terms > FRACTION_TERMS:
+        values = {s: scale_values.get(s, sp.Integer(1)) for s in scales}
+        e1 = e.xreplace(values)
+        free = not scales or modular_zero(e - e1)
+        if free is False:
+            kept = [s for s in scales if modular_zero(e - e.xreplace({s: values[s]})) is not True]
+            return e.xreplace({s: values[s] for s in scales if s not in kept}), False
+        if free is True and not e1.has(sp.zoo, sp.nan, sp.oo):
+            return _tidy_parameters(e1, dynamic), True
+    return _factored(sp.cancel(sp.together(e))), False
+
+
+def _scale_values(scales, mass) -> dict:
+    """A value for each scale (a dimensional parameter the dimensionless form does not
+    depend on) for :func:`_in_new_parameters`: 1, except the first scale that sets the total
+    ``mass`` (with the dimensional parameters eliminated), which is given the value that
+    makes it 1, so that the mass ratios read as themselves (m_2 = mu2, not m = 1/mu2). Any
+    value that is not a pole gives the same function."""
+    values = {}
+    for s in sorted(scales, key=sp.default_sort_key):
+        if not values and mass.has(s):
+            sol = sp.solve(mass - 1, s)
+            if len(sol) == 1 and not sol[0].has(*scales):
+                values[s] = sol[0]
+    return {s: values.get(s, sp.Integer(1)) for s in scales}
+
+
+def _dimensionless_divergence(rhs, state, written: bool, dynamic: set) -> sp.Expr:
+    """The divergence of the dimensionless field: its cancelled fraction, factored; where
+    the field is ``written`` unexpanded (:func:`_in_new_parameters`), the divergence of that
+    form with its parameter-only parts cancelled, since its fraction would be larger
+    still."""
+    div = mechanics.divergence(rhs, state)
+    if written:
+        return _tidy_parameters(div, dynamic)
+    return sp.factor(sp.cancel(div))
+
+
+def _tidy_parameters(e: sp.Expr, dynamic: set) -> sp.Expr:
+    """``e`` with every largest subexpression free of ``dynamic`` (the state and time),
+    a rational function of the parameters only, cancelled and factored where that
+    shortens it (m_s + m_1 + m_2 with m_s = m_2 (1 - mu1 - mu2)/mu2, m_1 = m_2 mu1/mu2
+    and m_2 = 1 becomes 1/mu2)."""
+    done: dict = {}
+
+    def walk(x):
+        if x.is_Atom:
+            return x
+        if not (x.free_symbols & dynamic):
+            if x not in done:
+                y = sp.factor(sp.cancel(x))
+                done[x] = y if sp.count_ops(y) < sp.count_ops(x) else x
+            return done[x]
+        return x.func(*(walk(a) for a in x.args))
+
+    return walk(e)
 
 
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
@@ -245,6 +327,7 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
                          *(e.free_symbols for _, e in spec.position))
     candidates = sorted(used, key=lambda s: (s in scales, law.symbols.index(s)))
     allowed = set(new_state) | {tau} | set(pi_syms)
+    dynamic = set(new_state) | {tau}
     first_failure = None
     for combo in itertools.combinations(candidates, len(defs)):
         try:
@@ -254,13 +337,19 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
         if len(sols) != 1 or set(sols[0]) != set(combo):
             continue
         sub = sols[0]
-        out = [_factored(sp.cancel(sp.together(e.xreplace(sub)))) for e in new_rhs]
+        written = [e.xreplace(sub) for e in new_rhs]
+        values = _scale_values(set().union(*(e.free_symbols for e in written)) - allowed,
+                               geo.m.xreplace(sub))
+        forms = [_in_new_parameters(e, allowed, dynamic, values) for e in written]
+        out = [e for e, _ in forms]
+        written = any(w for _, w in forms)
         survivors = set().union(*(e.free_symbols for e in out)) - allowed
         if survivors:
             first_failure = first_failure or (combo, survivors)
             continue
-        extra = [_factored(sp.cancel(sp.together(e.xreplace(sub)))) for e in [om, *config]
-                 + ([v1t] if v1t is not None else [])]
+        extra = [_in_new_parameters(e.xreplace(sub), allowed | {phi}, dynamic | {phi},
+                                    values)[0]
+                 for e in [om, *config] + ([v1t] if v1t is not None else [])]
         survivors = set().union(*(e.free_symbols for e in extra)) - allowed - {phi}
         if survivors:
             first_failure = first_failure or (combo, survivors)
@@ -279,7 +368,7 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
             form="dimensionless", state=new_state, time=tau, parameters=pi_syms,
             rhs=tuple(out), velocities=velocities, configuration=tuple(config_n),
             configuration_state=cstate,
-            divergence=sp.factor(sp.cancel(mechanics.divergence(out, new_state))),
+            divergence=_dimensionless_divergence(out, new_state, written, dynamic),
             period=period, region=_region_in(dim.region, sub, set(pi_syms), where),
             substitution=sub,
         )

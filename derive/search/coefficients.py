@@ -24,6 +24,7 @@ import sympy as sp
 
 from derive.algebra.radicals import field_element
 from derive.algebra.timegens import TimeGens
+from derive.algebra.zero import more_nodes_than
 from derive.errors import SearchError
 from derive.mechanics.model import System
 
@@ -79,6 +80,7 @@ class _Ring:
     def __init__(self, system: System, sub: dict | None = None):
         self.system = system
         self._polys: dict = {}         # expression -> PolyElement, from expr_of
+        self._reduced_memo: dict = {}  # expression -> reduced PolyElement (_reduced)
         self._Qdiv = None
         self.state = system.state
         self.time = system.time
@@ -103,6 +105,9 @@ class _Ring:
         self._n = len(self.state) + len(self.tgens)
         self._rel = [(self.R.gens[self.R.symbols.index(S)], self.R.gens[self.R.symbols.index(C)])
                      for S, C in self.tg.relations()]
+        # (index of C, index of S) in the monomials, per angle, for reduce_p
+        self._rel_index = [(self.R.symbols.index(C), self.R.symbols.index(S))
+                           for S, C in self.tg.relations()]
         self._Qf: dict = {}            # monic reduced factor of Q -> exponent
         fracs = [self._fraction(e) for e in self.f]
         for _n, _c, fac in fracs:
@@ -127,8 +132,13 @@ class _Ring:
         return e
 
     def _fraction(self, e):
-        """(numerator PolyElement, constant, {monic reduced factor: exponent}) of e."""
-        num, den = _as_fraction(sp.sympify(e))
+        """(numerator PolyElement, constant, {monic reduced factor: exponent}) of e: e is
+        numerator / (constant * prod factor**exponent). An expression of more than
+        WRITTEN_NODES nodes is read as written (:meth:`_written_fraction`)."""
+        e = sp.sympify(e)
+        if more_nodes_than(e, WRITTEN_NODES):
+            return self._written_fraction(e)
+        num, den = _as_fraction(e)
         const = sp.QQ(1)
         fac: dict = {}
         for b, k in _factor_powers(den).items():
@@ -145,12 +155,84 @@ class _Ring:
             fac[key] = fac.get(key, 0) + k
         return self._reduced(sp.sympify(num)), const, fac
 
+    def _key(self, p, k: int, fac: dict):
+        """The constant that p**k contributes to a denominator, its monic form entered in
+        ``fac`` with exponent k (nothing where p is a constant)."""
+        f = self.reduce_p(p)
+        if f.is_ground:
+            return f.LC ** k
+        key = f.monic()
+        fac[key] = fac.get(key, 0) + k
+        return f.LC ** k
+
+    def _written_fraction(self, e):
+        """:meth:`_fraction` of a large expression, built in R from its tree: sums and
+        products of fractions are combined with the denominators' factors as written
+        (a sum's denominator is the largest power of each factor among its terms), so no
+        sympy ``together`` runs over it (on a right-hand side with 60 harmonics, whose
+        multiple-angle expansions have thousands of terms, that takes a minute)."""
+        R = self.R
+        memo: dict = {}
+
+        def walk(x):
+            if x in memo:
+                return memo[x]
+            if not _has_inverse(x):
+                r = (self._reduced(x), sp.QQ(1), {})
+            elif x.is_Mul or (x.is_Pow and x.exp.is_Integer and x.exp > 0):
+                parts = [walk(a) for a in x.args] if x.is_Mul else [walk(x.base)] * int(x.exp)
+                num, const, fac = R.one, sp.QQ(1), {}
+                for n, c, f in parts:
+                    num = self.reduce_p(num * n)
+                    const *= c
+                    for key, k in f.items():
+                        fac[key] = fac.get(key, 0) + k
+                r = (num, const, fac)
+            elif x.is_Pow and x.exp.is_Integer and x.exp < 0:
+                # (n / (c prod key**j))**-k = c**k prod key**(j k) / n**k
+                n, c, f = walk(x.base)
+                k = int(-x.exp)
+                num = R(c ** k)
+                for key, j in f.items():
+                    num = self.reduce_p(num * key ** (j * k))
+                fac: dict = {}
+                r = (num, self._key(n, k, fac), fac)
+            elif x.is_Add:
+                parts = [walk(a) for a in x.args]
+                common: dict = {}
+                for _n, _c, f in parts:
+                    for key, k in f.items():
+                        common[key] = max(common.get(key, 0), k)
+                num = R.zero
+                for n, c, f in parts:
+                    term = n * (1 / c) if c != 1 else n
+                    for key, k in common.items():
+                        if k - f.get(key, 0):
+                            term = self.reduce_p(term * key ** (k - f.get(key, 0)))
+                    num += term
+                r = (num, sp.QQ(1), common)
+            else:
+                raise SearchError(f"{self.system.form}: not a rational function of the state "
+                                  f"and the functions of time: {_short(x)}")
+            memo[x] = r
+            return r
+
+        num, const, fac = walk(e)
+        return self.reduce_p(num), const, fac
+
     def _reduced(self, e):
         """poly(e) reduced by the relations, reduced after every product too: a product
         of sums of multiple-angle expansions keeps C**k, k <= 1, on its way (the normal form
-        is the same as reducing once at the end)."""
+        is the same as reducing once at the end). Remembered per ring: a written
+        right-hand side holds the same long sums many times."""
         if not self._rel:
             return self.poly(e)
+        hit = self._reduced_memo.get(e)
+        if hit is None:
+            hit = self._reduced_memo[e] = self._reduced_new(e)
+        return hit
+
+    def _reduced_new(self, e):
         R = self.R
         if e.is_Add:
             acc = R.zero
@@ -220,8 +302,7 @@ class _Ring:
     def reduce_p(self, p):
         """p with C**2 replaced by 1 - S**2 for every angle (a PolyElement of R), term by
         term: C**k = C**(k % 2) * sum_l binomial(h, l) * (-S**2)**l with h = k // 2."""
-        for S, C in self._rel:
-            i, j = self.R.gens.index(C), self.R.gens.index(S)
+        for i, j in self._rel_index:
             if not any(m[i] >= 2 for m in p.keys()):
                 continue
             acc: dict = {}
@@ -359,6 +440,11 @@ class _Ring:
 #: the rings built by the search now running ({(id(system), sub): (system, ring)}; the
 #: system is held so that its id is not reused), emptied when a search starts
 _RINGS: dict = {}
+
+#: a right-hand side (in the generators) of more nodes than this is made a fraction in the
+#: ring from its tree (:meth:`_Ring._written_fraction`) rather than by sympy's together; the
+#: shipped laws' have fewer than 5000
+WRITTEN_NODES = 20000
 
 
 def _as_fraction(e):

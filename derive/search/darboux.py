@@ -365,9 +365,12 @@ def _no_common_zero(coeffs, positives, depth: int = 2) -> bool:
 
 
 #: coefficient systems with more terms than this are not handed to sympy's solve (a
-#: Groebner basis in a dozen parameters takes minutes); their conditions are looked for
-#: among the short factors of the smallest coefficient instead (see _conditions_by_factors)
-SOLVE_TERMS_LIMIT = 2000
+#: Groebner basis in a dozen parameters takes minutes, and one of 38 equations with 1674
+#: terms in 6 parameters, a two-harmonic ellipse, did not finish in 5); their conditions
+#: are looked for among the short factors of the smallest coefficient instead (see
+#: _conditions_by_factors), the scope the report states. The shipped laws' systems have
+#: at most 208 terms.
+SOLVE_TERMS_LIMIT = 500
 
 
 def _conditions_by_factors(dicts, params, depth: int = 2) -> list[dict]:

@@ -180,3 +180,88 @@ def test_a_dimensionless_form_is_factored_only_below_the_size_bound(monkeypatch)
     assert model._factored(e) == sp.factor(e) != e
     monkeypatch.setattr(model, "FACTOR_OPS", 3)
     assert model._factored(e) == e
+
+
+def test_fraction_terms_counts_the_multiplied_out_fraction():
+    """derive.algebra.zero.fraction_terms: the terms of numerator and denominator of
+    together(e) multiplied out (here coprime, so those of the cancelled fraction), with a
+    function application one generator; None for a floating-point coefficient."""
+    from derive.algebra.zero import fraction_terms
+
+    x, y = sp.symbols("x y")
+    e = (x + y) ** 3 / (x - sp.sin(y)) + 1 / (x + 2)
+    num, den = sp.fraction(sp.cancel(e))
+    expected = len(sp.Add.make_args(sp.expand(num))) + len(sp.Add.make_args(sp.expand(den)))
+    assert fraction_terms(e) == expected == 14
+    assert fraction_terms(sp.Float(0.5) * x) is None
+
+
+def _written_and_normal(monkeypatch, tmp_path, name):
+    """The dimensionless form of the shipped law ``name`` (a copy, so derived afresh) as
+    derived, and with every output kept as written (FRACTION_TERMS 0)."""
+    from derive.mechanics import model
+
+    copy = tmp_path / f"{name}.toml"
+    copy.write_text(Path(derive.load_law(name).path).read_text())
+    law = derive.load_law(copy)
+    normal = derive.derive(law).dimensionless
+    monkeypatch.setattr(model, "FRACTION_TERMS", 0)
+    return normal, derive.derive(law).dimensionless
+
+
+def test_a_large_dimensionless_form_is_kept_as_written_and_is_the_same_function(monkeypatch,
+                                                                                tmp_path):
+    """derive.mechanics.model._in_new_parameters: above FRACTION_TERMS the outputs are the
+    written chain-rule form with the scales set (b = Omega = 1, the total mass 1), not the
+    multiplied-out fraction. Forced on the shipped rotor law, each output (right-hand
+    side, velocities, configuration, divergence) is exactly the cancelled one."""
+    from derive.algebra.zero import zero_test
+
+    normal, written = _written_and_normal(monkeypatch, tmp_path, "rotor")
+    pairs = [*zip(normal.rhs, written.rhs, strict=True),
+             *zip(normal.configuration, written.configuration, strict=True),
+             (normal.velocities["omega"], written.velocities["omega"]),
+             (normal.divergence, written.divergence)]
+    allowed = {*written.state, written.time, *written.parameters, *written.configuration_state}
+    assert written.rhs != normal.rhs          # another form ...
+    for a, b in pairs:                        # ... of the same functions
+        assert b.free_symbols <= allowed
+        assert zero_test(a - b).value is True
+
+
+def test_a_written_dimensionless_form_still_refuses_a_scale_it_depends_on(tmp_path, monkeypatch):
+    """The written path shows independence of the scales by exact evaluation; a law whose
+    dimensionless parameters miss I_s is refused there as on the normal path, naming I_s."""
+    from derive.mechanics import model
+    from tests.derive.test_law_errors import _bad
+
+    f = tmp_path / "survivor.toml"
+    f.write_text(_bad(', J = "(I_s + m_p*a**2)/(m*b**2)"', ""))
+    monkeypatch.setattr(model, "FRACTION_TERMS", 0)
+    with pytest.raises(derive.DerivationError, match=r"still depends on I_s"):
+        derive.derive(derive.load_law(f))
+
+
+def test_a_long_coefficient_of_T_is_kept_as_written_and_gives_the_same_system(monkeypatch,
+                                                                               tmp_path):
+    """derive.mechanics.equations._multiplied_out: the square of a long sum (a point on 30
+    harmonics) stays a square rather than its 465 products; a short one is expanded as
+    before. Forced on a copy of the shipped rotor law (EXPANSION_TERMS 0), the derived
+    right-hand side is exactly the expanded derivation's."""
+    from derive.algebra.zero import zero_test
+    from derive.law.symbols import t
+    from derive.mechanics import equations
+
+    b = sp.Symbol("b")
+    long_sum = sp.Add(*(b / j * sp.sin(j * t) for j in range(1, 31)))
+    assert equations._multiplied_out(long_sum**2) == long_sum**2
+    assert equations._multiplied_out((b + t) ** 2) == b**2 + 2 * b * t + t**2
+    law = derive.load_law("rotor")
+    copy = tmp_path / "rotor.toml"
+    copy.write_text(Path(law.path).read_text())
+    expanded = derive.derive(derive.load_law(copy)).dimensional
+    monkeypatch.setattr(equations, "EXPANSION_TERMS", 0)
+    kept = derive.derive(derive.load_law(copy)).dimensional
+    assert kept.rhs != expanded.rhs
+    for a, c in zip(expanded.rhs, kept.rhs, strict=True):
+        assert zero_test(a - c).value is True

@@ -369,3 +369,36 @@ def test_a_written_fraction_is_read_off_and_nested_ones_go_through_together():
     nested = (x + 1 / y) / (a + 1)
     num, den = _as_fraction(nested)
     assert not num.has(1 / y) and sp.cancel(num / den - nested) == 0
+
+
+def _same_fractions(a, b) -> bool:
+    """Whether two rings of one system hold the same f_i = N_i/Q and divergence."""
+    return (all(a.reduce_p(n * b.Qp - m * a.Qp) == 0 for n, m in zip(a.Np, b.Np, strict=True))
+            and a.reduce_p(a.Q_div() * b.Qp - b.Q_div() * a.Qp) == 0)
+
+
+def test_a_large_right_hand_side_is_made_a_fraction_from_its_tree(monkeypatch, tmp_path):
+    """coefficients._Ring._written_fraction (used above WRITTEN_NODES): the fraction built
+    in the ring from the written tree is the one sympy's together gives. Forced on the
+    shipped rotor law, whose dimensional right-hand side is a sum of nested fractions,
+    and on the written dimensionless form of it (derive.mechanics.model.FRACTION_TERMS 0)."""
+    from derive.mechanics import model as model_module
+    from derive.search import coefficients
+
+    law = derive.load_law("rotor")
+    model = derive.derive(law)
+    copy = tmp_path / "rotor.toml"          # a copy: derived afresh, not the session's model
+    copy.write_text(law.path.read_text())
+    monkeypatch.setattr(model_module, "FRACTION_TERMS", 0)
+    written = derive.derive(derive.load_law(copy)).dimensionless
+    assert written.rhs != model.dimensionless.rhs
+    dimensional = model.dimensional
+    for system in (dimensional, written):
+        monkeypatch.setattr(coefficients, "WRITTEN_NODES", 10**9)
+        together = coefficients._Ring(system)
+        monkeypatch.setattr(coefficients, "WRITTEN_NODES", 0)
+        tree = coefficients._Ring(system)
+        assert _same_fractions(tree, together)
+    x = sp.Symbol("x")
+    with pytest.raises(derive.errors.SearchError, match="not a rational function"):
+        tree._written_fraction(sp.sqrt(1 / (x + 1)))
