@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "a268346079ecdfeb90d3944867c933782b1211dbae3fbca320a4d49311c4625e",
+        "sha256": "2d91ed453dbe9ef484262f32014e3539871ed24e2b0c5cbc51c4902e2184c64e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "628ec7ade4760b0a427919a5a0ae0cb4d4b4696df1665d206872e1a279835646",
+        "sha256": "d3805c69790d92d83cacbfd3bcba02f0580d2b4a8a1f5d466fdf60a5075b9de4",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "8a2e61fb39bcc853209dfd550d45abcae8252034c8c532f43c10f8140db51bf4",
+        "sha256": "e064587a61d9d207bf5c4b678b82157e1f30c28ac4729df76efe6e92d27253e4",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "1d5a60bdeec4730b0564d2fed1fc174f65ee61860908fd3ffb6735d46c77c579",
+        "sha256": "5643430caaca917c63fa06b45ec7ec9c6d4f8ab1e1236e253fec48ac86f33c9d",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "602c4836df6247064d95c45c93ce6151abe4002623375458ec55d0acfe035da3",
+        "sha256": "634db0b21ca1982f0b762250b35de2f8af3698553c8da0a475e517418a4de0e1",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "232ea08e44bf473b2ca4cec8c305c26ce0dddc9c3b7de7781412fd0d1fc3de5b",
+        "sha256": "f04f17ea6fad5c31e17fb6a723d3b8d1c8bf2541c829d84b39d78cfc0c16dc11",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "cb5dccb905631e5d832b69a30465267877187c4ff9e404d0e281e15399e3aea8",
+        "sha256": "93429683e019a140a82d9105e3e686a13be543111cf51c60040d1510af5cffe9",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "4d989d52eb6b233efbaa2aaf1bca63d6300e7d734ebd5f36a908a359aab99c54",
+        "sha256": "b6726f1b599d18ef57101e9e3ff40dabaadc14a1bb866a07116ee8e371ab8d66",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "751e9ad2355bf2acd16b284cd81399dc56106c54d9fafc2e5fc75560df876071",
+        "sha256": "f4d53445705df5cef3cfa085bde2183a9ba9e8503b7d36c62814ae3ff8a96186",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "6d6e82dcb2f7d43a75b29d8371659ed2ecf09117abbb2140dcaabf38c3a9936d",
+        "sha256": "fd80106d10a15adbe0b1c9582390a5722cc467a8be9591fed531caeaa7c33dde",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "370977fe501dcb02073a54c2fc08ca3d752f31e92dd2dfffe4fcd4f7af0faf9f",
+        "sha256": "a6a47bb5f711b39a1b16714154a7261a7273e0c8a4aa1cf20223c4451252cca7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "0c9cee3c7e0c3c788fe52cb90103e098ab5d08b92784f34cc13629356bfa456d",
+        "sha256": "61bcb14ad76160d9d8e6c0e989630f22ca9cd147c378ffcd9aeb72a026e76073",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -164,22 +164,16 @@ def _dimensionless_divergence(rhs, state, written: bool, dynamic: set) -> sp.Exp
 
 def _tidy_parameters(e: sp.Expr, dynamic: set) -> sp.Expr:
     """``e`` with every largest subexpression free of ``dynamic`` (the state and time),
-    a rational function of the parameters only, cancelled and factored where that
-    shortens it (m_s + m_1 + m_2 with m_s = m_2 (1 - mu1 - mu2)/mu2, m_1 = m_2 mu1/mu2
-    and m_2 = 1 becomes 1/mu2)."""
-    done: dict = {}
+    a rational function of the parameters only (:func:`mechanics.freeze`), cancelled and
+    factored where that shortens it (m_s + m_1 + m_2 with m_s = m_2 (1 - mu1 - mu2)/mu2,
+    m_1 = m_2 mu1/mu2 and m_2 = 1 becomes 1/mu2)."""
+    frozen, back = mechanics.freeze(e, dynamic)
 
-    def walk(x):
-        if x.is_Atom:
-            return x
-        if not (x.free_symbols & dynamic):
-            if x not in done:
-                y = sp.factor(sp.cancel(x))
-                done[x] = y if sp.count_ops(y) < sp.count_ops(x) else x
-            return done[x]
-        return x.func(*(walk(a) for a in x.args))
+    def tidy(x):
+        y = sp.factor(sp.cancel(x))
+        return y if sp.count_ops(y) < sp.count_ops(x) else x
 
-    return walk(e)
+    return frozen.xreplace({d: tidy(x) for d, x in back.items()})
 
 
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:

@@ -205,11 +205,7 @@ class _Ring:
                         common[key] = max(common.get(key, 0), k)
                 num = R.zero
                 for n, c, f in parts:
-                    term = n * (1 / c) if c != 1 else n
-                    for key, k in common.items():
-                        if k - f.get(key, 0):
-                            term = self.reduce_p(term * key ** (k - f.get(key, 0)))
-                    num += term
+                    num += self._over(n, c, f, common)
                 r = (num, sp.QQ(1), common)
             else:
                 raise SearchError(f"{self.system.form}: not a rational function of the state "
@@ -257,14 +253,19 @@ class _Ring:
         return self.poly(e)
 
     def _times_Q(self, num, const, fac):
+        return self._over(num, const, fac, self._Qf)
+
+    def _over(self, num, const, fac, common: dict):
+        """The numerator of num / (const * prod key**fac[key]) over the denominator
+        prod key**common[key], reduced (a denominator that does not divide it is an error)."""
         rest = num * (1 / const) if const != 1 else num
-        for key, k in self._Qf.items():
+        for key, k in common.items():
             d = k - fac.get(key, 0)
             if d < 0:
                 raise ValueError("a denominator does not divide the common denominator")
             if d:
                 rest *= key**d
-        if any(key not in self._Qf for key in fac):
+        if any(key not in common for key in fac):
             raise ValueError("a denominator does not divide the common denominator")
         return self.reduce_p(rest)
 
