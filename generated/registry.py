@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "2d91ed453dbe9ef484262f32014e3539871ed24e2b0c5cbc51c4902e2184c64e",
+        "sha256": "44beab9b9bc4cf7508af22786c6ce092c1f1c63f53cecdf6954a5db8222bcb00",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "d3805c69790d92d83cacbfd3bcba02f0580d2b4a8a1f5d466fdf60a5075b9de4",
+        "sha256": "bade73e8dbebfee12cb38d64a78ec010e7e2aa6541906aed78ef98242b3e2621",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "e064587a61d9d207bf5c4b678b82157e1f30c28ac4729df76efe6e92d27253e4",
+        "sha256": "cdf35a709a02c3a3c032f3db869bfd19bd232bdedfbe3283970725e6c31dfb16",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "5643430caaca917c63fa06b45ec7ec9c6d4f8ab1e1236e253fec48ac86f33c9d",
+        "sha256": "633d8fe737961130f8f08163c67f1161abda72a4acd7c59183c7a3f096eef816",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "634db0b21ca1982f0b762250b35de2f8af3698553c8da0a475e517418a4de0e1",
+        "sha256": "7bc6807707ab31da4d22ff88eb019e1d4994dfb00a439169ae658dcb37566d58",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "f04f17ea6fad5c31e17fb6a723d3b8d1c8bf2541c829d84b39d78cfc0c16dc11",
+        "sha256": "3ae930238f72019f5592f6f486d50f058eae88fb27c4a506d472bbe5bf462dd7",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "93429683e019a140a82d9105e3e686a13be543111cf51c60040d1510af5cffe9",
+        "sha256": "ca0336041861f2fa377ec1362f65e51762867b7a70933b30e4228cd66cd310fb",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "b6726f1b599d18ef57101e9e3ff40dabaadc14a1bb866a07116ee8e371ab8d66",
+        "sha256": "c684454bbe5908ac472004a5be9699abedd92427d96093e03b0a747ba22cbc23",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "f4d53445705df5cef3cfa085bde2183a9ba9e8503b7d36c62814ae3ff8a96186",
+        "sha256": "a9bd68a944fd4279c320cbe05268396fe4bdf9c52865512eb273a0de6a62b502",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "fd80106d10a15adbe0b1c9582390a5722cc467a8be9591fed531caeaa7c33dde",
+        "sha256": "ab663dc9e909611f20151ea86804ba3d6a2aa910948453a8ebac0556e0a8a7f7",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "a6a47bb5f711b39a1b16714154a7261a7273e0c8a4aa1cf20223c4451252cca7",
+        "sha256": "99db0b8814bdac6de920b214d434d78f9f2055a1d9c036d565dc5ddef1a665cf",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "61bcb14ad76160d9d8e6c0e989630f22ca9cd147c378ffcd9aeb72a026e76073",
+        "sha256": "a83dd4d7e6ed39866027fd899ba62b7850519d2384046c1fbaf09c336cb2b769",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -162,18 +162,38 @@ def _dimensionless_divergence(rhs, state, written: bool, dynamic: set) -> sp.Exp
     return sp.factor(sp.cancel(div))
 
 
+def _shorter(x: sp.Expr) -> sp.Expr:
+    """``x`` cancelled and factored, where that is shorter."""
+    y = sp.factor(sp.cancel(x))
+    return y if sp.count_ops(y) < sp.count_ops(x) else x
+
+
 def _tidy_parameters(e: sp.Expr, dynamic: set) -> sp.Expr:
     """``e`` with every largest subexpression free of ``dynamic`` (the state and time),
     a rational function of the parameters only (:func:`mechanics.freeze`), cancelled and
     factored where that shortens it (m_s + m_1 + m_2 with m_s = m_2 (1 - mu1 - mu2)/mu2,
-    m_1 = m_2 mu1/mu2 and m_2 = 1 becomes 1/mu2)."""
+    m_1 = m_2 mu1/mu2 and m_2 = 1 becomes 1/mu2), and the terms of every sum that share
+    their factors in ``dynamic`` combined (Z2 mu1 + Z2 mu2 + Z2 (1 - mu1 - mu2) is Z2)."""
     frozen, back = mechanics.freeze(e, dynamic)
+    e = frozen.xreplace({d: _shorter(x) for d, x in back.items()})
+    memo: dict = {}
 
-    def tidy(x):
-        y = sp.factor(sp.cancel(x))
-        return y if sp.count_ops(y) < sp.count_ops(x) else x
+    def walk(x):
+        if x.is_Atom or not (x.free_symbols & dynamic):
+            return x
+        if x not in memo:
+            args = [walk(a) for a in x.args]
+            if x.is_Add:
+                groups: dict = {}
+                for a in args:
+                    c, d = a.as_independent(*dynamic, as_Add=False)
+                    groups[d] = groups.get(d, 0) + c
+                memo[x] = sp.Add(*(_shorter(c) * d for d, c in groups.items()))
+            else:
+                memo[x] = x.func(*args)
+        return memo[x]
 
-    return frozen.xreplace({d: tidy(x) for d, x in back.items()})
+    return walk(e)
 
 
 def _compact(expr: sp.Expr, budget: int = 120) -> sp.Expr:
