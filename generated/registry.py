@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "44beab9b9bc4cf7508af22786c6ce092c1f1c63f53cecdf6954a5db8222bcb00",
+        "sha256": "ebdd14f011325d268c021a63bf28ecc20ba574913581d24a57bdcb4c746a78fe",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "bade73e8dbebfee12cb38d64a78ec010e7e2aa6541906aed78ef98242b3e2621",
+        "sha256": "5f3435196464554608bbd75229f59a865eb3f064441a9ac1154d8a17377a4671",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "cdf35a709a02c3a3c032f3db869bfd19bd232bdedfbe3283970725e6c31dfb16",
+        "sha256": "df8f58c748faec76147c1ae24d27a4833aa5b66899728f5caa67dab6b27dfb34",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "633d8fe737961130f8f08163c67f1161abda72a4acd7c59183c7a3f096eef816",
+        "sha256": "0292e261679a7622f2bd0a5f1fe8b0a90d77ea024766acc58e3f1069a3009ce9",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "7bc6807707ab31da4d22ff88eb019e1d4994dfb00a439169ae658dcb37566d58",
+        "sha256": "bcdd9b28d4aa60ff0d5acbf4d601425758d44121559e16f0fe43eb85285f7dce",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "3ae930238f72019f5592f6f486d50f058eae88fb27c4a506d472bbe5bf462dd7",
+        "sha256": "41b45f1533e2a999086fc3954c98b2dfeb3dfeb18b15b404f1dd65b28c0c234f",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "ca0336041861f2fa377ec1362f65e51762867b7a70933b30e4228cd66cd310fb",
+        "sha256": "02d59df0adf282070cae7e1b05d1ac3990c71d99ab770279457078f4a165472c",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "c684454bbe5908ac472004a5be9699abedd92427d96093e03b0a747ba22cbc23",
+        "sha256": "a4d32903f9e3d4affa77f20d4e81c48f1aacaf17616827ae05fb559d4200ae55",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "a9bd68a944fd4279c320cbe05268396fe4bdf9c52865512eb273a0de6a62b502",
+        "sha256": "b3d64be1af1bfcd2a63b0c6a1fc0dda4e221e68980467a1f8bbc7c36a0962da7",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "ab663dc9e909611f20151ea86804ba3d6a2aa910948453a8ebac0556e0a8a7f7",
+        "sha256": "888e130fce501c886c66c576360e34150d1fe3fe2d210102f633f55225849cb2",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "99db0b8814bdac6de920b214d434d78f9f2055a1d9c036d565dc5ddef1a665cf",
+        "sha256": "528dfc90854ed93061949fc1bb48c9ae6e8b7954b9526ec7873f0e2a0db9dc95",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "a83dd4d7e6ed39866027fd899ba62b7850519d2384046c1fbaf09c336cb2b769",
+        "sha256": "332112b23036c95deb0756c7cb5ee11404b8e93d7e95a51703afc8f6b75407e1",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -351,10 +351,10 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
         if len(sols) != 1 or set(sols[0]) != set(combo):
             continue
         sub = sols[0]
-        written = [e.xreplace(sub) for e in new_rhs]
-        values = _scale_values(set().union(*(e.free_symbols for e in written)) - allowed,
+        outputs = [e.xreplace(sub) for e in new_rhs]
+        values = _scale_values(set().union(*(e.free_symbols for e in outputs)) - allowed,
                                geo.m.xreplace(sub))
-        forms = [_in_new_parameters(e, allowed, dynamic, values) for e in written]
+        forms = [_in_new_parameters(e, allowed, dynamic, values) for e in outputs]
         out = [e for e, _ in forms]
         written = any(w for _, w in forms)
         survivors = set().union(*(e.free_symbols for e in out)) - allowed
