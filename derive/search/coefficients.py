@@ -103,8 +103,6 @@ class _Ring:
         self.params = self.params + tuple(sorted(extra, key=str))
         self.R = sp.polys.rings.ring((*self.state, *self.tgens, *self.params), sp.QQ)[0]
         self._n = len(self.state) + len(self.tgens)
-        self._rel = [(self.R.gens[self.R.symbols.index(S)], self.R.gens[self.R.symbols.index(C)])
-                     for S, C in self.tg.relations()]
         # (index of C, index of S) in the monomials, per angle, for reduce_p
         self._rel_index = [(self.R.symbols.index(C), self.R.symbols.index(S))
                            for S, C in self.tg.relations()]
@@ -145,14 +143,7 @@ class _Ring:
             if b.is_Number:
                 const *= sp.QQ.convert(b) ** k
                 continue
-            f = self.reduce_p(self.poly(b))
-            if f.is_ground:
-                const *= f.LC ** k
-                continue
-            lc = f.LC
-            key = f.monic()
-            const *= lc ** k
-            fac[key] = fac.get(key, 0) + k
+            const *= self._key(self.poly(b), k, fac)
         return self._reduced(sp.sympify(num)), const, fac
 
     def _key(self, p, k: int, fac: dict):
@@ -221,7 +212,7 @@ class _Ring:
         of sums of multiple-angle expansions keeps C**k, k <= 1, on its way (the normal form
         is the same as reducing once at the end). Remembered per ring: a written
         right-hand side holds the same long sums many times."""
-        if not self._rel:
+        if not self._rel_index:
             return self.poly(e)
         hit = self._reduced_memo.get(e)
         if hit is None:
