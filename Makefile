@@ -6,7 +6,7 @@ SLEIGH := $(VENV)/bin/sleigh
 STAMP  := $(VENV)/.installed
 
 .PHONY: all install generate search check-generated check-search test test-slow lint \
-	bench-derive bench-invariants bench-generate bench bench-analyses bench-compile bench-chart bench-optimize clean paper
+	bench-derive bench-invariants bench-generate bench bench-analyses bench-compile bench-chart bench-optimize bench-continue clean paper
 
 # generate = derive, verify the claims, emit code and reports (never the search);
 # search = the explicit step that stores generated/<law>/search.json for REPORT.md
@@ -103,6 +103,12 @@ bench-chart: $(STAMP)
 bench-optimize: $(STAMP)
 	$(PY) benchmarks/bench_optimize.py
 	$(PY) benchmarks/bench_steer.py
+
+# fig55's fixed point continued in alpha with detection: sleigh against pycont-lite and
+# scipy fsolve stepping on the same period map (docs/continuation.md)
+bench-continue: $(STAMP)
+	-$(PY) -m pip install --quiet 'pycont-lite>=0.6'
+	$(PY) benchmarks/bench_continue.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

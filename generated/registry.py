@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "ebdd14f011325d268c021a63bf28ecc20ba574913581d24a57bdcb4c746a78fe",
+        "sha256": "8919fe0245707a8d29da65b0478d07d59b223a70373c009987b4c739ad0c4093",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "5f3435196464554608bbd75229f59a865eb3f064441a9ac1154d8a17377a4671",
+        "sha256": "88774b4fbe99cc7ca95b943aa4f93c80081987573ecd532e5494fd424e00c113",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "df8f58c748faec76147c1ae24d27a4833aa5b66899728f5caa67dab6b27dfb34",
+        "sha256": "b002d7b0e467e5af66a4a78b459e655deba0833712d4b3ecd80988517f8fd002",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0292e261679a7622f2bd0a5f1fe8b0a90d77ea024766acc58e3f1069a3009ce9",
+        "sha256": "4ac4a32f337f358a6467972d232a1d02242748b4276d3d95ac09e22bfee88159",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "bcdd9b28d4aa60ff0d5acbf4d601425758d44121559e16f0fe43eb85285f7dce",
+        "sha256": "b47e26d908609e333a2149dfd8fa51dd29d9d0f45fc0262316b6d20279ae7e59",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "41b45f1533e2a999086fc3954c98b2dfeb3dfeb18b15b404f1dd65b28c0c234f",
+        "sha256": "d9d1e0f4a9676ae640291b7e1b5ac99db277ecf0c7ff26d8bef006b45719de59",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "02d59df0adf282070cae7e1b05d1ac3990c71d99ab770279457078f4a165472c",
+        "sha256": "2e9e81fcf6113397d45885e51ad32b379d022d657b07f8b81f11623b0bb3741b",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "a4d32903f9e3d4affa77f20d4e81c48f1aacaf17616827ae05fb559d4200ae55",
+        "sha256": "4e13686944cc7f029fe05ef3dcfba647538648565e497a7449b54c7e68a6314b",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "b3d64be1af1bfcd2a63b0c6a1fc0dda4e221e68980467a1f8bbc7c36a0962da7",
+        "sha256": "d6fd81eb199860b93c23d0968629e87a65db747de62e83beb7ff789f7e23f502",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "888e130fce501c886c66c576360e34150d1fe3fe2d210102f633f55225849cb2",
+        "sha256": "d0eac776f59469735f100db40493fdc28172c2f665b962718ad152fc001cf168",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "528dfc90854ed93061949fc1bb48c9ae6e8b7954b9526ec7873f0e2a0db9dc95",
+        "sha256": "adac5df4a425d8654a981b159dd92653aed81ee83b1e56bfa3246d396e94f679",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "332112b23036c95deb0756c7cb5ee11404b8e93d7e95a51703afc8f6b75407e1",
+        "sha256": "c76974769dc3eeb974f7a7d4bc2bfa687f439a42beb78991714bc4aeb17de1fd",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

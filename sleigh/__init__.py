@@ -20,7 +20,8 @@ def laws(path=None) -> dict[str, str]:
 _LAZY = {"chart": "sleigh.charts", "lyapunov_spectrum": "sleigh.analysis.lyapunov",
          "solve": "sleigh.integrate.adaptive", "solve_casadi": "sleigh.integrate.adaptive",
          "solve_ensemble": "sleigh.integrate.ensemble", "reproduce": "sleigh.paper",
-         "optimize_gait": "sleigh.optimize", "optimize_steer": "sleigh.optimize"}
+         "optimize_gait": "sleigh.optimize", "optimize_steer": "sleigh.optimize",
+         "continuation": "sleigh.analysis.continuation"}
 
 
 def __getattr__(name):

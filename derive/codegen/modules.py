@@ -46,15 +46,19 @@ def _header(law: Law, form: str, system: System, digest: str, backend: str) -> s
 
 def dynamics_specs(system: System) -> list[Spec]:
     """The functions of a form's dynamics modules, the same for every backend: rhs,
-    jacobian, velocities, divergence, actuators and configuration of (t, y[, q], p); period
-    and region of the parameters alone."""
+    jacobian, parameter_jacobian, velocities, divergence, actuators and configuration of
+    (t, y[, q], p); period, period_gradient and region of the parameters alone."""
     n = len(system.state)
+    npar = len(system.parameters)
     vel = [system.velocities[k] for k in ("v1", "omega") if k in system.velocities]
     state = ", ".join(names(system.state))
     out = [
         Spec("rhs", f"d({state})/d{system.time}", tuple(system.rhs), shape=(n,)),
         Spec("jacobian", f"d(rhs)/d({state}), row i = d(rhs_i)", tuple(system.jacobian()),
              shape=(n, n)),
+        Spec("parameter_jacobian", f"d(rhs)/d({', '.join(names(system.parameters))}), row i = "
+             "d(rhs_i), the derivative of the period map in a parameter (docs/continuation.md)",
+             tuple(system.parameter_jacobian()), shape=(n, npar)),
         Spec("velocities", f"({', '.join(k for k in ('v1', 'omega') if k in system.velocities)})"
              " of the platform", tuple(vel), shape=(len(vel),)),
         Spec("divergence", f"div of rhs over ({state})", (system.divergence,)),
@@ -70,6 +74,10 @@ def dynamics_specs(system: System) -> list[Spec]:
     out.append(Spec("period", "the excitation period in this form's time, of the parameters",
                     () if system.period is None else (system.period,), arguments=("p",),
                     none=system.period is None, direct=True))
+    out.append(Spec("period_gradient", "d(period)/d(parameters), in the order of PARAMETERS",
+                    () if system.period is None else
+                    tuple(sp.diff(system.period, s) for s in system.parameters),
+                    arguments=("p",), shape=(npar,), none=system.period is None, direct=True))
     out.append(Spec("region", "values that must be > 0 (>= 0 where REGION says not strict), "
                     "one per physical condition, of the parameters",
                     tuple(c.expr for c in system.region), arguments=("p",),

@@ -55,6 +55,13 @@ class System:
             rows.append([sp.diff(frozen, s).xreplace(back) for s in self.state])
         return sp.Matrix(rows)
 
+    def parameter_jacobian(self) -> sp.Matrix:
+        """d(rhs_i)/d(parameter_j): the inhomogeneous term of the variational equations in
+        the parameters, behind the exact derivative of the period map in a parameter
+        (docs/continuation.md). Differentiated as written (the coefficient functions of
+        time depend on the parameters too, so nothing is frozen)."""
+        return sp.Matrix([[sp.diff(f, s) for s in self.parameters] for f in self.rhs])
+
 
 @dataclass(frozen=True)
 class Model:

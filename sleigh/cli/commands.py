@@ -4,12 +4,13 @@ status. Imported only when the parser is built."""
 
 from sleigh.cli import analysis as cli_analysis
 from sleigh.cli import chart as cli_chart
+from sleigh.cli import continuation as cli_continuation
 from sleigh.cli import dynamics as cli_dynamics
 from sleigh.cli import invariants as cli_invariants
 from sleigh.cli import optimize as cli_optimize
 from sleigh.cli import reproduce as cli_reproduce
 
 #: (poincare, growth, diffusion, scattering, figure), (simulate, lyapunov), (verify,
-#: invariants), (chart), (reproduce), (optimize)
+#: invariants), (chart), (continue), (reproduce), (optimize)
 REGISTER = [cli_analysis.register, cli_dynamics.register, cli_invariants.register,
-            cli_chart.register, cli_reproduce.register, cli_optimize.register]
+            cli_chart.register, cli_continuation.register, cli_reproduce.register, cli_optimize.register]
