@@ -316,6 +316,19 @@ class _Curve:
             v = np.linalg.lstsq(A, rhs, rcond=None)[0]
         return v / np.linalg.norm(v)
 
+    def advance(self, cur: _Point, h: float, hmin: float, accept=None):
+        """One predictor-corrector step from ``cur`` along its tangent: ``(new point, step
+        used, corrector iterations)``, the step halved until the corrector converges to a
+        point within 3 steps of ``cur`` that ``accept`` takes; ``(None, h, 0)`` below
+        ``hmin``."""
+        while h >= hmin:
+            new, its = self.correct(cur.u + h * cur.v, cur.v)
+            if (new is not None and np.linalg.norm(new.u - cur.u) < 3 * h
+                    and (accept is None or accept(new))):
+                return new, h, its
+            h *= 0.5
+        return None, h, 0
+
     def correct(self, u_pred, v) -> tuple[_Point | None, int]:
         u = np.array(u_pred, dtype=float)
         scale = 1.0 + np.linalg.norm(u)
@@ -509,14 +522,8 @@ def _run_branch(mp, k, start: _Point, v0, st: _Settings, name: str, origin: str,
     for _step in range(st.max_steps):
         cur = pts[-1]
         hmax = st.hmax * max(1.0, np.linalg.norm(cur.u[:n]))  # long steps on an escape
-        new = None
-        while h >= st.hmin:
-            new, its = curve.correct(cur.u + h * cur.v, cur.v)
-            if (new is not None and np.linalg.norm(new.u - cur.u) < 3 * h
-                    and abs(new.u[n] - cur.u[n]) <= st.hmax):
-                break
-            new = None
-            h *= 0.5
+        new, h, its = curve.advance(cur, h, st.hmin,
+                                    lambda q, a0=cur.u[n]: abs(q.u[n] - a0) <= st.hmax)
         if new is None:
             stop = "the corrector failed at the smallest step"
             break
@@ -895,12 +902,7 @@ def continue_bifurcation(system, kind: str, first: str, first_bounds, second: st
         stop = f"{max_steps} steps"
         for _ in range(max_steps):
             cur = pts[-1]
-            new = None
-            while h >= 1e-9 * width:
-                new, its = curve.correct(cur.u + h * cur.v, cur.v)
-                if new is not None and np.linalg.norm(new.u - cur.u) < 3 * h:
-                    break
-                new, h = None, h * 0.5
+            new, h, its = curve.advance(cur, h, 1e-9 * width)
             if new is None:
                 stop = "the corrector failed at the smallest step"
                 break
