@@ -85,10 +85,13 @@ def test_the_dynamics_specifications_are_the_same_for_every_backend():
 
     system = model_of("transverse").dimensional
     specs = modules.dynamics_specs(system)
-    assert [s.name for s in specs] == ["rhs", "jacobian", "velocities", "divergence",
-                                      "actuators", "configuration", "period", "region"]
+    assert [s.name for s in specs] == ["rhs", "jacobian", "parameter_jacobian", "velocities",
+                                      "divergence", "actuators", "configuration", "period",
+                                      "period_gradient", "region"]
     assert {s.name: s.arguments for s in specs}["period"] == ("p",)
+    assert {s.name: s.arguments for s in specs}["period_gradient"] == ("p",)
     assert {s.name: s.shape for s in specs}["jacobian"] == (2, 2)
+    assert {s.name: s.shape for s in specs}["parameter_jacobian"] == (2, len(system.parameters))
     for name in backends.BACKENDS:
         text = modules.module(backends.backend(name), '"""h"""', [], specs, system)
         defined = {n.name for n in ast.parse(text).body if isinstance(n, ast.FunctionDef)}
