@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "8919fe0245707a8d29da65b0478d07d59b223a70373c009987b4c739ad0c4093",
+        "sha256": "9f983b303c3f06554cc8587ebb6e2c66f83d6c128a60355ef6b1fbce0a00c971",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "88774b4fbe99cc7ca95b943aa4f93c80081987573ecd532e5494fd424e00c113",
+        "sha256": "45ff32bb39407da9d3107fe16bc791071b5c788b3d7a439f0bf480667eeea802",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "b002d7b0e467e5af66a4a78b459e655deba0833712d4b3ecd80988517f8fd002",
+        "sha256": "f9e492845e68d5169e6acc7bb53f901a30ac5c5ff25090fa0bda437a6b2bb990",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "4ac4a32f337f358a6467972d232a1d02242748b4276d3d95ac09e22bfee88159",
+        "sha256": "26794a4e714aed84f31baac2fc21f99d9061889b0dc69eba9be98fc881f85ddf",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -303,7 +303,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "b47e26d908609e333a2149dfd8fa51dd29d9d0f45fc0262316b6d20279ae7e59",
+        "sha256": "4725b341bcecaaf5d68e5456b48fd6da1bc40f2aeb3e6d3dcfe167100d93fadb",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +366,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "d9d1e0f4a9676ae640291b7e1b5ac99db277ecf0c7ff26d8bef006b45719de59",
+        "sha256": "333dea3a0fb8bcb8f2d779beadbceebcccab41402b430027bffef8b5619227f1",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +406,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "2e9e81fcf6113397d45885e51ad32b379d022d657b07f8b81f11623b0bb3741b",
+        "sha256": "764bfe16d0fa5b645fd77d089453fbbf553e68b8d377e8bcc9d8a9dac960035c",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +472,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "4e13686944cc7f029fe05ef3dcfba647538648565e497a7449b54c7e68a6314b",
+        "sha256": "7a3fda4f0ae996554e030fc9164b4a03d348721a22e4a191543849f6a44d1cab",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +538,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "d6fd81eb199860b93c23d0968629e87a65db747de62e83beb7ff789f7e23f502",
+        "sha256": "c55e70a37be29dafd17240844c1a93d9c39913049616cd6298d14b5e262e646f",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +585,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "d0eac776f59469735f100db40493fdc28172c2f665b962718ad152fc001cf168",
+        "sha256": "8834a2e6afc5b36d8ac5e664898ea43a32bcf51f376c3e3f19fdb18f50ca53a8",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -691,7 +691,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "adac5df4a425d8654a981b159dd92653aed81ee83b1e56bfa3246d396e94f679",
+        "sha256": "6a775cfe1cf460d7f2e79aed68939228ba8dd75941b7babffe1616e5e1002090",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +735,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "c76974769dc3eeb974f7a7d4bc2bfa687f439a42beb78991714bc4aeb17de1fd",
+        "sha256": "dc25bbf897f667ae0728fe55483f53994042b76415437c04a2cbee5da0cc5805",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

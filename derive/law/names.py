@@ -36,6 +36,7 @@ CODE_NAMES = frozenset({
     "ACTUATORS", "INPUTS_SHA256", "AUTONOMOUS", "DISSIPATIVE", "DISSIPATION", "CLAIMS",
     "CLAIM_STATUS", "LAWS",
     "rhs", "jacobian", "velocities", "divergence", "actuators", "configuration", "period",
+    "parameter_jacobian", "period_gradient",
     "region", "registry",
 })
 

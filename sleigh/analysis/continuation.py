@@ -927,3 +927,111 @@ def continue_bifurcation(system, kind: str, first: str, first_bounds, second: st
     return {"kind": kind, "label": label, "first": first, "second": second, "iterate": k,
             "values": U[:, n:], "points": U[:, :n], "stop": "; ".join(stops),
             "map_calls": mp.calls}
+
+
+# ---------------------------------------------------------------------- results on disk
+def read_result(path) -> dict:
+    """A result written by ``sleigh continue --out FILE.json|FILE.nc``, checked before it is
+    believed: its law, form, parameter values, two-parameter ``curves`` (each ``values`` an
+    (N, 2) array of finite numbers) and the special points of its branches. A file that is
+    not such a result is refused in one line naming it and the field."""
+    import json
+    from pathlib import Path
+
+    p = Path(path).expanduser()
+    where = f"{path}"
+    if not p.is_file():
+        raise SleighError(f"{where}: no such file")
+    try:
+        if p.suffix.lower() == ".nc":
+            import xarray as xr
+
+            with xr.open_dataset(p, engine="netcdf4") as ds:
+                text = ds.attrs.get("result")
+            if not isinstance(text, str):
+                raise SleighError(f"{where}: a NetCDF file without the attribute 'result' of "
+                                  "sleigh continue --out")
+        else:
+            text = p.read_text()
+        data = json.loads(text)
+    except SleighError:
+        raise
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise SleighError(f"{where}: not a result of sleigh continue --out "
+                          f"({type(exc).__name__}: {str(exc).splitlines()[0][:80]})") from None
+    if not isinstance(data, dict):
+        raise SleighError(f"{where}: not a result of sleigh continue --out (expected an object)")
+    for key, kind in (("law", str), ("form", str), ("parameter", str), ("values", dict),
+                      ("branches", list), ("curves", list)):
+        if not isinstance(data.get(key), kind):
+            raise SleighError(f"{where}: field {key!r}: missing or not a {kind.__name__} "
+                              "(expected a result of sleigh continue --out)")
+    values = {}
+    for k, v in data["values"].items():
+        if not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SleighError(f"{where}: field 'values.{k}': expected a finite number")
+        values[str(k)] = float(v)
+    curves = []
+    for i, c in enumerate(data["curves"]):
+        name = f"curves[{i}]"
+        if not isinstance(c, dict):
+            raise SleighError(f"{where}: field {name!r}: expected an object")
+        for key in ("kind", "first", "second"):
+            if not isinstance(c.get(key), str):
+                raise SleighError(f"{where}: field '{name}.{key}': missing or not a text")
+        try:
+            v = np.asarray(c.get("values"), dtype=float)
+        except (TypeError, ValueError):
+            v = np.zeros((0, 3))
+        if v.ndim != 2 or v.shape[1] != 2 or not len(v) or not np.all(np.isfinite(v)):
+            raise SleighError(f"{where}: field '{name}.values': expected pairs of finite "
+                              f"numbers ({c['first']}, {c['second']})")
+        it = c.get("iterate", 1)
+        curves.append({"kind": c["kind"], "first": c["first"], "second": c["second"],
+                       "iterate": int(it) if isinstance(it, int) and it > 0 else 1,
+                       "values": v})
+    special = []
+    for j, b in enumerate(data["branches"]):
+        for s in (b.get("special", []) if isinstance(b, dict) else []):
+            v = s.get("value") if isinstance(s, dict) else None
+            if isinstance(v, (int, float)) and math.isfinite(v) and isinstance(s.get("label"), str):
+                special.append({"label": s["label"], "value": float(v), "branch": j})
+    return {"law": data["law"], "form": data["form"], "parameter": data["parameter"],
+            "values": values, "curves": curves, "special": special, "path": str(path)}
+
+
+def curves_on(result: dict, law: str, form: str, x: str, y: str, fixed: dict) -> list[dict]:
+    """The curves and special points of ``result`` (:func:`read_result`) in the plane of a
+    chart of ``law`` over ``(x, y)`` with the other parameters ``fixed``: a list of
+    ``{"label", "x", "y", "point"}`` (``point`` False for a curve, True for a special point
+    of a branch: its label LP, BP, PD, NS or escape). Refused in one line when the result
+    is of another law or form, in other parameters, or at other values of the fixed ones."""
+    where = result["path"]
+    if result["law"] != law or result["form"] != form:
+        raise SleighError(f"{where}: a continuation of {result['law']} ({result['form']} "
+                          f"form); the chart is of {law} ({form} form)")
+    own = dict(result["values"])
+    for name, v in fixed.items():
+        if name in own and not math.isclose(own[name], float(v), rel_tol=1e-9, abs_tol=1e-12):
+            raise SleighError(f"{where}: its {name} = {own[name]:g} differs from the chart's "
+                              f"{name} = {float(v):g}")
+    out = []
+    for c in result["curves"]:
+        if {c["first"], c["second"]} != {x, y}:
+            raise SleighError(f"{where}: a curve in ({c['first']}, {c['second']}); the "
+                              f"chart's axes are ({x}, {y})")
+        v = c["values"] if c["first"] == x else c["values"][:, ::-1]
+        out.append({"label": f"{c['kind']} (period {c['iterate']})", "x": v[:, 0],
+                    "y": v[:, 1], "point": False})
+    p = result["parameter"]
+    other = y if p == x else x if p == y else None
+    if other is not None and other in own:
+        for s in result["special"]:
+            xy = (s["value"], own[other]) if p == x else (own[other], s["value"])
+            out.append({"label": s["label"], "x": np.array([xy[0]]), "y": np.array([xy[1]]),
+                        "point": True})
+    if not out:
+        raise SleighError(f"{where}: nothing to draw in ({x}, {y}): no curves (run sleigh "
+                          f"continue with --second) and its parameter {p} is not an axis")
+    return out
+

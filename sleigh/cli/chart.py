@@ -56,6 +56,7 @@ def cmd_chart(args) -> int:
     check_out(args.out)
     scheduler_of(args.scheduler)
     curves, panels = _plot_inputs(args, spec)
+    bifurcations = _bifurcations(args, spec)
     t0 = time.perf_counter()
     ds = chart(spec, out=args.out, overwrite=args.overwrite, scheduler=args.scheduler,
                workers=args.workers, threads_per_worker=args.threads_per_worker,
@@ -70,7 +71,7 @@ def cmd_chart(args) -> int:
         cells, letters = panels
         drawn = panel_orbits(ds, cells, letters=letters, path=args.path) if cells else None
         fig = chart_figure(ds, curves=curves, panels=drawn, path=args.plot,
-                           law_path=args.path)
+                           law_path=args.path, bifurcations=bifurcations)
         pyplot().close(fig)
     summary = _summary(ds, REGIMES, wall, args)
     if args.json:
@@ -108,6 +109,25 @@ def _plot_inputs(args, spec):
             raise SleighError(f"--panels {text!r}: expected {spec.x.name}=VALUE,"
                               f"{spec.y.name}=VALUE (the charted parameters)")
     return curves, (panels, "".join(letters) or None)
+
+
+def _bifurcations(args, spec) -> list:
+    """The curves of ``--bifurcations FILE`` (a result of ``sleigh continue --out``), read
+    and checked against the chart's law, axes and fixed parameters before any work."""
+    if not args.bifurcations:
+        return []
+    if not args.plot:
+        raise SleighError("--bifurcations: draws on the picture; give --plot FILE.png too")
+    from sleigh.analysis.continuation import curves_on, read_result
+
+    out = []
+    for path in args.bifurcations:
+        try:
+            out += curves_on(read_result(path), spec.law, spec.form, spec.x.name, spec.y.name,
+                             dict(spec.fixed))
+        except SleighError as exc:
+            raise type(exc)(f"--bifurcations {exc}") from None
+    return out
 
 
 def _summary(ds, regimes, wall, args) -> dict:
@@ -180,6 +200,9 @@ def register(sub) -> None:
                    help="a derived curve on the picture: y as an expression of x and the "
                         "fixed parameters, e.g. '(J + mu*(1 - mu))/delta', or 'LHS = RHS' "
                         "(repeatable)")
+    p.add_argument("--bifurcations", action="append", metavar="FILE",
+                   help="draw the curves and special points of a continuation (sleigh "
+                        "continue ... --out FILE.json|FILE.nc) over the maps (repeatable)")
     p.add_argument("--panels", action="append", metavar="[L:]X=V,Y=V",
                    help="a cell whose period-map iterations are drawn in a panel, e.g. "
                         "mu=0.64,alpha=0.5, lettered in order or by its prefix "

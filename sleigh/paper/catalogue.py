@@ -24,6 +24,7 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 from sleigh.core.system import load, region_conditions
+from sleigh.paper import bifurcations as _bifurcations
 
 LAW = "transverse"
 
@@ -770,6 +771,26 @@ ITEMS: tuple[Item, ...] = (
          "The iterates approach the stable fixed point of chart (d) and the sleigh settles into "
          "a steady drift with periodic wiggles. Compare the straightening path.",
          compute_fig55, {"periods": 400}, {"periods": 120}, figure="fig55"),
+    Item("continuation", "numbers", "Periodic points of the map by continuation: fig55's "
+         "point, the band of chart (e), a period-doubling cascade",
+         {"alpha": "0.5..2", "delta": 0.3, "mu": "0.1; 0.02..0.24; 0.64", "J": 0.25},
+         "fig55's stable point near (0.768, 0.0377); the chart's Z = (5, 0); the window's "
+         "orbits from Z = (0, 0.3)",
+         "The paper: stable and unstable degenerate fixed points arise in J/delta < alpha < "
+         "(J + mu(1-mu))/delta and go to infinity as alpha increases, after which the sleigh "
+         "accelerates; inside the chaotic region there are windows of stable high-period "
+         "points. Compare where fig55's point is born and escapes (with simulations on both "
+         "sides), the band's edges against the chart's regimes, and the cascade's flips.",
+         _bifurcations.compute_continuation,
+         {"max_steps": 300, "side": 0.01, "escape_periods": 40, "mu_range": (0.02, 0.24),
+          "alpha_range": (0.76, 1.34), "mu_cells": 23, "alpha_cells": 30, "periods": 1000,
+          "transient": 200, "scheduler": "local", "above_fold": 0.01, "band_transient": 300,
+          "scan_alpha": (0.1, 0.83), "scan_cells": 147, "refine_cells": 161,
+          "scan_periods": 400, "max_period": 32, "cascade_width": 0.0025, "switch": 4,
+          "drift_periods": 4000},
+         {"mu_cells": 12, "alpha_cells": 15, "periods": 400, "transient": 100,
+          "scheduler": "serial", "scan_cells": 74, "refine_cells": 81, "switch": 2,
+          "drift_periods": 2000}),
     Item("spectrum", "numbers", "Lyapunov spectrum on the strange attractor (fig22, chart b)",
          dict(FIG22), "tau = 0, Z1 = 0, Z2 = 0.3 (fig22)",
          "The paper quotes lambda1 ≈ 0.11, lambda2 ≈ 0, lambda3 ≈ -0.26 for the attractor of "

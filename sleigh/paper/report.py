@@ -48,6 +48,11 @@ def measured_text(n: dict) -> str:
     return f"{v:.{decimals}f} ± {u:.2g}"
 
 
+def _how(n: dict) -> str:
+    """A number's "how compared": its rule and its note, either of which may be empty."""
+    return "; ".join(x for x in (n.get("rule", ""), n.get("note", "")) if x)
+
+
 def _write(path: Path, text: str) -> None:
     from sleigh.core import files
 
@@ -107,7 +112,7 @@ def markdown(records, meta) -> str:
             out += ["| quantity | paper | measured | status | how compared |",
                     "|---|---|---|---|---|"]
             for n in r["numbers"]:
-                rule = n.get("rule", "") + (f"; {n['note']}" if n.get("note") else "")
+                rule = _how(n)
                 out.append(f"| {_md_tex(n['tex'])} {_md_cell(n['name'])} | {_md_cell(n['paper_text'])}"
                            f" | {measured_text(n)} | {STATUS_TEXT[n['status']]} | "
                            f"{_md_cell(rule)} |")
@@ -244,7 +249,7 @@ def page(records, meta) -> tuple[str, list]:
             parts.append("<table><tr><th>quantity</th><th>paper</th><th>measured</th>"
                          "<th>status</th><th>how compared</th></tr>")
             for n in r["numbers"]:
-                rule = n.get("rule", "") + (f"; {n['note']}" if n.get("note") else "")
+                rule = _how(n)
                 parts.append(f"<tr><td>{m(n['tex'])} {e(n['name'])}</td>"
                              f"<td>{e(n['paper_text'])}</td><td>{e(measured_text(n))}</td>"
                              f"<td>{_badge(n['status'])}</td><td>{e(rule)}</td></tr>")

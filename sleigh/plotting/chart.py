@@ -296,8 +296,35 @@ def _draw_curves(ax, axes: ChartAxes, curves, fx, fy):
     return handles
 
 
+def _draw_bifurcations(ax, bifurcations):
+    """Continued curves (solid black-edged lines) and special points of branches (black
+    markers, one legend entry per label) on ``ax``; legend handles."""
+    from matplotlib.lines import Line2D
+
+    from sleigh.plotting.continuation import MARKS
+
+    handles, seen = [], set()
+    colours = ("#6a3d9a", "#b15928", "#1f78b4", "#000000")
+    lines = [b for b in bifurcations if not b["point"]]
+    for i, b in enumerate(lines):
+        c = colours[i % len(colours)]
+        ax.plot(b["x"], b["y"], "-", color=c, lw=1.8, zorder=6)
+        if ax.get_label() == "lambda1":
+            handles.append(Line2D([], [], color=c, lw=1.8, label=f"continued: {b['label']}"))
+    for b in bifurcations:
+        if not b["point"]:
+            continue
+        m = MARKS.get(b["label"], "x")
+        ax.plot(b["x"], b["y"], m, color="k", mfc="white", ms=6, zorder=7)
+        if b["label"] not in seen and ax.get_label() == "lambda1":
+            seen.add(b["label"])
+            handles.append(Line2D([], [], ls="", marker=m, color="k", mfc="white",
+                                  label=f"continued: {b['label']}"))
+    return handles
+
+
 def chart_figure(ds, *, curves=(), panels=None, path=None, region: bool = True,
-                 law_path=None):
+                 law_path=None, bifurcations=()):
     """The picture of a chart Dataset (the layout of docs/architecture.md's chart): the
     lambda1 map with a colour bar and the regimes with a legend, over the two charted
     parameters.
@@ -306,7 +333,9 @@ def chart_figure(ds, *, curves=(), panels=None, path=None, region: bool = True,
     on both maps; ``region`` draws the boundary of the derived physical region (the law
     found by name, in ``law_path`` too) and hatches its unphysical side; ``panels`` (a list
     of :class:`sleigh.charts.panels.Panel`) adds one small axes of map iterations per cell
-    under the maps, and marks the cells on the lambda1 map. Saved atomically into ``path``
+    under the maps, and marks the cells on the lambda1 map; ``bifurcations`` (from
+    :func:`sleigh.analysis.continuation.curves_on`) draws continued bifurcation curves and
+    special points on both maps (docs/continuation.md). Saved atomically into ``path``
     when given. Returns the matplotlib Figure (the caller closes it); its axes are labelled
     ``"lambda1"``, ``"regime"`` and ``"panel (a)"``, ... (``Axes.get_label``).
     """
@@ -367,6 +396,8 @@ def chart_figure(ds, *, curves=(), panels=None, path=None, region: bool = True,
     for ax in (ax_lam, ax_reg):
         handles = _draw_curves(ax, axes, parsed, fx, fy)
     extra.extend(handles)
+    for ax in (ax_lam, ax_reg):
+        extra.extend(_draw_bifurcations(ax, bifurcations))
 
     for ax in (ax_lam, ax_reg):
         ax.set_xlim(axes.limits(axes.x))

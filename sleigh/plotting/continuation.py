@@ -10,7 +10,8 @@ import numpy as np
 from sleigh.core.system import greek_name
 from sleigh.plotting.base import pyplot, save_figure, set_title
 
-_MARK = {"LP": "s", "BP": "D", "PD": "^", "NS": "o", "escape": ">"}
+#: the marker of each kind of special point
+MARKS = {"LP": "s", "BP": "D", "PD": "^", "NS": "o", "escape": ">"}
 
 
 def _runs(stable: np.ndarray):
@@ -23,15 +24,11 @@ def _runs(stable: np.ndarray):
             start = i
 
 
-def plot_continuation(path, result, *, component: int = 0, curves=(), title: str = "") -> None:
-    """``result`` (a :class:`sleigh.analysis.continuation.Continuation`) into ``path``:
-    the state component ``component`` of every branch against the parameter; ``curves``
-    (results of :func:`sleigh.analysis.continuation.continue_bifurcation`) in a second
-    panel."""
+def draw_branches(ax, result, component: int = 0) -> None:
+    """Every branch of ``result`` into ``ax``: its state component ``component`` against the
+    parameter, stable solid, unstable dashed, neutral dotted; the special points marked
+    and named."""
     plt = pyplot()
-    two = bool(curves)
-    fig, axes = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 6.5, 4.6))
-    ax = axes[0] if two else axes
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for j, b in enumerate(result.branches):
         if not len(b.values):
@@ -45,17 +42,33 @@ def plot_continuation(path, result, *, component: int = 0, curves=(), title: str
             f" ({b.origin})" if b.origin != "start" else ""))
         names: dict = {}  # coincident points (a symmetric fold is LP and BP) share a label
         for s in b.special:
-            ax.plot(s.value, s.point[component], _MARK.get(s.label, "x"), color="k", ms=6,
+            ax.plot(s.value, s.point[component], MARKS.get(s.label, "x"), color="k", ms=6,
                     mfc="none" if s.label != "escape" else "k")
             key = (round(s.value, 6), round(float(s.point[component]), 4))
             names.setdefault(key, []).append(s.label)
         for (x, y), labels in names.items():
             ax.annotate("/".join(labels), (x, y), textcoords="offset points", xytext=(4, 4),
                         fontsize=8)
+
+
+def _style_legend(ax, result) -> None:
     ax.plot([], [], "k-", label="stable")
     ax.plot([], [], "k--", label="unstable")
     if any(s == "neutral" for b in result.branches for s in b.stability):
         ax.plot([], [], "k:", label="neutral (a multiplier within 1e-6 of the circle)")
+
+
+def plot_continuation(path, result, *, component: int = 0, curves=(), title: str = "") -> None:
+    """``result`` (a :class:`sleigh.analysis.continuation.Continuation`) into ``path``:
+    the state component ``component`` of every branch against the parameter; ``curves``
+    (results of :func:`sleigh.analysis.continuation.continue_bifurcation`) in a second
+    panel."""
+    plt = pyplot()
+    two = bool(curves)
+    fig, axes = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 6.5, 4.6))
+    ax = axes[0] if two else axes
+    draw_branches(ax, result, component)
+    _style_legend(ax, result)
     ax.set_xlabel(greek_name(result.parameter))
     ax.set_ylabel(result.state[component])
     ax.legend(fontsize=7)
@@ -75,3 +88,81 @@ def plot_continuation(path, result, *, component: int = 0, curves=(), title: str
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def reproduction_figure(a: dict, b: dict, c: dict):
+    """The figure of the reproduction's item ``continuation`` (sleigh/paper/bifurcations.py):
+    (a) fig55's branch in alpha with the escape, the paper's threshold and J/delta; (b) the
+    band in (mu, alpha) over the chart's regimes; (c) the period-doubling cascade of the
+    window over the orbits of the scan. Returns the Figure."""
+    from matplotlib.colors import ListedColormap
+
+    from sleigh.charts import REGIMES
+    from sleigh.plotting.chart import REGIME_COLOURS
+
+    plt = pyplot()
+    fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(16, 4.8))
+    res = a["result"]
+    draw_branches(ax1, res, 0)
+    _style_legend(ax1, res)
+    J, delta, mu = res.values["J"], res.values["delta"], res.values["mu"]
+    for x, style, text in ((a["escape"].value, "-", "escape"),
+                           (a["paper"], "-.", "(J + mu(1-mu))/delta"),
+                           (J / delta, ":", "J/delta")):
+        ax1.axvline(x, color="0.4", ls=style, lw=1.0, label=f"{text} = {x:.5g}")
+    ax1.set_yscale("symlog", linthresh=1.0)
+    ax1.set_ylim(top=300)
+    ax1.set_xlim(J / delta - 0.03, a["paper"] + 0.05)
+    ax1.set_xlabel(greek_name("alpha"))
+    ax1.set_ylabel(res.state[0])
+    ax1.legend(fontsize=7, loc="upper left")
+    ax1.set_title(f"(a) fig55's fixed point, mu = {mu:g}", fontsize=9)
+
+    ds = b["chart"]
+    code = np.asarray(ds["regime"], dtype=float)
+    code[~np.asarray(ds["physical"], dtype=bool)] = np.nan
+    cmap = ListedColormap([REGIME_COLOURS.get(n, "#cccccc") for n in REGIMES])
+    ax2.pcolormesh(b["mu"], b["alpha"], code.T, cmap=cmap, vmin=-0.5, vmax=len(REGIMES) - 0.5,
+                   shading="nearest")
+    ax2.plot(b["fold_mu"], b["fold_alpha"], "k-", lw=1.6, label="fold (continued in mu)")
+    ok = np.isfinite(b["upper"])
+    ax2.plot(b["mu"][ok], b["upper"][ok], "k^-", ms=4, lw=1.2, label="escape (at each mu)")
+    m = np.linspace(b["mu"].min(), b["mu"].max(), 200)
+    ax2.plot(m, (J + m * (1 - m)) / delta, "w-.", lw=1.2, label="(J + mu(1-mu))/delta")
+    ax2.plot(m, np.full_like(m, J / delta), "w:", lw=1.2, label="J/delta")
+    from matplotlib.patches import Patch
+
+    present = sorted({int(v) for v in code[np.isfinite(code)].ravel()})
+    handles = ax2.get_legend_handles_labels()[0]
+    handles += [Patch(color=REGIME_COLOURS.get(REGIMES[i], "#cccccc"), label=REGIMES[i])
+                for i in present]
+    ax2.legend(handles=handles, fontsize=7, loc="upper left")
+    ax2.set_ylim(b["alpha"].min(), b["alpha"].max())
+    ax2.set_xlim(b["mu"].min(), b["mu"].max())
+    ax2.set_xlabel(greek_name("mu"))
+    ax2.set_ylabel(greek_name("alpha"))
+    ax2.set_title("(b) the band of chart (e): chart regimes from Z = (5, 0), blank outside "
+                  "the physical region", fontsize=9)
+
+    w = c["window"]
+    pts = w["fine_orbits"]  # (periods + 1, cells, n)
+    tail = pts[-min(128, len(pts)):, :, 0]
+    ax3.plot(np.broadcast_to(w["fine"], tail.shape).ravel(), tail.ravel(), ",", color="0.55",
+             rasterized=True)
+    draw_branches(ax3, c["result"], 0)
+    _style_legend(ax3, c["result"])
+    flips = [p.value for p in c["flips"]]
+    lo = (c["folds"][0].value if c["folds"] else w["fine"].min()) - 2e-4
+    hi = (flips[-1] + 3 * (flips[-1] - flips[-2]) if len(flips) > 1 else w["fine"].max())
+    ax3.set_xlim(lo, hi)
+    zs = [b.points[(b.values >= lo) & (b.values <= hi), 0] for b in c["result"].branches]
+    zs = np.concatenate([z for z in zs if z.size] or [np.zeros(1)])
+    pad = max(0.6 * (zs.max() - zs.min()), 0.01)
+    ax3.set_ylim(zs.min() - pad, zs.max() + pad)
+    ax3.set_xlabel(greek_name("alpha"))
+    ax3.set_ylabel(c["result"].state[0])
+    ax3.legend(fontsize=7, loc="lower left")
+    ax3.set_title(f"(c) a window at mu = {c['result'].values['mu']:g}: its cascade over the "
+                  "orbits (grey)", fontsize=9)
+    fig.tight_layout()
+    return fig
