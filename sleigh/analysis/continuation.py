@@ -232,12 +232,13 @@ class CallableMap:
         y = np.asarray(y, dtype=float)
         M = np.eye(self.n)
         Pa = np.zeros((self.n, len(a)))
-        for _ in range(int(k)):
-            self.calls += 1
-            y, Mi, Pai = self.fun(y, a)
-            y, Mi, Pai = (np.asarray(y, dtype=float), np.atleast_2d(Mi),
-                          np.asarray(Pai, dtype=float).reshape(self.n, len(a)))
-            M, Pa = Mi @ M, Mi @ Pa + Pai
+        with np.errstate(over="ignore", invalid="ignore"):  # a far trial: inf, rejected
+            for _ in range(int(k)):
+                self.calls += 1
+                y, Mi, Pai = self.fun(y, a)
+                y, Mi, Pai = (np.asarray(y, dtype=float), np.atleast_2d(Mi),
+                              np.asarray(Pai, dtype=float).reshape(self.n, len(a)))
+                M, Pa = Mi @ M, Mi @ Pa + Pai
         return y, M, Pa
 
     def physical(self, a) -> bool:
@@ -267,6 +268,14 @@ def _bialternate_minus_identity(M: np.ndarray) -> float:
 def _sorted_eigs(M):
     ev = np.linalg.eigvals(M)
     return ev[np.argsort(-np.abs(ev), kind="stable")]
+
+
+def _pair_on_circle(M, tol: float) -> bool:
+    """Whether a complex pair of multipliers of ``M`` lies within ``tol`` of the unit
+    circle."""
+    w = np.linalg.eigvals(M)
+    w = w[np.abs(w.imag) > 1e-12]
+    return bool(w.size) and bool(np.min(np.abs(np.abs(w) - 1)) <= tol)
 
 
 def stability_of(multipliers, neutral_tol: float = 1e-6) -> str:
@@ -342,10 +351,9 @@ class _Curve:
                 du = np.linalg.solve(A, b)
             except np.linalg.LinAlgError:
                 return None, it
-            u = u + du
             if np.linalg.norm(du) <= 1e-10 * scale and np.linalg.norm(pt.F) <= self.tol * scale:
-                pt = self.point(u)
-                return (pt, it) if pt is not None else (None, it)
+                return pt, it  # converged at u: the next step would move it by |du| only
+            u = u + du
         pt = self.point(u)
         if pt is not None and np.linalg.norm(pt.F) <= self.tol * scale:
             return pt, self.maxiter
@@ -427,7 +435,10 @@ def fold_coefficient(mp, y, a, k: int = 1, eps: float = 1e-5) -> float:
     wt, U = np.linalg.eig(A.T)
     p = np.real(U[:, np.argmin(np.abs(wt - 1))])
     q = q / np.linalg.norm(q)
-    p = p / (p @ q)
+    pq = p @ q
+    if abs(pq) < 1e-8 * np.linalg.norm(p):  # the multiplier 1 is not simple (a Jordan block)
+        return float("nan")
+    p = p / pq
     return float(p @ (dM(q) @ q) / 2)
 
 
@@ -519,6 +530,27 @@ def _run_branch(mp, k, start: _Point, v0, st: _Settings, name: str, origin: str,
     tests_prev = _tests(start, n)
     norm0 = max(1.0, float(np.linalg.norm(start.u[:n])))
     threshold = st.threshold if st.threshold else 50 * norm0
+    def detect(cur, new, before):
+        """The tests at ``new``; a sign change since ``before`` (at ``cur``) located."""
+        after = _tests(new, n)
+        if st.detect:
+            # on a neutral stretch (a conservative or reversible law's elliptic points, with
+            # multipliers on the unit circle) the Neimark-Sacker test is zero but for
+            # rounding: its sign changes there are not bifurcations
+            neutral = all(_pair_on_circle(q.M, st.neutral_tol) for q in (cur, new))
+            for label in ("LP", "BP", "PD", "NS"):
+                g0, g1 = before[label], after[label]
+                if not (g0 * g1 < 0 and min(abs(g0), abs(g1)) > 0):
+                    continue
+                if label == "NS" and neutral:
+                    continue
+                sp = _locate(mp, k, curve, cur, new, label, n, name, len(pts) - 1, st)
+                if sp is not None:
+                    special.append(sp)
+                    if label == "PD" and depth < st.switch:
+                        _switch(mp, k, sp, st, name, out, depth)
+        return after
+
     for _step in range(st.max_steps):
         cur = pts[-1]
         hmax = st.hmax * max(1.0, np.linalg.norm(cur.u[:n]))  # long steps on an escape
@@ -552,23 +584,14 @@ def _run_branch(mp, k, start: _Point, v0, st: _Settings, name: str, origin: str,
             bound = st.lo if a < st.lo else st.hi
             stop = f"the bound {name} = {bound:g}"
             last = _at_bound(curve, cur, bound, n)
-            if last is not None:
+            if last is not None:  # the last step, onto the bound, is tested too
+                detect(cur, last, tests_prev)
                 pts.append(last)
             break
         if not mp.physical(new.u[n:]):
             stop = f"the boundary of the physical region near {name} = {a:.6g}"
             break
-        tests = _tests(new, n)
-        if st.detect:
-            for label in ("LP", "BP", "PD", "NS"):
-                g0, g1 = tests_prev[label], tests[label]
-                if not (g0 * g1 < 0 and min(abs(g0), abs(g1)) > 0):
-                    continue
-                sp = _locate(mp, k, curve, cur, new, label, n, name, len(pts) - 1, st)
-                if sp is not None:
-                    special.append(sp)
-                    if label == "PD" and depth < st.switch:
-                        _switch(mp, k, sp, st, name, out, depth)
+        tests = detect(cur, new, tests_prev)
         pts.append(new)
         tests_prev = tests
         h = min(h * (1.5 if its <= 3 else 1.0 if its <= 5 else 0.5), hmax)
@@ -657,6 +680,10 @@ def _locate(mp, k, curve, a_pt, b_pt, label, n, name, index, st) -> SpecialPoint
         except np.linalg.LinAlgError:
             pass
         note = "two periodic points merge"
+        if coef is not None and not math.isfinite(coef):
+            coef = None
+            note += ("; the multiplier 1 is not simple (a Jordan block, as at a branch point "
+                     "of a reversible law), so no fold coefficient")
     return SpecialPoint(label, kind, float(a[0]), y.copy(), mult, index, coef, crit, note)
 
 
@@ -674,13 +701,17 @@ def _switch(mp, k, sp: SpecialPoint, st: _Settings, name: str, out: list, depth:
     v0 = np.concatenate([q, [0.0]])
     u0 = np.concatenate([y, [a]])
     eps = 1e-2 * max(1.0, np.linalg.norm(y))
-    for _ in range(12):
+    for _ in range(20):
         pt, _its = curve.correct(u0 + eps * v0, v0)
         if pt is not None and st.lo <= pt.u[n] <= st.hi:
-            # on the new branch, not back on the branch of period k, and near the flip
+            # on the new branch, not back on the branch of period k, and near the flip; at a
+            # supercritical flip the new branch is born stable, so a landing point that is
+            # not has gone past the next bifurcation (a cascade's flips crowd together)
             Pk = mp(pt.u[:n], pt.u[n:], k)[0]
+            born_stable = (sp.criticality != "supercritical"
+                           or np.max(np.abs(np.linalg.eigvals(pt.M))) < 1.0)
             if (np.linalg.norm(Pk - pt.u[:n]) > 10 * st.tol * (1 + np.linalg.norm(pt.u[:n]))
-                    and abs(pt.u[n] - a) <= st.hmax):
+                    and abs(pt.u[n] - a) <= st.hmax and born_stable):
                 break
         pt = None
         eps *= 0.5

@@ -234,7 +234,7 @@ def cascade(settings) -> dict:
 # ---------------------------------------------------------------------- the item
 def compute_continuation(settings, out):
     """The item: the three parts, their numbers, one figure."""
-    from sleigh.paper.catalogue import _save, number
+    from sleigh.paper.outcome import number, save_png
     from sleigh.plotting.continuation import reproduction_figure
 
     a = fig55_branch(settings)
@@ -305,7 +305,8 @@ def compute_continuation(settings, out):
         numbers.append(number(f"window at mu = {WINDOW_MU:g}: flip {i + 1} (period "
                               f"{w['base'] * 2 ** i} -> {w['base'] * 2 ** (i + 1)})",
                               rf"\alpha_{{PD,{i + 1}}}", p.value, None,
-                              note=f"{p.criticality or 'criticality not resolved'}"
+                              note=f"alpha = {p.value:.10f}; "
+                                   f"{p.criticality or 'criticality not resolved'}"
                                    + (f", coefficient {p.coefficient:.3g}"
                                       if p.coefficient is not None else "")))
     ok = all(ch["kind"] == "periodic" and ch["period"] == ch["expected"] for ch in c["checks"])
@@ -327,7 +328,7 @@ def compute_continuation(settings, out):
              f"window found at alpha = {w['found_at']:.4g} (mu = {WINDOW_MU:g}, from Z = (0, "
              f"0.3)); its lowest period {w['base']} at alpha = {w['alpha']:.6g}"]
     notes += [f"band: {x}" for x in b["stops"]]
-    return {"figures": [{"file": _save(fig, out, "continuation.png"),
+    return {"figures": [{"file": save_png(fig, out, "continuation.png"),
                          "caption": "continuation (a)-(c)"}],
             "numbers": numbers, "outside": False, "notes": notes}
 

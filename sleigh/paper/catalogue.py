@@ -25,6 +25,8 @@ import numpy as np
 from sleigh.core.errors import SleighError
 from sleigh.core.system import load, region_conditions
 from sleigh.paper import bifurcations as _bifurcations
+from sleigh.paper.outcome import number
+from sleigh.paper.outcome import save_png as _save
 
 LAW = "transverse"
 
@@ -63,30 +65,6 @@ class Item:
         return cmd
 
 
-# ------------------------------------------------------------------ numbers and statuses
-def number(name: str, tex: str, measured, uncertainty, *, paper=None, paper_text=None,
-           tol=None, rule: str = "", status: str | None = None, note: str = "") -> dict:
-    """One measured number. With ``paper`` (a float) and ``tol`` the status is computed:
-    ``agrees`` if ``|measured - paper| <= tol``; ``status`` given overrides it (for the
-    paper's qualitative statements, with ``paper_text`` saying what it states)."""
-    measured = None if measured is None else float(measured)
-    uncertainty = None if uncertainty is None else float(uncertainty)
-    if status is None:
-        if paper is None:
-            status = "none"
-        elif measured is None or not math.isfinite(measured):
-            status = "differs"
-        else:
-            status = "agrees" if abs(measured - float(paper)) <= float(tol) else "differs"
-    if status not in ("agrees", "differs", "none"):
-        raise SleighError(f"number {name}: status {status!r}")
-    return {"name": name, "tex": tex, "paper": None if paper is None else float(paper),
-            "paper_text": paper_text if paper_text is not None else
-            ("gives none" if paper is None else f"{paper:g}"),
-            "measured": measured, "uncertainty": uncertainty, "tolerance": tol,
-            "rule": rule, "status": status, "note": note}
-
-
 def _printed_half_unit(text: str) -> float:
     """Half a unit of the last printed digit of ``text`` ("0.11" -> 0.005, "0" -> 0.5)."""
     decimals = len(text.split(".")[1]) if "." in text else 0
@@ -108,14 +86,6 @@ def _system(**params):
 
 
 # ------------------------------------------------------------------ figures
-def _save(fig, out: Path, name: str) -> str:
-    from sleigh.plotting.base import pyplot, save_figure
-
-    save_figure(fig, str(out / name))
-    pyplot().close(fig)
-    return name
-
-
 def _figure_item(name: str):
     """compute() for a figure of :mod:`sleigh.plotting.figures` drawn from its caption."""
 
@@ -786,10 +756,10 @@ ITEMS: tuple[Item, ...] = (
           "alpha_range": (0.76, 1.34), "mu_cells": 23, "alpha_cells": 30, "periods": 1000,
           "transient": 200, "scheduler": "local", "above_fold": 0.01, "band_transient": 300,
           "scan_alpha": (0.1, 0.83), "scan_cells": 147, "refine_cells": 161,
-          "scan_periods": 400, "max_period": 32, "cascade_width": 0.0025, "switch": 4,
+          "scan_periods": 400, "max_period": 64, "cascade_width": 0.0025, "switch": 4,
           "drift_periods": 4000},
          {"mu_cells": 12, "alpha_cells": 15, "periods": 400, "transient": 100,
-          "scheduler": "serial", "scan_cells": 74, "refine_cells": 81, "switch": 2,
+          "scheduler": "serial", "scan_cells": 74, "refine_cells": 81, "switch": 3,
           "drift_periods": 2000}),
     Item("spectrum", "numbers", "Lyapunov spectrum on the strange attractor (fig22, chart b)",
          dict(FIG22), "tau = 0, Z1 = 0, Z2 = 0.3 (fig22)",

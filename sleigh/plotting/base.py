@@ -8,6 +8,9 @@ from pathlib import Path
 
 from sleigh.core.errors import SleighError
 
+#: the marker of each kind of special point of a continuation (docs/continuation.md)
+MARKS = {"LP": "s", "BP": "D", "PD": "^", "NS": "o", "escape": ">"}
+
 
 def wrap_title(text: str, width_inches: float, fontsize: float) -> str:
     """``text`` broken into lines that fit ``width_inches`` at ``fontsize`` points (an

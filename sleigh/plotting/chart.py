@@ -301,7 +301,7 @@ def _draw_bifurcations(ax, bifurcations):
     markers, one legend entry per label) on ``ax``; legend handles."""
     from matplotlib.lines import Line2D
 
-    from sleigh.plotting.continuation import MARKS
+    from sleigh.plotting.base import MARKS
 
     handles, seen = [], set()
     colours = ("#6a3d9a", "#b15928", "#1f78b4", "#000000")

@@ -8,10 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from sleigh.core.system import greek_name
-from sleigh.plotting.base import pyplot, save_figure, set_title
-
-#: the marker of each kind of special point
-MARKS = {"LP": "s", "BP": "D", "PD": "^", "NS": "o", "escape": ">"}
+from sleigh.plotting.base import MARKS, pyplot, save_figure, set_title
 
 
 def _runs(stable: np.ndarray):

@@ -17,9 +17,15 @@ form): ``dy/ds = T f(t0 + T s, y, p)``. Beside the state, the same fixed-step RK
 The Runge–Kutta scheme applied to the variational equations is the derivative of the scheme
 applied to the state, so ``M`` and ``dP^k/dp_j`` are the exact derivatives of the discrete map
 that Newton's method solves for: a corrector converges quadratically. The step is one CasADi
-SX function of ``(s, y, Y, Y_p)`` with ``(t0, p)`` fixed, folded ``k * steps`` times
-(``Function.fold``) and evaluated by CasADi's virtual machine; a call on a two-dimensional
-law with one parameter costs a fraction of a millisecond per period.
+SX function of ``(s, y, Y, Y_p)`` with ``(t0, p)`` fixed. With a C compiler (the backend
+``"compiled"``, the default where :func:`sleigh.tangent.toolchain.unavailable_reason` finds
+none missing) CasADi writes that step as C, a loop of ``k * steps`` steps is put around it,
+and the library is built once into the cache of compiled libraries and loaded only when
+its bytes match the sha256 recorded when it was built (:mod:`sleigh.tangent.toolchain`);
+it is called through ctypes. Without one (``"casadi"``) the step is folded ``k * steps``
+times (``Function.fold``) and evaluated by CasADi's virtual machine. Both give the same
+numbers to rounding; on a two-dimensional law with one parameter a period costs about
+0.09 ms compiled and 1.5 ms in the virtual machine (docs/continuation.md).
 """
 
 from __future__ import annotations
@@ -42,7 +48,8 @@ class ParametricMap:
     the integration produced a non-finite number.
     """
 
-    def __init__(self, system, params=(), *, steps: int = STEPS, t0: float = 0.0):
+    def __init__(self, system, params=(), *, steps: int = STEPS, t0: float = 0.0,
+                 backend: str = "auto"):
         if system.period is None:
             raise SleighError(f"{system.law} ({system.form}) has no period: it has no period "
                               "map to continue")
@@ -62,6 +69,15 @@ class ParametricMap:
         self._fold: dict[int, object] = {}
         self._step = self._build_step()
         self.calls = 0
+        if backend not in ("auto", "compiled", "casadi"):
+            raise SleighError(f"backend: expected auto, compiled or casadi, got {backend!r}")
+        from sleigh.tangent.toolchain import unavailable_reason
+
+        why = unavailable_reason() if backend != "casadi" else "the casadi backend was asked for"
+        if backend == "compiled" and why:
+            raise SleighError(f"backend compiled: unavailable ({why})")
+        self._lib = None if why else self._compile()
+        self.backend = "casadi" if why else "compiled"
 
     def _build_step(self):
         import casadi as ca
@@ -113,8 +129,57 @@ class ParametricMap:
         for i in range(RK8.stages):
             if b[i] != 0.0:
                 zn = zn + (h * b[i]) * ks[i]
-        zn = ca.vertcat(x[0] + h, zn[1:])  # s advanced exactly
+        zn = ca.cse(ca.vertcat(x[0] + h, zn[1:]))  # s advanced exactly; shared subexpressions
         return ca.Function("rk8_parametric", [x, ca.vertcat(h, t0, p)], [zn])
+
+    def _compile(self):
+        """The step as C (CasADi's code generator) inside a loop over the steps, built once
+        into the cache and loaded through ctypes: ``(x, ctl, nsteps, iw, w) -> status``."""
+        import ctypes
+
+        import casadi as ca
+
+        from sleigh.tangent.toolchain import build
+
+        f = self._step
+        cg = ca.CodeGenerator("sleigh_parametric", {"with_header": False})
+        cg.add(f)
+        nx = f.size1_in(0)
+        driver = f"""
+int sleigh_parametric(double* x, const double* ctl, int nsteps, casadi_int* iw,
+                      casadi_real* w) {{
+  const casadi_real* arg[{max(f.sz_arg(), 2)}];
+  casadi_real* res[{max(f.sz_res(), 1)}];
+  double xn[{nx}];
+  int i, j;
+  for (i = 0; i < nsteps; ++i) {{
+    arg[0] = x; arg[1] = ctl; res[0] = xn;
+    if ({f.name()}(arg, res, iw, w, 0)) return 1;
+    for (j = 0; j < {nx}; ++j) x[j] = xn[j];
+  }}
+  return 0;
+}}
+"""
+        lib = build(cg.dump() + driver, name="sleigh_parametric")
+        fn = ctypes.CDLL(str(lib)).sleigh_parametric
+        dp = ctypes.POINTER(ctypes.c_double)
+        fn.argtypes = [dp, dp, ctypes.c_int, ctypes.c_void_p, dp]
+        fn.restype = ctypes.c_int
+        self._iw = np.zeros(max(f.sz_iw(), 1), dtype=np.int64)
+        self._w = np.zeros(max(f.sz_w(), 1))
+        return fn
+
+    def _run_compiled(self, x0, ctl, nsteps: int) -> np.ndarray:
+        import ctypes
+
+        x = np.ascontiguousarray(x0, dtype=float)
+        c = np.ascontiguousarray(ctl, dtype=float)
+        dp = ctypes.POINTER(ctypes.c_double)
+        rc = self._lib(x.ctypes.data_as(dp), c.ctypes.data_as(dp), int(nsteps),
+                       self._iw.ctypes.data, self._w.ctypes.data_as(dp))
+        if rc:
+            x[:] = np.nan
+        return x
 
     def _folded(self, k: int):
         if k not in self._fold:
@@ -131,8 +196,11 @@ class ParametricMap:
                              np.zeros(n * c)])
         ctl = np.concatenate([[1.0 / self.steps, self.t0], np.asarray(p, dtype=float)])
         self.calls += 1
-        out = np.asarray(self._folded(k)(x0, np.broadcast_to(ctl, (self.steps * k,
-                                                                   len(ctl))).T)).ravel()
+        if self._lib is not None:
+            out = self._run_compiled(x0, ctl, self.steps * k)
+        else:
+            out = np.asarray(self._folded(k)(x0, np.broadcast_to(ctl, (self.steps * k,
+                                                                       len(ctl))).T)).ravel()
         yk = out[1:1 + n]
         M = out[1 + n:1 + n + n * n].reshape(n, n)
         Pp = out[1 + n + n * n:].reshape(n, c) if c else np.zeros((n, 0))

@@ -70,6 +70,40 @@ def test_map_derivative_in_a_parameter_is_exact_for_the_discrete_map():
         assert np.allclose(M[:, j], fd, rtol=1e-7, atol=1e-9)
 
 
+@pytest.mark.parametrize("law,form,values,params", [
+    ("transverse", "dimensionless", FIG55, ("alpha",)),
+    ("transverse", "dimensional", dict(m_s=1, I_s=2, d1=0.3, m_p=0.5, a=0.2, b=0.4, Omega=1.3),
+     ("Omega", "b")),
+    ("reaction_wheel", "dimensional", dict(m_s=1.5, b=0.03, I_z=0.00975, J_r=0.001, A=30,
+                                           Omega=10, c_s=0.85, c_w=0.5), ()),
+])
+def test_compiled_map_is_the_casadi_map(law, form, values, params):
+    """The compiled step (CasADi's C in a loop, built into the cache) gives the numbers of
+    CasADi's virtual machine, for 1 and 3 periods, with and without parameters."""
+    from sleigh.tangent.toolchain import unavailable_reason
+
+    if unavailable_reason():
+        pytest.skip(unavailable_reason())
+    s = sleigh.load(law, form=form, **values)
+    a = ParametricMap(s, params, backend="compiled")
+    b = ParametricMap(s, params, backend="casadi")
+    assert (a.backend, b.backend) == ("compiled", "casadi")
+    y = np.random.default_rng(3).normal(scale=0.3, size=s.dimension)
+    for k in (1, 3):
+        for u, v in zip(a.map(y, s.p, k), b.map(y, s.p, k), strict=True):
+            assert u.shape == v.shape
+            assert np.allclose(u, v, rtol=1e-12, atol=1e-13)
+    # a state the integration cannot follow gives NaN in both
+    huge = np.full(s.dimension, 1e200)
+    assert np.isnan(a.map(huge, s.p, 1)[0]).all() and np.isnan(b.map(huge, s.p, 1)[0]).all()
+
+
+def test_unknown_backend_refused():
+    s = sleigh.load("transverse", **FIG55)
+    with pytest.raises(SleighError, match="backend: expected auto, compiled or casadi"):
+        ParametricMap(s, (), backend="gpu")
+
+
 def test_a_law_without_a_period_is_refused():
     s = sleigh.load("classic", m_s=1, I_s=0.5, d1=0.2, d2=0)
     with pytest.raises(SleighError, match="no period"):
@@ -247,3 +281,36 @@ def test_bad_arguments_one_line(kw, match):
     s = sleigh.load("transverse", **FIG55)
     with pytest.raises(SleighError, match=match):
         cont.continuation(s, kw.pop("param"), kw.pop("bounds"), **kw)
+
+
+def test_switching_keeps_up_with_crowding_flips():
+    """Deeper in the logistic cascade the flips are 1e-4 apart and less: each doubled branch
+    is entered where it is still stable, so no flip is skipped (r_5 = 3.568759,
+    r_6 = 3.569692, the known cascade)."""
+    brs = cont.continue_map(logistic, 1, [0.6], 2.8, (2.5, 3.5699), switch=5, hmax=0.01,
+                            max_steps=400)
+    flips = sorted(s.value for b in brs for s in b.special if s.label == "PD")
+    assert [b.iterate for b in brs] == [1, 2, 4, 8, 16, 32]
+    assert flips[4] == pytest.approx(3.568759, abs=2e-6)
+    assert flips[5] == pytest.approx(3.569692, abs=2e-6)
+
+
+def rotation(y, a):
+    """A rotation by ``a`` about the fixed point 0: its multipliers exp(+-ia) stay on the
+    unit circle."""
+    c, s = np.cos(a[0]), np.sin(a[0])
+    R = np.array([[c, -s], [s, c]])
+    return R @ y, R, (np.array([[-s, -c], [c, -s]]) @ y).reshape(2, 1)
+
+
+def test_no_neimark_sacker_on_the_unit_circle():
+    """Along a branch of elliptic points (a conservative or reversible law's symmetric
+    points) det(M) - 1 is zero but for rounding: its sign changes are not bifurcations."""
+    a = np.linspace(0.5, 2.5, 200)
+    dets = np.array([np.linalg.det(rotation(np.zeros(2), [x])[1]) - 1 for x in a])
+    assert np.any(dets > 0) and np.any(dets < 0)  # the rounding the test guards against
+    (b,) = cont.continue_map(rotation, 2, [0.0, 0.0], 0.5, (0.5, 2.5), hmax=0.01,
+                             max_steps=400)
+    assert b.values.max() == pytest.approx(2.5)
+    assert set(b.stability) == {"neutral"}
+    assert [s for s in b.special if s.label == "NS"] == []
