@@ -542,8 +542,10 @@ def _run_branch(mp, k, start: _Point, v0, st: _Settings, name: str, origin: str,
                 g0, g1 = before[label], after[label]
                 if not (g0 * g1 < 0 and min(abs(g0), abs(g1)) > 0):
                     continue
-                if label == "NS" and neutral:
-                    continue
+                if label == "NS" and (neutral or not any(
+                        np.any(np.abs(np.linalg.eigvals(q.M).imag) > 1e-8) for q in (cur, new))):
+                    continue  # on the unit circle throughout, or real multipliers on both
+                    # sides (a neutral saddle, product 1): no Neimark-Sacker point
                 sp = _locate(mp, k, curve, cur, new, label, n, name, len(pts) - 1, st)
                 if sp is not None:
                     special.append(sp)
@@ -634,14 +636,19 @@ def _locate(mp, k, curve, a_pt, b_pt, label, n, name, index, st) -> SpecialPoint
     g0, g1 = _tests(a_pt, n)[label], _tests(b_pt, n)[label]
     best = b_pt
     side = 0
+    last = s1
     for _ in range(40):
         s = s1 - g1 * (s1 - s0) / (g1 - g0)
         pt, g = at(s)
         if pt is None:
             break
         best = pt
-        if abs(g) < 1e-13 or abs(s1 - s0) < 1e-13 * (1 + abs(s)):
+        # converged, or stalled: near a degenerate point (a symmetric fold is a fold and a
+        # branch point at once) the tests are flat to rounding and the secant stops moving
+        if (abs(g) < 1e-13 or abs(s1 - s0) < 1e-13 * (1 + abs(s))
+                or abs(s - last) < 1e-10 * (1 + abs(s))):
             break
+        last = s
         if g * g1 < 0:
             s0, g0 = s1, g1
             side = 0

@@ -189,7 +189,7 @@ def _window(settings):
     j = next(i for i in periodic if int(f.period[i]) == base)
     return {"coarse": coarse, "coarse_kind": [str(k) for k in c.kind], "fine": fine,
             "fine_kind": [str(k) for k in f.kind], "fine_period": np.asarray(f.period),
-            "fine_orbits": np.asarray(f.orbits.points), "base": base, "alpha": float(fine[j]),
+            "base": base, "alpha": float(fine[j]),
             "point": np.asarray(f.periodic_points[j]["point"]), "found_at": float(a)}
 
 
@@ -227,8 +227,24 @@ def cascade(settings) -> dict:
         for i, a in enumerate(mids):
             checks.append({"alpha": float(a), "expected": w["base"] * 2 ** i,
                            "kind": str(c.kind[i]), "period": int(c.period[i])})
+    diagram = _diagram(w, folds, values, settings)
     return {"window": w, "result": res, "flips": flips, "folds": folds, "ratios": ratios,
-            "checks": checks}
+            "checks": checks, "diagram": diagram}
+
+
+def _diagram(w, folds, flips, settings) -> dict:
+    """The orbit diagram of the window over the cascade: the last iterates of the orbit from
+    the window's periodic point at each of ``diagram_cells`` values of alpha, from just
+    below its fold to a little past its last flip."""
+    from sleigh.analysis.poincare import stroboscopic_map
+
+    lo = (folds[0].value if folds else w["alpha"]) - 2e-4
+    hi = flips[-1] + 3 * (flips[-1] - flips[-2]) if len(flips) > 1 else w["alpha"] + 2e-3
+    alphas = np.linspace(lo, hi, settings["diagram_cells"])
+    s = _load(**dict(FIG55, mu=WINDOW_MU, alpha=alphas))
+    orb = stroboscopic_map(s, np.tile(w["point"], (len(alphas), 1)), periods=128,
+                           transient=settings["scan_periods"])
+    return {"alpha": alphas, "points": np.asarray(orb.points)}
 
 
 # ---------------------------------------------------------------------- the item

@@ -757,10 +757,10 @@ ITEMS: tuple[Item, ...] = (
           "transient": 200, "scheduler": "local", "above_fold": 0.01, "band_transient": 300,
           "scan_alpha": (0.1, 0.83), "scan_cells": 147, "refine_cells": 161,
           "scan_periods": 400, "max_period": 64, "cascade_width": 0.0025, "switch": 4,
-          "drift_periods": 4000},
+          "drift_periods": 4000, "diagram_cells": 400},
          {"mu_cells": 12, "alpha_cells": 15, "periods": 400, "transient": 100,
           "scheduler": "serial", "scan_cells": 74, "refine_cells": 81, "switch": 3,
-          "drift_periods": 2000}),
+          "drift_periods": 2000, "diagram_cells": 160}),
     Item("spectrum", "numbers", "Lyapunov spectrum on the strange attractor (fig22, chart b)",
          dict(FIG22), "tau = 0, Z1 = 0, Z2 = 0.3 (fig22)",
          "The paper quotes lambda1 ≈ 0.11, lambda2 ≈ 0, lambda3 ≈ -0.26 for the attractor of "

@@ -141,16 +141,16 @@ def reproduction_figure(a: dict, b: dict, c: dict):
     ax2.set_title("(b) the band of chart (e): chart regimes from Z = (5, 0), blank outside "
                   "the physical region", fontsize=9)
 
-    w = c["window"]
-    pts = w["fine_orbits"]  # (periods + 1, cells, n)
-    tail = pts[-min(128, len(pts)):, :, 0]
-    ax3.plot(np.broadcast_to(w["fine"], tail.shape).ravel(), tail.ravel(), ",", color="0.55",
-             rasterized=True)
+    dg = c["diagram"]
+    tail = dg["points"][..., 0]  # (iterates, cells)
+    ax3.plot(np.broadcast_to(dg["alpha"], tail.shape).ravel(), tail.ravel(), ".", ms=1.0,
+             color="0.6", rasterized=True)
+    from matplotlib.ticker import MaxNLocator
+
+    ax3.xaxis.set_major_locator(MaxNLocator(4))
     draw_branches(ax3, c["result"], 0)
     _style_legend(ax3, c["result"])
-    flips = [p.value for p in c["flips"]]
-    lo = (c["folds"][0].value if c["folds"] else w["fine"].min()) - 2e-4
-    hi = (flips[-1] + 3 * (flips[-1] - flips[-2]) if len(flips) > 1 else w["fine"].max())
+    lo, hi = float(dg["alpha"][0]), float(dg["alpha"][-1])
     ax3.set_xlim(lo, hi)
     zs = [b.points[(b.values >= lo) & (b.values <= hi), 0] for b in c["result"].branches]
     zs = np.concatenate([z for z in zs if z.size] or [np.zeros(1)])
