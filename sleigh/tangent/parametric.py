@@ -22,10 +22,11 @@ SX function of ``(s, y, Y, Y_p)`` with ``(t0, p)`` fixed. With a C compiler (the
 none missing) CasADi writes that step as C, a loop of ``k * steps`` steps is put around it,
 and the library is built once into the cache of compiled libraries and loaded only when
 its bytes match the sha256 recorded when it was built (:mod:`sleigh.tangent.toolchain`);
-it is called through ctypes. Without one (``"casadi"``) the step is folded ``k * steps``
+it is called through ctypes; the step and its library are made once per process for a
+law, form and set of parameters. Without one (``"casadi"``) the step is folded ``k * steps``
 times (``Function.fold``) and evaluated by CasADi's virtual machine. Both give the same
 numbers to rounding; on a two-dimensional law with one parameter a period costs about
-0.09 ms compiled and 1.5 ms in the virtual machine (docs/continuation.md).
+0.07 ms compiled and 1.3 ms in the virtual machine (docs/continuation.md).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 
+#: the built steps and loaded libraries, by generated module and parameters
+_BUILT: dict = {}
 #: RK8 steps per period of the continuation map (one-period map error about 1e-12 on the
 #: paper's sets, docs/continuation.md)
 STEPS = 96
@@ -67,7 +70,15 @@ class ParametricMap:
             raise SleighError(f"steps: expected a positive number of steps, got {steps}")
         self.t0 = float(t0)
         self._fold: dict[int, object] = {}
-        self._step = self._build_step()
+        # the step depends on the law's generated module and the parameters only (the step
+        # size and the phase are inputs): built once per process
+        key = (id(system.casadi), getattr(system.casadi, "__file__", ""), self.params)
+        built = _BUILT.setdefault(key, {})
+        if "step" not in built:
+            built["step"] = self._build_step()
+        self._step = built["step"]
+        self._x0 = np.concatenate([[0.0], np.zeros(self.n), np.eye(self.n).ravel(),
+                                   np.zeros(self.n * len(self.index))])
         self.calls = 0
         if backend not in ("auto", "compiled", "casadi"):
             raise SleighError(f"backend: expected auto, compiled or casadi, got {backend!r}")
@@ -76,7 +87,12 @@ class ParametricMap:
         why = unavailable_reason() if backend != "casadi" else "the casadi backend was asked for"
         if backend == "compiled" and why:
             raise SleighError(f"backend compiled: unavailable ({why})")
-        self._lib = None if why else self._compile()
+        if not why and "lib" not in built:
+            built["lib"] = self._compile()
+        self._lib = None if why else built["lib"]
+        if self._lib is not None:
+            self._iw = np.zeros(max(self._step.sz_iw(), 1), dtype=np.int64)
+            self._w = np.zeros(max(self._step.sz_w(), 1))
         self.backend = "casadi" if why else "compiled"
 
     def _build_step(self):
@@ -162,24 +178,18 @@ int sleigh_parametric(double* x, const double* ctl, int nsteps, casadi_int* iw,
 """
         lib = build(cg.dump() + driver, name="sleigh_parametric")
         fn = ctypes.CDLL(str(lib)).sleigh_parametric
-        dp = ctypes.POINTER(ctypes.c_double)
-        fn.argtypes = [dp, dp, ctypes.c_int, ctypes.c_void_p, dp]
+        vp = ctypes.c_void_p
+        fn.argtypes = [vp, vp, ctypes.c_int, vp, vp]
         fn.restype = ctypes.c_int
-        self._iw = np.zeros(max(f.sz_iw(), 1), dtype=np.int64)
-        self._w = np.zeros(max(f.sz_w(), 1))
         return fn
 
     def _run_compiled(self, x0, ctl, nsteps: int) -> np.ndarray:
-        import ctypes
-
-        x = np.ascontiguousarray(x0, dtype=float)
-        c = np.ascontiguousarray(ctl, dtype=float)
-        dp = ctypes.POINTER(ctypes.c_double)
-        rc = self._lib(x.ctypes.data_as(dp), c.ctypes.data_as(dp), int(nsteps),
-                       self._iw.ctypes.data, self._w.ctypes.data_as(dp))
+        """``x0`` (a fresh contiguous float array) advanced in place by ``nsteps`` steps."""
+        rc = self._lib(x0.ctypes.data, ctl.ctypes.data, int(nsteps), self._iw.ctypes.data,
+                       self._w.ctypes.data)
         if rc:
-            x[:] = np.nan
-        return x
+            x0[:] = np.nan
+        return x0
 
     def _folded(self, k: int):
         if k not in self._fold:
@@ -192,9 +202,11 @@ int sleigh_parametric(double* x, const double* ctl, int nsteps, casadi_int* iw,
         k = int(k)
         if k < 1:
             raise SleighError(f"iterate: expected a positive whole number, got {k}")
-        x0 = np.concatenate([[0.0], np.asarray(y, dtype=float), np.eye(n).ravel(),
-                             np.zeros(n * c)])
-        ctl = np.concatenate([[1.0 / self.steps, self.t0], np.asarray(p, dtype=float)])
+        x0 = self._x0.copy()  # (s = 0, y, Y = I, Y_p = 0)
+        x0[1:1 + n] = y
+        ctl = np.empty(2 + len(self.system.parameters))
+        ctl[0], ctl[1] = 1.0 / self.steps, self.t0
+        ctl[2:] = p
         self.calls += 1
         if self._lib is not None:
             out = self._run_compiled(x0, ctl, self.steps * k)

@@ -88,6 +88,7 @@ def test_compiled_map_is_the_casadi_map(law, form, values, params):
     a = ParametricMap(s, params, backend="compiled")
     b = ParametricMap(s, params, backend="casadi")
     assert (a.backend, b.backend) == ("compiled", "casadi")
+    assert a._step is b._step  # built once per law, form and parameters
     y = np.random.default_rng(3).normal(scale=0.3, size=s.dimension)
     for k in (1, 3):
         for u, v in zip(a.map(y, s.p, k), b.map(y, s.p, k), strict=True):
