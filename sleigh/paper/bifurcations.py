@@ -156,11 +156,14 @@ def _slow_approach(periods: int) -> dict:
 
 
 # ---------------------------------------------------------------------- the cascade
-def _scan(alphas, settings):
+def _scan(alphas, settings, starts=None):
+    """The orbits at ``alphas`` (mu = 0.64) classified, from ``starts`` (one state per
+    alpha), else from fig22's start (0, 0.3)."""
     from sleigh.analysis.poincare import classify
 
     s = _load(**dict(FIG55, mu=WINDOW_MU, alpha=np.asarray(alphas, dtype=float)))
-    y0 = np.tile([0.0, 0.3], (len(alphas), 1))  # fig22's start
+    y0 = (np.tile([0.0, 0.3], (len(alphas), 1)) if starts is None
+          else np.asarray(starts, dtype=float))
     return classify(s, y0, periods=settings["scan_periods"], transient=settings["scan_periods"],
                     max_period=settings["max_period"])
 
@@ -223,7 +226,9 @@ def cascade(settings) -> dict:
                                                            if len(values) > 1 else 1e-3)]
         edges += values
         mids = [0.5 * (edges[i] + edges[i + 1]) for i in range(len(edges) - 1)]
-        c = _scan(mids, settings)
+        # from the point of the flip that ends each interval: on the orbit of the period
+        # expected there, so in its basin however small the interval
+        c = _scan(mids, settings, starts=[p.point for p in flips])
         for i, a in enumerate(mids):
             checks.append({"alpha": float(a), "expected": w["base"] * 2 ** i,
                            "kind": str(c.kind[i]), "period": int(c.period[i])})
