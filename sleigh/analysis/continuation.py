@@ -270,12 +270,15 @@ def _sorted_eigs(M):
     return ev[np.argsort(-np.abs(ev), kind="stable")]
 
 
-def _pair_on_circle(M, tol: float) -> bool:
-    """Whether a complex pair of multipliers of ``M`` lies within ``tol`` of the unit
-    circle."""
-    w = np.linalg.eigvals(M)
-    w = w[np.abs(w.imag) > 1e-12]
-    return bool(w.size) and bool(np.min(np.abs(np.abs(w) - 1)) <= tol)
+def _ns_possible(Ms, tol: float) -> bool:
+    """Whether a sign change of the Neimark-Sacker test between points with monodromies
+    ``Ms`` can be one: not where each has a complex pair within ``tol`` of the unit circle
+    (a conservative or reversible law's elliptic points, where the test is zero but for
+    rounding), nor where none has a complex pair (a neutral saddle, product 1)."""
+    complex_pairs = [w[np.abs(w.imag) > 1e-8] for w in map(np.linalg.eigvals, Ms)]
+    if not any(w.size for w in complex_pairs):
+        return False
+    return not all(w.size and np.min(np.abs(np.abs(w) - 1)) <= tol for w in complex_pairs)
 
 
 def stability_of(multipliers, neutral_tol: float = 1e-6) -> str:
@@ -534,18 +537,12 @@ def _run_branch(mp, k, start: _Point, v0, st: _Settings, name: str, origin: str,
         """The tests at ``new``; a sign change since ``before`` (at ``cur``) located."""
         after = _tests(new, n)
         if st.detect:
-            # on a neutral stretch (a conservative or reversible law's elliptic points, with
-            # multipliers on the unit circle) the Neimark-Sacker test is zero but for
-            # rounding: its sign changes there are not bifurcations
-            neutral = all(_pair_on_circle(q.M, st.neutral_tol) for q in (cur, new))
             for label in ("LP", "BP", "PD", "NS"):
                 g0, g1 = before[label], after[label]
                 if not (g0 * g1 < 0 and min(abs(g0), abs(g1)) > 0):
                     continue
-                if label == "NS" and (neutral or not any(
-                        np.any(np.abs(np.linalg.eigvals(q.M).imag) > 1e-8) for q in (cur, new))):
-                    continue  # on the unit circle throughout, or real multipliers on both
-                    # sides (a neutral saddle, product 1): no Neimark-Sacker point
+                if label == "NS" and not _ns_possible((cur.M, new.M), st.neutral_tol):
+                    continue
                 sp = _locate(mp, k, curve, cur, new, label, n, name, len(pts) - 1, st)
                 if sp is not None:
                     special.append(sp)

@@ -297,8 +297,9 @@ def _draw_curves(ax, axes: ChartAxes, curves, fx, fy):
 
 
 def _draw_bifurcations(ax, bifurcations):
-    """Continued curves (solid black-edged lines) and special points of branches (black
-    markers, one legend entry per label) on ``ax``; legend handles."""
+    """Continued curves (solid lines, one colour each) and special points of branches
+    (white markers edged in black, one legend entry per label) on ``ax``; the legend
+    handles, on the lambda1 map only."""
     from matplotlib.lines import Line2D
 
     from sleigh.plotting.base import MARKS

@@ -91,7 +91,7 @@ def reproduction_figure(a: dict, b: dict, c: dict):
     """The figure of the reproduction's item ``continuation`` (sleigh/paper/bifurcations.py):
     (a) fig55's branch in alpha with the escape, the paper's threshold and J/delta; (b) the
     band in (mu, alpha) over the chart's regimes; (c) the period-doubling cascade of the
-    window over the orbits of the scan. Returns the Figure."""
+    window over its orbit diagram. Returns the Figure."""
     from matplotlib.colors import ListedColormap
 
     from sleigh.charts import REGIMES
