@@ -261,7 +261,8 @@ def main(argv=None) -> int:
         try:
             rc = int(args.func(args) or 0)
         except _user_errors() as exc:
-            print(f"sleigh: error: {exc}", file=sys.stderr)
+            # one line, whatever the message quotes (a file name with a line break in it)
+            print(f"sleigh: error: {printable(exc)}", file=sys.stderr)
             return EXIT_USAGE
         sys.stdout.flush()
         return rc

@@ -20,6 +20,7 @@ F55 = ["transverse", "-p", "delta=0.3", "-p", "mu=0.1", "-p", "J=0.25"]
     ["continue", *F55, "--param", "alpha:0.5:2", "--point", "1,2,3"],
     ["continue", *F55, "--param", "alpha:0.5:2", "--iterate", "0"],
     ["continue", *F55, "--param", "alpha:0.5:2", "--out", "x.txt"],
+    ["continue", *F55, "--param", "alpha:0.5:2", "--out", "x\ny.txt"],
     ["continue", *F55, "--param", "alpha:0.5:2", "--plot", "x.jpg"],
     ["continue", *F55, "--param", "alpha:0.5:2", "-p", "alpha=3"],
     ["continue", *F55, "--param", "alpha:0.5:2", "--second", "gamma:0:1"],
