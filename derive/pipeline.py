@@ -102,6 +102,11 @@ def law_report(law: Law, model: Model, results, digest: str, search_data: dict |
               + ("regenerate it with the commands below." if own else "run `make generate`."))
     shipped = not own
     target = law.name if shipped else f"{law_file(law)} --out ."
+    # the large-speed expansion is stored with the search (derive.search.store): shown
+    # whenever the stored result is sound and current, also where every form was skipped
+    asymptotics = (search_data.get("asymptotics") if search_data is not None
+                   and not search_store.problem(search_data, law.name)
+                   and search_store.is_current(model, search_data) else None)
     if search_data is None:
         search_note = ("The search for invariants has not been run for this law: run "
                        f"`sleigh invariants {target} --report`"
@@ -125,7 +130,8 @@ def law_report(law: Law, model: Model, results, digest: str, search_data: dict |
         search_note = None
     if own and search_note and "--out ." in search_note:
         search_note += " Run it in the folder that holds this report's folder."
-    return report.render(model, results, search_data, header, search_note=search_note)
+    return report.render(model, results, search_data, header, search_note=search_note,
+                         asymptotics=asymptotics)
 
 
 def search_settings(model: Model) -> dict:

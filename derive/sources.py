@@ -18,16 +18,17 @@ DERIVE_DIR = Path(__file__).resolve().parent
 #: read, the algebra, the mechanics, the verdicts (which claims get functions) and the
 #: emitters; the pipeline writes the registry and the manifest
 CODE = ("__init__.py", "errors.py", "budget.py", "sources.py", "pipeline.py", "law", "algebra",
-        "mechanics", "verify", "codegen")
+        "mechanics", "verify", "codegen", "asymptotics")
 #: REPORT.md: the code's sources and the report writer (the stored search is an input of
 #: its own, with its own digest)
 REPORT = CODE + ("report",)
 #: a stored search (search.json): the law read (not its dimension check), the algebra, the
-#: mechanics (not the law notes) and the search itself
+#: mechanics (not the law notes), the search itself and the large-speed expansion stored
+#: with it
 SEARCH = ("__init__.py", "errors.py", "budget.py", "progress.py", "sources.py", "law/__init__.py",
           "law/format.py", "law/grammar.py", "law/names.py", "law/relations.py",
           "law/symbols.py", "algebra", "mechanics/__init__.py", "mechanics/equations.py",
-          "mechanics/model.py", "search")
+          "mechanics/model.py", "search", "asymptotics")
 
 
 def files_of(names) -> list[Path]:

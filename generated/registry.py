@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "9f983b303c3f06554cc8587ebb6e2c66f83d6c128a60355ef6b1fbce0a00c971",
+        "sha256": "f9ff53f8a82fe8a48c2b0559ebf7b81229f3bc76e0281bc770c36c13f808da65",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "45ff32bb39407da9d3107fe16bc791071b5c788b3d7a439f0bf480667eeea802",
+        "sha256": "55c839b60f7403a6b71011aa6803d75f48f2cf565b5e7ffe0f3aad964e7eda31",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "f9e492845e68d5169e6acc7bb53f901a30ac5c5ff25090fa0bda437a6b2bb990",
+        "sha256": "ee7c459b7bd79b88288654279b92b74602fed4b177be36a5e675031ba9d77364",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,11 +234,13 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "26794a4e714aed84f31baac2fc21f99d9061889b0dc69eba9be98fc881f85ddf",
+        "sha256": "d10c453f4aea5bca9762b4d50852f348b2e36175e0fb95e46288736e0e98d8ec",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
         "claims": {
+            "asymptotic-growth-frictionless": "proved",
+            "asymptotic-mean-speed": "proved",
             "divergence": "proved",
             "energy-conserved-without-friction": "proved",
             "energy-decays": "proved",
@@ -303,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "4725b341bcecaaf5d68e5456b48fd6da1bc40f2aeb3e6d3dcfe167100d93fadb",
+        "sha256": "758d2afa0391be4d7af89b55cd8ec305bdb3c2a51fcbbaa7ad7a89121d8495f6",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -366,7 +368,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "333dea3a0fb8bcb8f2d779beadbceebcccab41402b430027bffef8b5619227f1",
+        "sha256": "4908389391ceed022cc1db68f0a492611b60874b168c6c2fa49c0c7de1694e0a",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -406,7 +408,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "764bfe16d0fa5b645fd77d089453fbbf553e68b8d377e8bcc9d8a9dac960035c",
+        "sha256": "628b134a47d4721464baa694f615791172caffe070d7d901c55475804e172f82",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -472,7 +474,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "7a3fda4f0ae996554e030fc9164b4a03d348721a22e4a191543849f6a44d1cab",
+        "sha256": "37db8cb443a1cb2e3e50d2496979c10b037dec82954422c55d66db1fb79eb3d0",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -538,7 +540,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "c55e70a37be29dafd17240844c1a93d9c39913049616cd6298d14b5e262e646f",
+        "sha256": "c2e23fa37b8ae98f9bd514ea3aee4606e99a07c617a1ac70aea8b5106b5b3061",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -585,7 +587,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "8834a2e6afc5b36d8ac5e664898ea43a32bcf51f376c3e3f19fdb18f50ca53a8",
+        "sha256": "fcffc5d11548a17f4a082bbd8cae9e1126b76a1848040dd4ee028461c1169a77",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -593,6 +595,8 @@ LAWS = {
             "Inv01": "proved",
             "Omega0": "proved",
             "ZZ1": "proved",
+            "asymptotic-growth": "proved",
+            "asymptotic-growth-eq33": "refuted",
             "eq001": "proved",
             "eq004": "proved",
             "eq004-denominator": "proved",
@@ -691,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "6a775cfe1cf460d7f2e79aed68939228ba8dd75941b7babffe1616e5e1002090",
+        "sha256": "662ec159bdb3f5f4f6a008a4834ba72004c1259ff502b115d993db1ab0dff054",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -735,7 +739,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "dc25bbf897f667ae0728fe55483f53994042b76415437c04a2cbee5da0cc5805",
+        "sha256": "96666c29b5e94896f9d083e12b32ff95124629c70c547538f31620b1aa9df994",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -106,6 +106,8 @@ def tables(system, results, sp_list) -> list[str]:
         })
         if r.meta.get("cases_data"):
             entry["cases"] = dict(r.meta["cases_data"])
+        if r.meta.get("growth"):
+            entry["growth"] = dict(r.meta["growth"])
         if r.kind == "involution":
             entry["map_layout"] = ["time", *map(str, system.state), *map(str, system.parameters)]
         key = _KEYS.get(spec.suffix, spec.suffix.lstrip("_"))

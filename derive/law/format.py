@@ -26,7 +26,7 @@ LAWS_DIR = Path(__file__).resolve().parents[1] / "laws"
 
 CLAIM_KINDS = (
     "first_integral", "invariant_relation", "invariant_measure", "lyapunov",
-    "involution", "average", "equation",
+    "involution", "average", "equation", "growth_law",
 )
 FORMS = ("dimensional", "dimensionless")
 #: the longest claim id (it names generated functions)

@@ -166,7 +166,7 @@ def _system(system: System, law_form: str) -> list[str]:
 
 
 def render(model: Model, results: list[Result], search: dict | None, header: str, *,
-           search_note: str | None = None) -> str:
+           search_note: str | None = None, asymptotics: dict | None = None) -> str:
     """The Markdown text of REPORT.md. ``search`` is a stored search result
     (derive.search.store) or None, with ``search_note`` saying why there is none."""
     law = model.law
@@ -221,6 +221,8 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
                   "of this report.", ""]
     lines += _claim_details(results)
     lines += _search(search, search_note)
+    if asymptotics:                # stored with the search (derive.search.store)
+        lines += list(asymptotics["report"])
     return "\n".join(lines).rstrip() + "\n"
 
 

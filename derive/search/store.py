@@ -63,7 +63,8 @@ def digest(model: Model, settings: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def result_data(model: Model, rep, settings: dict, skipped: list | None = None) -> dict:
+def result_data(model: Model, rep, settings: dict, skipped: list | None = None,
+                asymptotics: dict | None = None) -> dict:
     """The stored form of a SearchReport (``rep`` None: the search was not run because
     ``settings`` searches no form). ``skipped``: ``{"form", "reason"}`` of each form left
     out (derive.search.report_skipped), stored as ``skipped`` so that a result with no
@@ -78,6 +79,8 @@ def result_data(model: Model, rep, settings: dict, skipped: list | None = None) 
             "findings": findings, "notes": list(rep.notes) if rep is not None else []}
     if skipped:
         data["skipped"] = [dict(d) for d in skipped]
+    if asymptotics is not None:
+        data["asymptotics"] = asymptotics
     # sealed as it will read back (tuples become lists, keys strings)
     data = json.loads(json.dumps(data, ensure_ascii=False))
     data[SEAL] = content_digest(data)
@@ -151,7 +154,25 @@ def _run(model: Model, settings: dict, timeout: float | None):
         if rep.unfinished:
             return None, rep.unfinished
     skipped = [d for d in search.report_skipped(model) if d["form"] not in settings["forms"]]
-    return result_data(model, rep, settings, skipped), []
+    return result_data(model, rep, settings, skipped, asymptotics_data(model)), []
+
+
+def asymptotics_data(model: Model) -> dict:
+    """The large-speed expansion of the law's default form (derive.asymptotics), stored with
+    the search because it is as slow on a long law: its summary and the lines of its
+    REPORT.md section, or why it does not apply."""
+    from derive.asymptotics import NotApplicable, expand
+    from derive.asymptotics.present import report_section
+
+    form = "dimensionless" if model.dimensionless is not None else "dimensional"
+    try:
+        a = expand(model, form)
+    except NotApplicable as exc:
+        return {"form": form, "applies": False, "why": str(exc),
+                "report": report_section(None, f"{form} form: {exc}")}
+    summary = a.summary()
+    summary.pop("seconds", None)              # the stored result must not depend on the clock
+    return {"form": form, "applies": True, "summary": summary, "report": report_section(a)}
 
 
 def path(folder: Path, law_name: str) -> Path:

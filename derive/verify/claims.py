@@ -24,11 +24,12 @@ KEYS = {
     "average": {"expr", "closed_form"},
     "equation": {"lhs", "rhs", "flow_derivative_of", "solution", "over", "on", "compare",
                  "regions", "examples"},
+    "growth_law": {"exponent", "prefactor", "region", "mean_speed", "numeric"},
 }
 REQUIRED = {
     "first_integral": ("expr",), "invariant_relation": ("expr",),
     "invariant_measure": ("expr",), "lyapunov": ("expr",), "involution": ("map",),
-    "average": ("expr", "closed_form"), "equation": (),
+    "average": ("expr", "closed_form"), "equation": (), "growth_law": ("exponent",),
 }
 COMPARE = ("identical", "positive_multiple", "gradient")
 OVER = ("state", "velocities")
@@ -128,7 +129,8 @@ def _table(c: Claim, key: str, *, values=_expr_like, what="expressions") -> None
 
 def _check_types(c: Claim) -> None:
     d = c.data
-    for key in ("expr", "closed_form", "derivative", "on"):
+    for key in ("expr", "closed_form", "derivative", "on", "exponent", "prefactor",
+                "region", "mean_speed"):
         if key in d and not _expr_like(d[key]):
             raise _err(c, key, f"expected an expression string, got {d[key]!r}")
     for key in ("lhs", "rhs", "flow_derivative_of", "assume", "singular"):
@@ -138,6 +140,8 @@ def _check_types(c: Claim) -> None:
     _table(c, "symbols", values=lambda x: isinstance(x, (int, float)) and not isinstance(x, bool),
            what="numbers (a value for numeric checks)")
     _table(c, "map", values=lambda x: isinstance(x, str), what="expression strings")
+    _table(c, "numeric", values=lambda x: isinstance(x, (int, float)) and not isinstance(x, bool),
+           what="numbers (the parameters and initial state of the numeric check)")
     _table(c, "solution", values=lambda x: isinstance(x, str), what="expression strings")
     if "fixed_points" in d and not isinstance(d["fixed_points"], bool):
         raise _err(c, "fixed_points", "expected true or false")
@@ -227,7 +231,7 @@ def _check_types(c: Claim) -> None:
 _WORD_KEYS = {"id", "kind", "form", "expected", "paper", "note", "label", "sign", "over",
               "compare", "symbols", "define"}
 #: keys of a claim whose inline tables are keyed by names of the form
-_NAME_TABLES = {"when", "map", "solution"}
+_NAME_TABLES = {"when", "map", "solution", "numeric"}
 _DIMENSIONAL_ONLY = ("t", "P", "M", "dP", "dM", "m", "c1", "c2", "I", "k", "T", "c1_t",
                      "c1_tt", "c2_t", "c2_tt", "I_t", "I_tt", "k_t", "k_tt")
 

@@ -5,7 +5,7 @@ Keys of every claim::
 
     id       = "eq31"            # the paper's label where it has one, else section + name
     kind     = "lyapunov"        # first_integral | invariant_relation | invariant_measure |
-                                 # lyapunov | involution | average | equation
+                                 # lyapunov | involution | average | equation | growth_law
     form     = "dimensionless"   # or "dimensional" (default dimensionless)
     expected = "proved"          # what verification must give: proved | refuted |
                                  # not_checkable (default proved)
@@ -66,6 +66,15 @@ Keys of each kind:
   ``gradient`` (equal up to terms free of the velocities). ``regions`` states the sign of
   the first left-hand side; ``examples = [{ label = "fig42a", alpha = -0.5, ... }]``
   evaluates the first left-hand side at parameter values for the report.
+
+* ``growth_law``: the law of acceleration from large speed, from the large-speed
+  expansion (derive.asymptotics, docs/asymptotics.md): ``exponent`` k of |x| ~ C tau**k
+  ("1/3"; "1" for linear growth), ``prefactor`` C (the slope <g> for linear growth),
+  ``region = "EXPR > 0"`` a relation that holds exactly where the averaged coefficient c
+  is positive (proved when c/EXPR is positive under ``assume``), ``mean_speed`` the
+  leading-order mean of the limit cycle with drag, and ``numeric = { alpha = 2, ..., Z1 =
+  30, Z2 = 0, periods = 400 }`` the parameters, initial state and length of the run of
+  ``sleigh verify --numeric`` (derive.verify.growth, sleigh.analysis.crosscheck).
 
 A claim whose printed formula disagrees with the derivation is refuted with both forms
 and a numeric check at a random point in the detail; a claim is never loosened to pass.

@@ -38,6 +38,7 @@ from derive.verify.flow import (
     check_invariant_relation,
     singular_set,
 )
+from derive.verify.growth import check_growth_law
 from derive.verify.lyapunov import check_lyapunov
 from derive.verify.maps import check_average, check_involution
 
@@ -115,6 +116,7 @@ _CHECKS = {
     "involution": check_involution,
     "average": check_average,
     "equation": check_equation,
+    "growth_law": check_growth_law,
 }
 
 
@@ -165,5 +167,6 @@ def verify_law(law_or_name, *, timeout: float | None = None):
 __all__ = ["ClaimMismatch", "Context", "Frame", "NOT_CHECKABLE", "PROVED", "REFUTED", "Result", "UNKNOWN",
            "budget_line", "unknown",
            "check_average", "check_equation", "check_first_integral", "check_invariant_measure",
-           "check_invariant_relation", "check_involution", "check_lyapunov", "mismatch_line",
+           "check_growth_law", "check_invariant_relation", "check_involution", "check_lyapunov",
+           "mismatch_line",
            "mismatches", "nice", "show", "singular_set", "verify", "verify_law"]

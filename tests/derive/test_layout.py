@@ -2,7 +2,7 @@
 from the import statements, and the digests narrowed to the sources of each product.
 
 Layers, lowest first: the base (errors, budget, progress, sources), algebra, law, mechanics,
-verify, search, report, codegen, the pipeline that runs them, and the package root (the API).
+asymptotics, verify, search, report, codegen, the pipeline that runs them, and the package root (the API).
 A module imports its own layer and those below, never upwards (imports inside functions
 count too). The rule is a function of an import graph, so the tests at the end feed it
 made-up graphs and check that a violation is reported.
@@ -13,10 +13,10 @@ from __future__ import annotations
 from derive import sources
 from tests.runtime.test_layers import REPO, cycles, import_graph
 
-LAYERS = ("base", "algebra", "law", "mechanics", "verify", "search", "report", "codegen",
-          "pipeline", "api")
+LAYERS = ("base", "algebra", "law", "mechanics", "asymptotics", "verify", "search", "report",
+          "codegen", "pipeline", "api")
 BASE = ("errors", "budget", "progress", "sources")
-STAGES = ("algebra", "law", "mechanics", "verify", "search", "report", "codegen")
+STAGES = ("algebra", "law", "mechanics", "asymptotics", "verify", "search", "report", "codegen")
 
 
 def derive_layer(mod: str) -> str | None:
