@@ -70,6 +70,7 @@ lint: $(STAMP)
 
 bench-derive: $(STAMP)
 	$(PY) benchmarks/bench_derive.py
+	$(PY) benchmarks/bench_asymptotics.py
 
 bench-invariants: $(STAMP)
 	$(PY) benchmarks/bench_invariants.py

@@ -29,6 +29,7 @@ import numpy as np
 
 from sleigh.core import registry
 from sleigh.core.errors import SleighError
+from sleigh.core.system import System
 from sleigh.integrate.adaptive import solve_raw
 
 RTOL, ATOL = 1e-11, 1e-12
@@ -386,9 +387,77 @@ def _density(cid, mod, entry, rng) -> Check:
                  f"{err:.2e} (area changed by a factor {a1 / a0:.4g}; tolerance {tol:g})")
 
 
+def _growth_law(cid, mod, entry, rng, bind=None) -> Check:
+    """The derived growth law against ``sleigh growth`` (sleigh.analysis.growth.fit_growth,
+    the compiled RK8 of the integration core, 256 steps a period) from large speed at the
+    claim's ``numeric`` point (``bind(params)`` gives the System): the period samples of |x|
+    against (|x0|**n + n*c*tau)**(1/n)
+    (n = m + 1; the straight line x0 + <g>*tau for linear growth; the mean over the last
+    periods against the leading-order mean speed with drag). The expansion neglects a
+    relative O(1/|x|): the check passes where the largest relative error is below
+    :data:`GROWTH_TOL` / |x0| (docs/asymptotics.md)."""
+    g = entry.get("growth") or {}
+    point = dict(g.get("point") or {})
+    if not point:
+        return Check(cid, "growth_law", None, "the claim gives no numeric point")
+    names, state = list(mod.PARAMETERS), list(mod.STATE)
+    missing = [n for n in names + state if n not in point]
+    if missing:
+        return Check(cid, "growth_law", False, f"numeric: missing {', '.join(missing)}")
+    p = np.array([float(point[n]) for n in names])
+    y0 = np.array([float(point[n]) for n in state])
+    periods = int(point.get("periods", 200))
+    values = np.asarray(getattr(mod, entry["functions"]["value"])(0.0, y0, p), dtype=float)
+    k, pre, c = values[:3]
+    from sleigh.analysis.growth import fit_growth
+
+    res = fit_growth(bind(dict(zip(names, p, strict=True))), y0, periods=periods,
+                     method="rk8", steps_per_period=GROWTH_STEPS)
+    tau = res.tau - res.tau[0]
+    x = res.y[:, 0] * (1 if g.get("side", 1) > 0 else -1)
+    x0 = abs(y0[0])
+    tol = GROWTH_TOL / x0
+    if g.get("drag"):
+        want = values[3]
+        got = res.mean if res.saturates else float(np.mean(x[-10:]))
+        err = abs(abs(got) - want) / want
+        tol = GROWTH_TOL / want
+        return Check(cid, "growth_law", bool(err < tol),
+                     f"{'limit cycle' if res.saturates else 'last 10 periods'}: mean "
+                     f"{state[0]} {got:.6g}, derived leading-order mean {want:.6g} (relative "
+                     f"error {err:.2g}, bound {tol:.2g} = {GROWTH_TOL}/mean)")
+    if g.get("regime") == "linear":
+        pred = x[0] + c * tau
+        scale = np.maximum(np.abs(x), 1.0)
+    else:
+        n = round(1 / k)
+        pred = (x[0] ** n + n * c * tau) ** (1 / n)
+        scale = np.abs(pred)
+    err = float(np.max(np.abs(x - pred) / scale))
+    grew = abs(pred[-1] - pred[0]) / max(abs(pred[0]), 1.0)
+    if grew < 2 * tol:
+        return Check(cid, "growth_law", None, f"the derived law changes {state[0]} by "
+                     f"{grew:.2g} (relative) over the run, within twice the bound {tol:.2g}: "
+                     f"not a test; give more periods")
+    return Check(cid, "growth_law", bool(err < tol),
+                 f"{periods} periods from {state[0]} = {y0[0]:g}: {state[0]} {x[0]:.6g} -> "
+                 f"{x[-1]:.6g}, derived law {pred[-1]:.6g}; largest relative error {err:.2g} "
+                 f"(bound {tol:.2g} = {GROWTH_TOL}/|{state[0]}0|); exponent {k:.4g}, "
+                 f"prefactor {pre:.6g}")
+
+
+#: the relative error of the growth law allowed, times |x0|: the expansion neglects terms of
+#: relative size O(1/|x|), so the bound is that size with the constant 1 (on the transverse
+#: law the error measured is far below: 5e-3 from x0 = 5, 1.8e-3 from 10; docs/asymptotics.md)
+GROWTH_TOL = 1.0
+#: RK8 steps a period of the growth check (4 times the default: the slaving is fast at
+#: large speed)
+GROWTH_STEPS = 256
+
 _CHECKS = {"first_integral": _first_integral, "invariant_relation": _invariant_relation,
            "lyapunov": _lyapunov,
-           "involution": _involution, "invariant_measure": _density}
+           "involution": _involution, "invariant_measure": _density,
+           "growth_law": _growth_law}
 
 
 def claims_namespace(entry, form: str):
@@ -422,8 +491,12 @@ def crosscheck(law: str, *, path=None, ids=None, seed: int = 1) -> list[Check]:
                 out.append(Check(cid, c["kind"], None, "needs the configuration; not checked"))
                 continue
             rng = np.random.default_rng([seed, sum(map(ord, cid))])
+            extra = {}
+            if c["kind"] == "growth_law":
+                extra["bind"] = lambda params, form=form: System(
+                    entry, form, entry.module(form), params, allow_unphysical=True)
             try:
-                out.append(fn(cid, mod, c, rng))
+                out.append(fn(cid, mod, c, rng, **extra))
             except (ValueError, FloatingPointError, ZeroDivisionError) as exc:
                 out.append(Check(cid, c["kind"], False, f"numeric check raised {exc!r}"))
     return out

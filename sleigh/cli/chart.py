@@ -84,7 +84,9 @@ def cmd_chart(args) -> int:
 def _plot_inputs(args, spec):
     """The curves and the panel cells, checked before any work (the curves by the
     whitelisting parser of law files)."""
-    curves = list(args.curve or [])
+    curves = []
+    for text in args.curve or []:
+        curves += _asymptotic_curves(spec, args) if text.strip() == "asymptotic" else [text]
     if curves and not args.plot:
         raise SleighError("--curve: draws on the picture; give --plot FILE.png too")
     if args.panels and not args.plot:
@@ -109,6 +111,40 @@ def _plot_inputs(args, spec):
             raise SleighError(f"--panels {text!r}: expected {spec.x.name}=VALUE,"
                               f"{spec.y.name}=VALUE (the charted parameters)")
     return curves, (panels, "".join(letters) or None)
+
+
+def _asymptotic_curves(spec, args) -> list[str]:
+    """``--curve asymptotic``: the boundary of the region of acceleration from large speed,
+    derived for the chart's law and form (derive.asymptotics, docs/asymptotics.md): one
+    implicit curve ``P = ROOT`` per root of the averaged coefficient in its parameter, or
+    ``CONDITION = 0`` where the region is not intervals of one parameter. Derived here, so
+    it imports derive (the CLI's derive commands may)."""
+    from pathlib import Path
+
+    import sympy as sp
+
+    import derive
+    from derive.asymptotics import NotApplicable, expand
+    from sleigh.core import registry
+
+    source = registry.find(spec.law, args.path).data.get("law_file")
+    shipped = spec.law in derive.shipped_laws() and not (source and Path(source).is_absolute())
+    law = derive.load_law(spec.law if shipped or not source else source)
+    model = derive.derive(law)
+    form = spec.form or ("dimensionless" if model.dimensionless is not None else "dimensional")
+    try:
+        a = expand(model, form)
+    except NotApplicable as exc:
+        raise SleighError(f"--curve asymptotic: the large-speed expansion of {spec.law} "
+                          f"({form}) does not apply: {exc}") from None
+    reg = a.region
+    if reg is None or reg.always:
+        raise SleighError(f"--curve asymptotic: {spec.law} ({form}) has no boundary of "
+                          f"acceleration from large speed ("
+                          f"{reg.text() if reg else 'no averaged term'})")
+    if reg.parameter is not None:
+        return [f"{reg.parameter} = {sp.sstr(r)}" for r in reg.boundary]
+    return [f"{sp.sstr(reg.condition)} = 0"]
 
 
 def _bifurcations(args, spec) -> list:
@@ -198,8 +234,9 @@ def register(sub) -> None:
     p.add_argument("--plot", metavar="FILE", help="the picture: lambda1 map and regimes, FILE.png")
     p.add_argument("--curve", action="append", metavar="EXPR",
                    help="a derived curve on the picture: y as an expression of x and the "
-                        "fixed parameters, e.g. '(J + mu*(1 - mu))/delta', or 'LHS = RHS' "
-                        "(repeatable)")
+                        "fixed parameters, e.g. '(J + mu*(1 - mu))/delta', or 'LHS = RHS'; "
+                        "'asymptotic' draws the derived boundary of acceleration from large "
+                        "speed (sleigh asymptotics) (repeatable)")
     p.add_argument("--bifurcations", action="append", metavar="FILE",
                    help="draw the curves and special points of a continuation (sleigh "
                         "continue ... --out FILE.json|FILE.nc) over the maps (repeatable)")

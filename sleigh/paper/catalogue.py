@@ -24,6 +24,7 @@ import numpy as np
 
 from sleigh.core.errors import SleighError
 from sleigh.core.system import load, region_conditions
+from sleigh.paper import asymptotics as _asymptotics
 from sleigh.paper import bifurcations as _bifurcations
 from sleigh.paper.outcome import number
 from sleigh.paper.outcome import save_png as _save
@@ -741,6 +742,22 @@ ITEMS: tuple[Item, ...] = (
          "The iterates approach the stable fixed point of chart (d) and the sleigh settles into "
          "a steady drift with periodic wiggles. Compare the straightening path.",
          compute_fig55, {"periods": 400}, {"periods": 120}, figure="fig55"),
+    Item("asymptotics", "numbers", "The law of acceleration from large speed, derived by "
+         "averaging: its threshold against eq33, simulations on both sides, the growth law "
+         "against growth, the reaction wheel",
+         {"alpha": "1.0..2", "delta": 0.3, "mu": "0.1; 0.3", "J": 0.25},
+         "Z1 = 10 on the slow manifold Z2 = alpha*mu; Z = (5, 0); the growth law from Z1 = 5",
+         "The paper proves acceleration with the Lyapunov function of eq33 (4.4), for alpha > "
+         "(J + mu(1-mu))/delta, and says that trajectories with J/delta < alpha < (J + "
+         "mu(1-mu))/delta tend to a stable point. Compare the threshold derived by averaging "
+         "on the slow manifold, simulations from large speed on both sides of both "
+         "thresholds, the derived exponent and prefactor against growth, and the reaction "
+         "wheel's hand-derived law and mean speed.",
+         _asymptotics.compute_asymptotics,
+         {"side": 0.02, "start": 10.0, "start_fast": 5.0, "periods": 2000,
+          "physical_periods": 16000, "wheel_periods": 400},
+         {"periods": 800, "physical_periods": 4000, "wheel_periods": 300},
+         laws=("transverse", "reaction_wheel")),
     Item("continuation", "numbers", "Periodic points of the map by continuation: fig55's "
          "point, the band of chart (e), a period-doubling cascade",
          {"alpha": "0.5..2", "delta": 0.3, "mu": "0.1; 0.02..0.24; 0.64", "J": 0.25},
