@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "f9ff53f8a82fe8a48c2b0559ebf7b81229f3bc76e0281bc770c36c13f808da65",
+        "sha256": "6bcc583fae3fdad54f77a4f180f30da4fddbc31c37b92efa6150ba8df342ba0e",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "55c839b60f7403a6b71011aa6803d75f48f2cf565b5e7ffe0f3aad964e7eda31",
+        "sha256": "e8bf12e53ee2933438b50eb061d3edc0ac8870152dcd5c60fef5387daaa26f38",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "ee7c459b7bd79b88288654279b92b74602fed4b177be36a5e675031ba9d77364",
+        "sha256": "597466a69043faf23d4a679ad7fb0a4ac11bdb5bc59b8c2a8bda693b33e72e36",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "d10c453f4aea5bca9762b4d50852f348b2e36175e0fb95e46288736e0e98d8ec",
+        "sha256": "4fb3866604ea1f971bd24147e3a894e6b0cac632a010dc0e65a81d453e260f69",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "758d2afa0391be4d7af89b55cd8ec305bdb3c2a51fcbbaa7ad7a89121d8495f6",
+        "sha256": "7c3066d37677db16e635be8988e8b9fa1c5a7624546c3ab161da3e3ccf3c0bd3",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -368,7 +368,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "4908389391ceed022cc1db68f0a492611b60874b168c6c2fa49c0c7de1694e0a",
+        "sha256": "50ba4d6a194ec240eed3703f3faa38b1e96a8544b6b074469a38102f6df5d715",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -408,7 +408,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "628b134a47d4721464baa694f615791172caffe070d7d901c55475804e172f82",
+        "sha256": "8ddc4c4d0e97571f2fe658b2ec7834e8deb546d281554037595468e4ebecd331",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -474,7 +474,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "37db8cb443a1cb2e3e50d2496979c10b037dec82954422c55d66db1fb79eb3d0",
+        "sha256": "166f61404837c57d7d0180bc3cf0efb4ae0571ac833a936530a75894e982b75f",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -540,7 +540,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "c2e23fa37b8ae98f9bd514ea3aee4606e99a07c617a1ac70aea8b5106b5b3061",
+        "sha256": "9a4d48b1d48195d5c99bb4cdcf8b425aab68d4c3ad3a7512b2bf68245a60056e",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -587,7 +587,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "fcffc5d11548a17f4a082bbd8cae9e1126b76a1848040dd4ee028461c1169a77",
+        "sha256": "ade88ac17d387fca237127173c6ed9b1f6fab1d4dcba7d6f8d88e1bec86a9d04",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -695,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "662ec159bdb3f5f4f6a008a4834ba72004c1259ff502b115d993db1ab0dff054",
+        "sha256": "8cd31e29d513cc405f4df35c744cd9d962e0fd9fe811598ca3c278aea6aabda7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -739,7 +739,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "96666c29b5e94896f9d083e12b32ff95124629c70c547538f31620b1aa9df994",
+        "sha256": "e7c95300967e4ada98b2ddf88d882c44e06e4f80d19c475efb8d80510349f9bc",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -254,7 +254,10 @@ class Region:
                 parts.append(f"{p} > {sp.sstr(lo)}")
             else:
                 parts.append(f"{sp.sstr(lo)} < {p} < {sp.sstr(hi)}")
-        return f"{cond}, i.e. " + " or ".join(parts) if parts else f"{cond} nowhere"
+        if not parts:
+            return f"{cond} nowhere"
+        said = " or ".join(parts)
+        return cond if said == cond else f"{cond}, i.e. {said}"
 
     def as_dict(self) -> dict:
         return {"condition": f"{sp.sstr(self.condition)} > 0" if not self.always else None,
