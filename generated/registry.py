@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "6bcc583fae3fdad54f77a4f180f30da4fddbc31c37b92efa6150ba8df342ba0e",
+        "sha256": "3b41371c6c5fd70e814b911e7af6ef270c6ce058a3cd22c0f74563b90c0322eb",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "e8bf12e53ee2933438b50eb061d3edc0ac8870152dcd5c60fef5387daaa26f38",
+        "sha256": "7a0f8a499cde3ba6c1b5fb2c31f6db39212f32835cf6541b8e82e72e79fb9d05",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "597466a69043faf23d4a679ad7fb0a4ac11bdb5bc59b8c2a8bda693b33e72e36",
+        "sha256": "4553a6dcd68069ee776a9422b8f5630896f5fc4c5a72243b64c300b778d049b3",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "4fb3866604ea1f971bd24147e3a894e6b0cac632a010dc0e65a81d453e260f69",
+        "sha256": "0f5094a76a5fc782eac077c5cb4f3b7959b5e1c01140eaf76b40e14344f69696",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "7c3066d37677db16e635be8988e8b9fa1c5a7624546c3ab161da3e3ccf3c0bd3",
+        "sha256": "e8e9ed9e5621f47dfb7c665f3c7e3034a0d004790dca4be3452db83344c85e1b",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -368,7 +368,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "50ba4d6a194ec240eed3703f3faa38b1e96a8544b6b074469a38102f6df5d715",
+        "sha256": "e4899cde3fde93145bb1b1ef3eaf21dfaeaeb7386ceb74a18979a57a6a3171fe",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -408,7 +408,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "8ddc4c4d0e97571f2fe658b2ec7834e8deb546d281554037595468e4ebecd331",
+        "sha256": "9c12bd93468d047bf70c5be5855cff5b115073ab81277bd91b37d3db4a95198f",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -474,7 +474,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "166f61404837c57d7d0180bc3cf0efb4ae0571ac833a936530a75894e982b75f",
+        "sha256": "226e289c5b1133e97c1fd909b6bd8028b8ce62e513ec409f667b128872dd7b88",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -540,7 +540,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "9a4d48b1d48195d5c99bb4cdcf8b425aab68d4c3ad3a7512b2bf68245a60056e",
+        "sha256": "edceca625cd6c31193493429ac5146c7b7efd8a0d3b429fb81412f05ff8f91ec",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -587,7 +587,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "ade88ac17d387fca237127173c6ed9b1f6fab1d4dcba7d6f8d88e1bec86a9d04",
+        "sha256": "cb1f5356d7d0f765360b793e3e5ba432b028700be5b6edf962763044b8fac283",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -695,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "8cd31e29d513cc405f4df35c744cd9d962e0fd9fe811598ca3c278aea6aabda7",
+        "sha256": "e5d7458a7b1d6852067ef7f10f07457688e3bff063e4120467de28cd84e41fa5",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -739,7 +739,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "e7c95300967e4ada98b2ddf88d882c44e06e4f80d19c475efb8d80510349f9bc",
+        "sha256": "7865e947aca856bbf4e54f6c7a1dbbb603bcdfa8b6896d77b329eff2924babc4",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

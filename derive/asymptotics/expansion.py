@@ -93,6 +93,14 @@ class Asymptotics:
     exact_note: str = ""
     seconds: float = 0.0
 
+    def charts(self):
+        """The parameter charts of the result's assumptions (those of the form and the
+        caller, and the ones it added), for deciding signs against it."""
+        base = [r for r in self.assumptions if r not in self.assumed]
+        charts = regions.charts_for(base, self.parameters)
+        return regions.charts_with(base, self.assumed, self.parameters, charts) \
+            if self.assumed else charts
+
     # ------------------------------------------------------------ the results
     @property
     def exponent(self) -> sp.Expr | None:

@@ -50,7 +50,9 @@ def check_growth_law(ctx: Context) -> Result:
         margin = sp.Mul(*[r.margin for r in rels]) if len(rels) == 1 else None
         if margin is None:
             return Result(claim, NOT_CHECKABLE, "region: expected one relation EXPR > 0")
-        s = regions.definite_sign(sp.cancel(a.c / margin), ctx.charts)
+        # the signs under the expansion's assumptions: the form's, the claim's and the
+        # ones it added for the manifold to attract (said in the detail)
+        s = regions.definite_sign(sp.cancel(a.c / margin), a.charts())
         ok, why = (True, f"c/({sp.sstr(margin)}) is positive") if s == POSITIVE else (None, "")
         if ok is None:
             pt = _region_witness(ctx, a, margin)
@@ -75,7 +77,9 @@ def check_growth_law(ctx: Context) -> Result:
             lines.append(f"mean speed {'equal' if ok else 'not equal'} ({how}): derived "
                          f"{sp.sstr(a.balance)}")
     status = REFUTED if False in verdicts else PROVED if all(verdicts) else NOT_CHECKABLE
-    detail = "; ".join(lines) + f" ({a.exact_note})"
+    detail = "; ".join(lines) + f" ({a.exact_note}"
+    detail += (f"; assumed so that the slow manifold attracts: "
+               f"{', '.join(map(str, a.assumed))})" if a.assumed else ")")
     meta = {"growth": _numeric_spec(ctx, a)}
     values = [a.exponent, a.prefactor if a.regime != "linear" else a.c, a.c]
     if a.balance is not None:

@@ -143,10 +143,15 @@ def test_growth_law_claims_proved_and_refuted():
          "prefactor": "(3*alpha*mu**2*(alpha*delta - J - mu*(1 - mu))/(2*delta**2))**(1/3)"},
         {**BASE, "id": "eq33", "exponent": "1/3",
          "region": "alpha*(alpha*delta - J - mu*(1 - mu)) > 0"},
+        # no assume: the form's own (0 < mu < 1, J > 0) and the one the expansion adds
+        {"kind": "growth_law", "id": "bare", "exponent": "1/3",
+         "region": "alpha*(4*alpha*delta - 4*J - 3*mu*(1 - mu)) > 0"},
         {"kind": "growth_law", "id": "delta0", "exponent": "1", "when": {"delta": "0"},
          "assume": ["J > 0", "0 < mu < 1"]},
     ])
     assert res["ok"].status == "proved", res["ok"].detail
+    assert res["bare"].status == "proved", res["bare"].detail
+    assert "assumed so that the slow manifold attracts: delta > 0" in res["bare"].detail
     assert res["exponent"].status == "refuted"
     assert res["prefactor"].status == "refuted", res["prefactor"].detail
     assert res["eq33"].status == "refuted", res["eq33"].detail
