@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from sleigh.core.errors import SleighError
 from sleigh.tangent.base import KMAX
-from sleigh.tangent.casadi_step import step_function
+from sleigh.tangent.casadi_step import field_function, step_function
 
-LANES = 8  # trajectories per GCC vector
-GROUPS = 1  # independent groups of lanes interleaved in one call
+LANES = 4  # trajectories per GCC vector (one AVX2 register: measured in docs/performance.md)
+GROUPS = 2  # independent groups of lanes interleaved in one call
 
 
 class UnsupportedOperation(SleighError):
@@ -124,16 +124,20 @@ def _expression(op, a, ins, const):
                                "use backend='numpy'")
 
 
-def emit_split(fn, hoisted_inputs=(), *, name: str = "kstep",
-               stats: dict | None = None) -> tuple[str, int]:
+def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
+               stats: dict | None = None) -> tuple[str, int, int]:
     """C for a CasADi SX function (built with ``live_variables=False``) on vectors of lanes.
 
     Instructions that depend only on the inputs in ``hoisted_inputs`` (and constants) go to
-    ``{name}_pre(i..., tab)``, which stores the values the rest needs in ``tab``; the other
-    instructions form ``{name}(tab, i..., o...)``. A division of a non-hoisted value by a
-    hoisted one becomes a product with a hoisted reciprocal. Returns the C code and the
-    number of table entries. With no hoisted inputs, ``{name}_pre`` is empty. ``stats``, if
-    given, receives the operation counts of each part (``{"pre": {...}, "main": {...}}``).
+    ``{name}_pre(i..., tab, tc)``, which stores the values the rest needs: in ``tab`` those
+    that depend on an input of ``per_step`` (the time, different at each step of a period),
+    in ``tc`` the others (the parameters and the step size: the same at every step, so kept
+    once per call rather than once per step, which keeps the table of a period small enough
+    for the core's cache). The other instructions form ``{name}(tab, tc, i..., o...)``. A
+    division of a non-hoisted value by a hoisted one becomes a product with a hoisted
+    reciprocal. Returns the C code and the number of entries of ``tab`` and of ``tc``. With
+    no hoisted inputs, ``{name}_pre`` is empty. ``stats``, if given, receives the operation
+    counts of each part (``{"pre": {...}, "main": {...}}``) and the two table sizes.
     """
     import casadi as ca
 
@@ -149,6 +153,7 @@ def emit_split(fn, hoisted_inputs=(), *, name: str = "kstep",
     if len(set(written)) != len(written):
         raise SleighError("emit_split needs a CasADi function built with live_variables=False")
     kind: dict[int, str] = {}  # slot -> "const" | "pre" | "main"
+    stepwise: set[int] = set()  # slots that depend on a per-step input
     for op, ins, outs, _c in instr:
         if op == "OP_OUTPUT":
             continue
@@ -156,35 +161,38 @@ def emit_split(fn, hoisted_inputs=(), *, name: str = "kstep",
             kind[outs[0]] = "const"
         elif op == "OP_INPUT":
             kind[outs[0]] = "pre" if ins[0] in hoisted_inputs else "main"
+            if ins[0] in per_step:
+                stepwise.add(outs[0])
         else:
             kinds = {kind[v] for v in ins}
             kind[outs[0]] = "main" if "main" in kinds else ("pre" if "pre" in kinds else "const")
+            if any(v in stepwise for v in ins):
+                stepwise.add(outs[0])
     if not hoisted_inputs:
         kind = {s: ("main" if k == "pre" else k) for s, k in kind.items()}
     const: dict[int, float] = {}
-    table: dict[str, int] = {}
+    table: dict[str, int] = {}  # per step (depends on the time)
+    table_c: dict[str, int] = {}  # per call
     pre = [f"ALWAYS void {name}_pre("
            + ", ".join([f"const vd* restrict i{k}" for k in sorted(hoisted_inputs)]
-                       + ["vd* restrict tab"]) + ") {"]
-    main = [f"ALWAYS void {name}(const vd* restrict tab, "
+                       + ["vd* restrict tab", "vd* restrict tc"]) + ") {"]
+    main = [f"ALWAYS void {name}(const vd* restrict tab, const vd* restrict tc, "
             + ", ".join([f"const vd* restrict i{k}" for k in range(n_in)
                          if k not in hoisted_inputs]
                         + [f"vd* restrict o{k}" for k in range(n_out)]) + ") {"]
     pre_only_const: list[str] = []
 
+    def entry(key, v):
+        tab, array = (table, "tab") if v in stepwise else (table_c, "tc")
+        if key not in tab:
+            tab[key] = len(tab)
+        return f"{array}[{tab[key]}]"
+
     def ref(v):
-        if kind[v] == "pre":
-            key = f"w{v}"
-            if key not in table:
-                table[key] = len(table)
-            return f"tab[{table[key]}]"
-        return f"w{v}"
+        return entry(f"w{v}", v) if kind[v] == "pre" else f"w{v}"
 
     def inv_ref(v):
-        key = f"inv{v}"
-        if key not in table:
-            table[key] = len(table)
-        return f"tab[{table[key]}]"
+        return entry(f"inv{v}", v)
 
     counts: dict = {"pre": {}, "main": {}, "const": {}}
     for op, ins, outs, c in instr:
@@ -221,24 +229,127 @@ def emit_split(fn, hoisted_inputs=(), *, name: str = "kstep",
             expr = _expression(op, [ref(v) for v in ins], ins, const)
         main.append(f"  const vd w{o} = {expr};")
     # pre: store the table (values and reciprocals) once everything is computed
-    for key, idx in table.items():
-        if key.startswith("inv"):
-            pre.append(f"  tab[{idx}] = 1.0 / w{key[3:]};")
-        else:
-            pre.append(f"  tab[{idx}] = {key};")
+    for array, tab in (("tab", table), ("tc", table_c)):
+        for key, idx in tab.items():
+            if key.startswith("inv"):
+                pre.append(f"  {array}[{idx}] = 1.0 / w{key[3:]};")
+            else:
+                pre.append(f"  {array}[{idx}] = {key};")
     # constants used by pre instructions must be defined in pre as well
     pre = pre[:1] + pre_only_const + pre[1:]
-    if not table:
-        pre.append("  (void)tab;")
+    pre.append("  (void)tab; (void)tc;")
     for k in sorted(hoisted_inputs):
         pre.append(f"  (void)i{k};")
     pre.append("}")
-    main.append("  (void)tab;")
+    main.append("  (void)tab; (void)tc;")
     main.append("}")
     if stats is not None:
         stats.update(counts)
         stats["table"] = len(table)
-    return "\n".join(pre) + "\n" + "\n".join(main), len(table)
+        stats["table_call"] = len(table_c)
+    return "\n".join(pre) + "\n" + "\n".join(main), len(table), len(table_c)
+
+
+def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
+            ) -> tuple[str, int, int]:
+    """C of one RK8 step (:data:`sleigh.integrate.ensemble.RK8`) of the field
+    ``field(t, x_1, ..., x_parts, p) -> (f_1, ..., f_parts, g_1, ...)``: the ``f_k`` are the
+    derivatives of the ``x_k``, the ``g_k`` quadratures, summed into the step's last outputs
+    and not fed back.
+
+    The field itself is emitted by :func:`emit_split` with the time and the parameters
+    hoisted; the tableau is written here as short loops over the state's components, each
+    coefficient ``h a_ij`` (per lane, computed once per call) loaded once for all components
+    of ``k_j``, so that every multiply-add of the stage sums reads one operand from memory.
+    The sums are those of :func:`sleigh.tangent.casadi_step.step_function` in its order.
+
+    ``{name}_pre(t, h, p, tab, tc)`` fills the per-step table (the hoisted field values of
+    the 12 stage times) and the per-call one (the coefficients, then the field's own);
+    ``{name}(tab, tc, x_1, ..., xn_1, ..., g_1, ...)`` advances one step. Returns the C and
+    the sizes of the two tables.
+    """
+    from sleigh.integrate.ensemble import RK8
+
+    n_in, n_out = field.n_in(), field.n_out()
+    if n_in != parts + 2 or n_out < parts:
+        raise SleighError("emit_rk: the field must map (t, parts..., p) to (parts'..., g...)")
+    sizes = [int(field.size1_in(k)) for k in range(1, parts + 1)]
+    quads = [int(field.size1_out(k)) for k in range(parts, n_out)]
+    off = [sum(sizes[:k]) for k in range(parts)]
+    ds = sum(sizes)  # the state's size
+    qoff = [ds + sum(quads[:k]) for k in range(len(quads))]
+    dk = ds + sum(quads)
+    fstats: dict = {}
+    body, tabf, tcf = emit_split(field, (0, parts + 1), name=f"{name}_field", stats=fstats)
+    A, b, c = RK8.A, RK8.b, RK8.c
+    S = RK8.stages
+    coef: dict = {}
+    for i in range(S):
+        for j in range(i):
+            if A[i, j] != 0.0:
+                coef[("a", i, j)] = (len(coef), float(A[i, j]))
+    used = [i for i in range(S) if b[i] != 0.0]
+    for i in used:
+        coef[("b", i)] = (len(coef), float(b[i]))
+    nco = len(coef)
+    xs = [f"x{k}" for k in range(parts)]
+    xns = [f"xn{k}" for k in range(parts)]
+    gs = [f"g{k}" for k in range(len(quads))]
+    pre = [f"ALWAYS void {name}_pre(const vd* restrict tv, const vd* restrict hv, "
+           "const vd* restrict p, vd* restrict tab, vd* restrict tc) {"]
+    for i in range(S):
+        ts = "tv[0]" if c[i] == 0.0 else f"tv[0] + {float(c[i])!r} * hv[0]"
+        pre.append(f"  {{ const vd ts[1] = {{{ts}}}; "
+                   f"{name}_field_pre(ts, p, tab + {i * tabf}, tc + {nco}); }}")
+    for (_k, (idx, val)) in coef.items():
+        pre.append(f"  tc[{idx}] = hv[0] * {val!r};")
+    pre.append("  (void)tab;")
+    pre.append("}")
+
+    def call(i, ins):
+        outs = [f"k[{i}] + {off[k]}" for k in range(parts)] + [f"k[{i}] + {q}" for q in qoff]
+        return (f"  {name}_field(tab + {i * tabf}, tc + {nco}, " + ", ".join(ins + outs)
+                + ");")
+
+    main = [f"ALWAYS void {name}(const vd* restrict tab, const vd* restrict tc, "
+            + ", ".join([f"const vd* restrict {x}" for x in xs]
+                        + [f"vd* restrict {x}" for x in xns + gs]) + ") {",
+            f"  vd k[{S}][{dk}], z[{ds}];",
+            call(0, xs)]
+    for i in range(1, S):
+        for k in range(parts):
+            main.append(f"  for (int c = 0; c < {sizes[k]}; ++c) z[{off[k]} + c] = {xs[k]}[c];")
+        for j in range(i):
+            if ("a", i, j) in coef:
+                main.append(f"  {{ const vd a = tc[{coef[('a', i, j)][0]}]; "
+                            f"for (int c = 0; c < {ds}; ++c) z[c] += a * k[{j}][c]; }}")
+        main.append(call(i, [f"z + {off[k]}" for k in range(parts)]))
+    for k in range(parts):
+        main.append(f"  for (int c = 0; c < {sizes[k]}; ++c) {xns[k]}[c] = {xs[k]}[c];")
+    for i in used:
+        main.append(f"  {{ const vd a = tc[{coef[('b', i)][0]}]; "
+                    + " ".join(f"for (int c = 0; c < {sizes[k]}; ++c) {xns[k]}[c] += "
+                               f"a * k[{i}][{off[k]} + c];" for k in range(parts)) + " }")
+    for q, (g, size) in enumerate(zip(gs, quads, strict=True)):
+        first = used[0]
+        main.append(f"  for (int c = 0; c < {size}; ++c) {g}[c] = "
+                    f"tc[{coef[('b', first)][0]}] * k[{first}][{qoff[q]} + c];")
+        for i in used[1:]:
+            main.append(f"  for (int c = 0; c < {size}; ++c) {g}[c] += "
+                        f"tc[{coef[('b', i)][0]}] * k[{i}][{qoff[q]} + c];")
+    main.append("}")
+    if stats is not None:
+        per_stage = sum(v for v in fstats["main"].values())
+        stats["main"] = {k: v * S for k, v in fstats["main"].items()}
+        fma = len([1 for key in coef if key[0] == "a"]) * ds + len(used) * dk
+        stats["main"]["mul"] = stats["main"].get("mul", 0) + fma
+        stats["main"]["add"] = stats["main"].get("add", 0) + fma - len(used) * sum(quads)
+        stats["pre"] = {k: v * S for k, v in fstats["pre"].items()}
+        stats["pre"]["mul"] = stats["pre"].get("mul", 0) + nco
+        stats["table"] = tabf * S
+        stats["table_call"] = tcf + nco
+        stats["field"] = per_stage
+    return body + "\n" + "\n".join(pre) + "\n" + "\n".join(main), tabf * S, tcf + nco
 
 
 def _int_power(x: str, e: int) -> str:
@@ -262,6 +373,7 @@ DRIVER = r"""
 #define M @M@
 #define NP @NP@
 #define TAB @TAB@
+#define TABC @TABC@
 #define KMAX @KMAX@
 #define G @G@
 #define BL (G * W)
@@ -275,7 +387,7 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
   const int blen = (int)arg[5][3] > 0 ? (int)arg[5][3] : 1;
   if (ortho && nper > KMAX * blen) return 1;
   vd y[G][N], Q[G][M * M], P[G][NP > 0 ? NP : 1], yn[G][N], Qn[G][M * M], dI[G][1];
-  vd lg[G][M * KMAX], t0[G], h[G], acc[G], fail[G];
+  vd lg[G][M * KMAX], t0[G], h[G], acc[G], fail[G], tc[G][TABC > 0 ? TABC : 1];
   for (int g = 0; g < G; ++g) {
     for (int i = 0; i < N; ++i) y[g][i] = vload(arg[0] + i * BL + g * W);
     t0[g] = vload(arg[1] + g * W);
@@ -287,13 +399,14 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
     for (int i = 0; i < M * KMAX; ++i) lg[g][i] = vbc(0.0);
   }
   /* values that depend only on time and parameters: the same every period (the step
-     times within a period do not change), computed once per call */
+     times within a period do not change), computed once per call; tab holds those that
+     change from step to step, tc those that do not */
   const size_t per_group = (size_t)TAB * (size_t)nsteps;
   vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * per_group * G) : 0;
   if (TAB > 0 && !tab) return 1;
   for (int g = 0; g < G; ++g) {
     const vd hv[1] = {h[g]};
-    for (int j = 0; TAB > 0 && j < nsteps; ++j) {
+    for (int j = 0; (TAB > 0 || TABC > 0) && j < (TAB > 0 ? nsteps : 1); ++j) {
       const vd tv[1] = {t0[g] + (double)j * h[g]};
       PRE_CALL;
     }
@@ -386,23 +499,25 @@ def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist
     sines, cosines and every division) once per call instead of every period; this relies
     on the law being periodic with its period, which derive checks.
     """
-    fn = step_function(system, time_direction=time_direction)
     n, npar = system.dimension, len(system.parameters)
     m = n + 1 if time_direction == "tangent" else n
-    kernel, ntab = emit_split(fn, (0, 1, 4) if hoist else ())
-    if hoist and not ntab:
-        kernel, ntab = emit_split(fn, ())
-    if ntab:
-        pre_call = "kstep_pre(tv, hv, P[g], tab + g * per_group + (size_t)j * TAB)"
-        main_call = "kstep(tab + g * per_group + (size_t)j * TAB, y[g], Q[g], yn[g], Qn[g], dI[g])"
+    if hoist:
+        kernel, ntab, ntabc = emit_rk(field_function(system, time_direction=time_direction), 2)
+    else:
+        kernel, ntab, ntabc = emit_split(step_function(system, time_direction=time_direction))
+    if hoist:
+        pre_call = "kstep_pre(tv, hv, P[g], tab + g * per_group + (size_t)j * TAB, tc[g])"
+        main_call = ("kstep(tab + g * per_group + (size_t)j * TAB, tc[g], y[g], Q[g], yn[g], "
+                     "Qn[g], dI[g])")
     else:
         pre_call = "(void)0"
-        main_call = "kstep(0, tv, hv, y[g], Q[g], P[g], yn[g], Qn[g], dI[g])"
-        ntab = 0
+        main_call = "kstep(0, 0, tv, hv, y[g], Q[g], P[g], yn[g], Qn[g], dI[g])"
     head = (f"/* period map of {system.law} ({system.form}), RK8 variational step, "
-            f"time direction {time_direction}, {lanes} lanes, hoisted table {ntab} */\n")
+            f"time direction {time_direction}, {lanes} lanes, hoisted table {ntab} per step "
+            f"and {ntabc} per call */\n")
     driver = (DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
               .replace("@N@", str(n)).replace("@M@", str(m)).replace("@TAB@", str(ntab))
+              .replace("@TABC@", str(ntabc))
               .replace("@KMAX@", str(KMAX)).replace("@G@", str(int(groups)))
               .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
     return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver
@@ -412,7 +527,7 @@ def kernel_stats(system, *, time_direction: str = "exact") -> dict:
     """Operation counts of one compiled RK8 step: ``main`` (per step and trajectory), ``pre``
     (time/parameter part, once per step of a period and per call) and the table size."""
     stats: dict = {}
-    emit_split(step_function(system, time_direction=time_direction), (0, 1, 4), stats=stats)
+    emit_rk(field_function(system, time_direction=time_direction), 2, stats=stats)
     return stats
 
 
@@ -427,6 +542,7 @@ FLOW_DRIVER = r"""
 #define NQ @NQ@
 #define NP @NP@
 #define TAB @TAB@
+#define TABC @TABC@
 int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
            const double* t00, const double* h0, long long nper, long long nsteps,
            long long every, double blow, double* samples, double* fail) {
@@ -436,6 +552,7 @@ int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
   if (TAB > 0 && !tab) return 1;
   for (long long b = 0; b < nb; ++b) {
     vd y[N], q[NQ > 0 ? NQ : 1], P[NP > 0 ? NP : 1], yn[N], qn[NQ > 0 ? NQ : 1];
+    vd tc[TABC > 0 ? TABC : 1];
     for (int i = 0; i < N; ++i) y[i] = vload(y0 + (b * N + i) * W);
     for (int i = 0; i < NQ; ++i) q[i] = vload(q0 + (b * NQ + i) * W);
     for (int i = 0; i < NP; ++i) P[i] = vload(p0 + (b * NP + i) * W);
@@ -443,7 +560,7 @@ int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
     const vd t0 = vload(t00 + b * W), h = vload(h0 + b * W);
     const vd hv[1] = {h};
     (void)hv;
-    for (long long j = 0; TAB > 0 && j < nsteps; ++j) {
+    for (long long j = 0; (TAB > 0 || TABC > 0) && j < (TAB > 0 ? nsteps : 1); ++j) {
       const vd tv[1] = {t0 + (double)j * h};
       PRE_CALL;
     }
@@ -483,23 +600,28 @@ def flow_source(system, *, configuration: bool = True, lanes: int = LANES, hoist
     ``configuration``) of ``(phi, X, Y)``, sampled every few steps (:data:`FLOW_DRIVER`).
     Like :func:`c_source`, what depends only on time and parameters is computed once per
     block for the step times of one period (the law is periodic with its period)."""
-    from sleigh.tangent.casadi_step import flow_step_function
+    from sleigh.tangent.casadi_step import flow_field_function, flow_step_function
 
-    fn = flow_step_function(system, configuration=configuration)
     n, npar = system.dimension, len(system.parameters)
     nq = len(system.configuration_names) if configuration else 0
-    kernel, ntab = emit_split(fn, (0, 1, 4) if hoist else ())
-    if hoist and not ntab:
-        kernel, ntab = emit_split(fn, ())
-    if ntab:
-        pre_call = "kstep_pre(tv, hv, P, tab + (size_t)j * TAB)"
-        main_call = "kstep(tab + (size_t)j * TAB, y, q, yn, qn)"
+    if hoist:
+        kernel, ntab, ntabc = emit_rk(flow_field_function(system, configuration=bool(nq)),
+                                      2 if nq else 1)
+    else:
+        kernel, ntab, ntabc = emit_split(flow_step_function(system,
+                                                            configuration=configuration))
+    if hoist:
+        pre_call = "kstep_pre(tv, hv, P, tab + (size_t)j * TAB, tc)"
+        main_call = ("kstep(tab + (size_t)j * TAB, tc, y, q, yn, qn)" if nq
+                     else "kstep(tab + (size_t)j * TAB, tc, y, yn)")
     else:
         pre_call = "(void)0"
-        main_call = "kstep(0, tv, hv, y, q, P, yn, qn)"
+        main_call = "kstep(0, 0, tv, hv, y, q, P, yn, qn)"
     head = (f"/* flow kernel of {system.law} ({system.form}), RK8 step of the state"
-            f"{' and configuration' if nq else ''}, {lanes} lanes, hoisted table {ntab} */\n")
+            f"{' and configuration' if nq else ''}, {lanes} lanes, hoisted table {ntab} per "
+            f"step and {ntabc} per call */\n")
     driver = (FLOW_DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
               .replace("@N@", str(n)).replace("@NQ@", str(nq)).replace("@TAB@", str(ntab))
+              .replace("@TABC@", str(ntabc))
               .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
     return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver

@@ -184,6 +184,33 @@ def step_function(system, *, time_direction: str = "exact"):
                        ["y_next", "Q_next", "dI"], {"live_variables": False})
 
 
+def field_function(system, *, time_direction: str = "exact"):
+    """CasADi SX function of the variational field that :func:`step_function` integrates:
+    ``field(t, y, Q, p) -> (f, dQ, div)``, with its time/parameter parts grouped
+    (:func:`regroup`); the input of the compiled stage kernel
+    (:func:`sleigh.tangent.c_emitter.emit_rk`), which writes the RK8 tableau itself."""
+    import casadi as ca
+
+    n, npar = system.dimension, len(system.parameters)
+    tangent = time_direction == "tangent"
+    m = n + 1 if tangent else n
+    rhs, jac, div = _regrouped(system)
+    t, y, Q, p = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("Q", m * m), ca.SX.sym("p", npar)
+    ts = ca.SX.sym("ts")
+    Jy = jac(t, y, p)
+    Qm = ca.reshape(Q, m, m).T  # row-major
+    if tangent:
+        ft = ca.substitute(ca.jacobian(rhs(ts, y, p), ts), ts, t)
+        top = ca.mtimes(Jy, Qm[:n, :]) + ca.mtimes(ft, Qm[n:, :])
+        dQ = ca.vertcat(top, ca.SX.zeros(1, m))
+    else:
+        dQ = ca.mtimes(Jy, Qm)
+    outs = [ca.densify(e) for e in (rhs(t, y, p), ca.reshape(dQ.T, m * m, 1), div(t, y, p))]
+    outs = ca.cse(outs) if hasattr(ca, "cse") else outs
+    return ca.Function("field", [t, y, Q, p], outs, ["t", "y", "Q", "p"], ["f", "dQ", "div"],
+                       {"live_variables": False})
+
+
 def _regrouped(system):
     """The generated rhs, Jacobian and divergence with their time/parameter parts grouped
     (:func:`regroup`), as CasADi functions of ``(t, y, p)``."""
@@ -215,19 +242,11 @@ def op_counts(fn) -> dict[str, int]:
     return out
 
 
-def flow_step_function(system, *, configuration: bool = True, quadrature=None):
-    """CasADi SX function of one RK8 step of the state and, with ``configuration``, of
-    ``(phi, X, Y)`` from the generated configuration equations; no tangent frame.
-
-    ``step(t, h, y, q, p) -> (y_next, q_next)`` (``q`` of size 0 without the configuration):
-    the input of the compiled flow kernel (:func:`sleigh.tangent.c_emitter.flow_source`).
-    ``quadrature``: a CasADi function of ``(t, y, p)`` (a column) whose integral is carried
-    in the last entries of ``q``, after the configuration (the optimal gaits integrate the
-    forward speed this way, :mod:`sleigh.optimize`).
-    """
+def _flow_field(system, configuration: bool, quadrature):
+    """``f(t, y, q, p) -> (y', q')`` (``q`` of size at least 1; ``q'`` only when the
+    configuration or a quadrature is carried) with its time/parameter parts grouped, and the
+    size of ``q``."""
     import casadi as ca
-
-    from sleigh.integrate.ensemble import RK8
 
     mod = system.casadi
     n, npar = system.dimension, len(system.parameters)
@@ -245,7 +264,47 @@ def flow_step_function(system, *, configuration: bool = True, quadrature=None):
             parts.append(ca.densify(quadrature(t, y, p)))
         exprs.append(ca.vertcat(*parts))
     exprs = regroup(exprs, ca.vertcat(t, p))
-    f = ca.Function("f", [t, y, qs, p], exprs)
+    return ca.Function("f", [t, y, qs, p], exprs), nq
+
+
+def flow_field_function(system, *, configuration: bool = True):
+    """The field of :func:`flow_step_function` for the compiled stage kernel
+    (:func:`sleigh.tangent.c_emitter.emit_rk`): ``field(t, y, q, p) -> (y', q')`` with the
+    configuration, ``field(t, y, p) -> y'`` without."""
+    import casadi as ca
+
+    f, nq = _flow_field(system, configuration, None)
+    n, npar = system.dimension, len(system.parameters)
+    t, y, p = ca.SX.sym("t"), ca.SX.sym("y", n), ca.SX.sym("p", npar)
+    if nq:
+        q = ca.SX.sym("q", nq)
+        ins, outs = [t, y, q, p], f(t, y, q, p)
+    else:
+        r = f(t, y, ca.SX.zeros(1), p)
+        ins, outs = [t, y, p], [r[0] if isinstance(r, (list, tuple)) else r]
+    outs = [ca.densify(e) for e in outs]
+    outs = ca.cse(outs) if hasattr(ca, "cse") else outs
+    return ca.Function("flow_field", ins, outs, {"live_variables": False})
+
+
+def flow_step_function(system, *, configuration: bool = True, quadrature=None):
+    """CasADi SX function of one RK8 step of the state and, with ``configuration``, of
+    ``(phi, X, Y)`` from the generated configuration equations; no tangent frame.
+
+    ``step(t, h, y, q, p) -> (y_next, q_next)`` (``q`` of size 0 without the configuration):
+    the input of the compiled flow kernel (:func:`sleigh.tangent.c_emitter.flow_source`).
+    ``quadrature``: a CasADi function of ``(t, y, p)`` (a column) whose integral is carried
+    in the last entries of ``q``, after the configuration (the optimal gaits integrate the
+    forward speed this way, :mod:`sleigh.optimize`).
+    """
+    import casadi as ca
+
+    from sleigh.integrate.ensemble import RK8
+
+    n, npar = system.dimension, len(system.parameters)
+    f, nq = _flow_field(system, configuration, quadrature)
+    p = ca.SX.sym("p", npar)
+    t, y = ca.SX.sym("t"), ca.SX.sym("y", n)
     h = ca.SX.sym("h")
     q = ca.SX.sym("q", nq)
 

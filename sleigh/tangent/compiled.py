@@ -1,20 +1,27 @@
 """The period map of the variational equations compiled to C, for large ensembles.
 
-One RK8 step of ``(y, Q, integral of div)`` is built as a CasADi SX function from the
-generated CasADi right-hand side, Jacobian and divergence, after :func:`regroup` has gathered
-the parts that depend on time and parameters only, with common subexpressions shared
-(``casadi.cse``). Its instruction list is written out as C (:func:`emit_split`) in which
-every CasADi work variable is a vector of ``LANES`` trajectories (GCC vector extensions), so
+The variational field ``(f, J Q, div)`` is built as a CasADi SX function from the generated
+CasADi right-hand side, Jacobian and divergence, after :func:`regroup` has gathered the parts
+that depend on time and parameters only, with common subexpressions shared (``casadi.cse``).
+Its instruction list is written out as C (:func:`emit_split`) in which every CasADi work
+variable is a vector of ``LANES`` trajectories (GCC vector extensions, one AVX2 register), so
 each instruction is one SIMD instruction over ``LANES`` trajectories. The instructions that
-depend on time and parameters only (sines, cosines, every division by such a quantity,
-the ``h * a_ij`` of the tableau) go to a table computed once per call for the step times of
-a period: the law is periodic with its period, so these values repeat every period. sin and
+depend on time and parameters only (sines, cosines, every division by such a quantity) go to
+a table computed once per call for the stage times of a period: the law is periodic with its
+period, so these values repeat every period. The RK8 tableau around the field is written by
+:func:`emit_rk` as short loops over the state's components, each coefficient ``h a_ij`` (per
+lane, once per call) loaded once for all the components of a stage, so that each
+multiply-add of the stage sums reads one operand from memory; ``GROUPS`` independent groups
+of lanes are interleaved so that one group's chain of stages overlaps the other's (both
+choices measured in docs/performance.md, "The kernel"). sin and
 cos are evaluated branch-free on the vectors (fdlibm's kernels after a Cody–Waite reduction
 by pi/2; libm beyond 1e6). Around the step sits a driver with the casadi external calling
 convention that advances ``GROUPS x LANES`` trajectories by ``nper`` periods,
 re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
 the logarithms of the norms for each block of periods, the integral of the divergence and a
-per-trajectory failure flag (NaN or ``|y| > blowup``).
+per-trajectory failure flag (NaN or ``|y| > blowup``). ``hoist=False`` writes the whole
+CasADi RK8 step (:func:`sleigh.tangent.casadi_step.step_function`) instead, nothing hoisted:
+the reference the tests compare the kernel with.
 
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
@@ -206,7 +213,7 @@ class CompiledFlow:
     name = "compiled"
 
     def __init__(self, system, *, configuration: bool = True, lanes: int = LANES,
-                 threads: int | None = None):
+                 threads: int | None = None, hoist: bool = True):
         import ctypes
 
         self.n = system.dimension
@@ -214,12 +221,14 @@ class CompiledFlow:
         self.npar = len(system.parameters)
         self.lanes = int(lanes)
         self.threads = int(threads or os.cpu_count() or 1)
-        key = (system.entry.folder, system.law, system.form, bool(self.nq), self.lanes)
+        key = (system.entry.folder, system.law, system.form, bool(self.nq), self.lanes, hoist)
         if key not in _FLOWS:
-            lib = library_path(_inputs_key(system, kernel="flow", configuration=bool(self.nq),
-                                           lanes=self.lanes), name="sleigh_flow")
+            options = dict(kernel="flow", configuration=bool(self.nq), lanes=self.lanes)
+            if not hoist:  # the reference of the tests; the key of the default is unchanged
+                options["hoist"] = False
+            lib = library_path(_inputs_key(system, **options), name="sleigh_flow")
             ensure(lib, lambda: flow_source(system, configuration=bool(self.nq),
-                                            lanes=self.lanes), name="sleigh_flow")
+                                            lanes=self.lanes, hoist=hoist), name="sleigh_flow")
             cdll = ctypes.CDLL(str(lib))
             fn = cdll.sleigh_flow
             dp = ctypes.POINTER(ctypes.c_double)

@@ -196,6 +196,42 @@ def test_compiled_interleaved_groups_agree():
 
 
 @needs_compiled
+@pytest.mark.parametrize("law,form,direction", [("transverse", "dimensionless", "exact"),
+                                                ("transverse", "dimensionless", "tangent"),
+                                                ("reaction_wheel", "dimensionless", "exact")])
+def test_stage_kernel_is_the_casadi_step(law, form, direction):
+    """The kernel's own RK8 tableau around the hoisted field (``emit_rk``) computes what the
+    whole CasADi step (``hoist=False``: nothing hoisted, the tableau inside CasADi's graph)
+    does, to rounding: the product of five period maps' tangent matrices (no
+    re-orthonormalisation, which would amplify rounding on a contracting map), the state and
+    the divergence integral, on random states and parameters; and the flow kernel's states
+    and configuration the same way. A wrong coefficient, stage time or table entry of the
+    kernel moves them by far more than 1e-12."""
+    entry = registry.find(law)
+    names = entry.data["forms"][form]["parameters"]
+    s = sleigh.load(law, form=form, **_some_parameters(names, form))
+    n, m = s.dimension, s.dimension + (direction == "tangent")
+    rng = np.random.default_rng(5)
+    N = 3 * compiled.LANES * compiled.GROUPS + 1  # not a whole number of blocks
+    p = np.broadcast_to(s.p, (N, len(s.parameters))) * rng.uniform(0.9, 1.1, (N, 1))
+    y0 = rng.normal(scale=0.5, size=(N, n))
+    h = np.full(N, s.period / 32)
+    args = (y0, np.broadcast_to(np.eye(m), (N, m, m)).copy(), rng.uniform(0, 1, N), p, h, 5,
+            1e8, -1)
+    got = compiled.CompiledPeriodMap(s, steps=32, time_direction=direction).advance(*args)
+    ref = compiled.CompiledPeriodMap(s, steps=32, time_direction=direction,
+                                     hoist=False).advance(*args)
+    for k in (0, 1, 3):  # state, tangent product, divergence integral
+        scale = np.maximum(1.0, np.abs(ref[k]))
+        assert np.max(np.abs(got[k] - ref[k]) / scale) < 1e-12, k
+    q0 = rng.normal(size=(N, len(s.configuration_names)))
+    flow = compiled.CompiledFlow(s, configuration=True).run(y0, q0, 0.0, p, h, 3, 32, 8, 1e8)
+    flat = compiled.CompiledFlow(s, configuration=True, hoist=False).run(y0, q0, 0.0, p, h, 3,
+                                                                         32, 8, 1e8)
+    assert np.max(np.abs(flow[0] - flat[0]) / np.maximum(1.0, np.abs(flat[0]))) < 1e-12
+
+
+@needs_compiled
 def test_compiled_thread_count_is_honoured():
     """Maps of one law share the loaded library, but each keeps its own thread count: a map
     built for one thread after one for two runs on one thread, with the same result."""
