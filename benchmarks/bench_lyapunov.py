@@ -1,35 +1,37 @@
-"""Throughput of Lyapunov spectra: trajectory-periods per second, side by side in one run.
+"""Throughput of Lyapunov spectra: trajectory-periods per second, every contender in one run,
+interleaved, at equal accuracy, on the same ensemble.
 
-System: the transverse law at alpha = 0.5, delta = 0.3, mu = 0.64, J = 0.25 (the strange
-attractor of the paper's section 4), an ensemble of 10**4 trajectories whose initial points
-are spread over a box around the attractor and then relaxed onto it.
+Ensemble (issue 22): ``--trajectories`` (10**4) members of the transverse law with
+mu ~ U[0.05, 0.95], alpha ~ U[0, 0.8], delta = 0.3, J = 0.25, all from (Z1, Z2) = (5, 0);
+``--periods`` (20) periods, Gram-Schmidt every period, no transient.
 
-Accuracy is fixed first: the per-period map (the state after one excitation period) must be
-within 1e-9 of a tight DOP853 reference (scipy, rtol 1e-13) at sample points of the
-attractor; every method is run at the cheapest setting that meets this (steps per period
-for the fixed-step RK8, tolerances for the adaptive peers), and the error of the tangent
-map (the log-norms of the QR step) is shown beside it.
+Accuracy is fixed first. The per-period map must be within 1e-9 in sleigh's norm
+(max |error| / max(1, |y|)) of a tight DOP853 reference (scipy, rtol 1e-13) at 400 states of
+the ensemble: 20 members followed for 20 periods by the reference itself, each state with
+its own parameters. Every peer runs at the cheapest setting that meets this (steps per period
+for the fixed-step methods, rtol for the adaptive ones); sleigh runs at its defaults, which
+choose the steps themselves on the ensemble passed (with their safety factor of 8, the pilot
+included in the time), and its error on the same 400 states is shown.
 
-Methods:
-  sleigh compiled   sleigh.lyapunov_spectrum(backend="compiled"): the RK8 variational period
-                    map generated from the law as C over SIMD lanes, casadi.external,
-                    Function.map(..., "thread", cores); end to end, QR every period
-  sleigh numpy      the same scheme vectorised with numpy (on a subset)
-  scipy DOP853      solve_ivp on a hand-written right-hand side with the variational
-                    equations, one trajectory at a time, QR every period (on a subset)
-  jitcode_lyap      jitcode's Lyapunov-exponent integrator, compiled C, dop853, its own QR
-                    every period (on a subset; compile time reported separately)
+Contenders (the peers are the optional extra ``peers``; a missing one is named):
+  sleigh (defaults)       sleigh.lyapunov_spectrum(y0, periods, transient=0), all cores
+  sleigh, 1 thread        the same on one thread
+  sleigh kernel only      the compiled period map alone at the steps sleigh chose
+                          (CompiledPeriodMap.advance, all cores): what the API's overhead is
+                          measured against
+  numba                   the same RK8 tableau on the hand-written system, @njit(parallel)
+  numba, tabulated        the same with the time/parameter part tabulated once per call
+  JAX                     vmap + lax.scan + fori_loop, RK8, float64, jit
+  diffrax                 Dopri8 at a constant step, vmap + lax.scan, one diffeqsolve a period
+  jitcode                 jitcode_lyap, dop853, compiled C (on a subset)
+  scipy                   solve_ivp DOP853 (on a subset)
+(benchmarks/peers_lyapunov.py). Compile times are printed, not counted.
 
-Peers are timed on a small subset and extrapolated per trajectory-period (their cost is
-linear in the number of trajectories). Times are medians of several runs. The machine is
-shared with other work: the load average is printed, and the numbers are what this run saw.
-
-Floating-point work is counted from the compiled step: the instructions of CasADi's SX
-graph of one RK8 step (after hoisting what depends on time and parameters only), every add,
-subtract, multiply counted as one flop (a fused multiply-add is two), times the steps per
-period, plus the Gram-Schmidt step. The peak is measured with a fused multiply-add loop over
-the same vector width, compiled with the same flags, on every core at once, and also given
-from the nominal clock.
+Floating-point work is counted from the compiled step: the adds, subtracts and multiplies of
+the emitted RK8 step (a fused multiply-add is two; sign changes are not counted), times the
+steps, plus the Gram-Schmidt step. The peak is a fused multiply-add loop sized from the CPU's
+flags (width and accumulators, see ``cpu_vector``), compiled with the same flags; the
+kernel's fraction of it is per second of CPU time of one core, from a one-thread run.
 
     python benchmarks/bench_lyapunov.py [--trajectories 10000] [--periods 20] [--repeats 5]
 """
@@ -49,238 +51,55 @@ from pathlib import Path
 
 import numpy as np
 
-import sleigh
-from sleigh.analysis.lyapunov import lyapunov_spectrum
-from sleigh.tangent import compiled
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-PARAMS = dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25)
+import peers_lyapunov as peers  # noqa: E402
+
+import sleigh  # noqa: E402
+from sleigh.analysis.lyapunov import lyapunov_spectrum  # noqa: E402
+from sleigh.tangent import compiled  # noqa: E402
+
 TWO_PI = 2 * math.pi
 TARGET_ERROR = 1e-9
+STEP_LADDER = (32, 40, 48, 56, 64, 72, 80, 96, 112, 128)
+RTOL_LADDER = (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12)
 
 
-# ---------------------------------------------------------------- hand-written peers' rhs
-def variational_rhs(t, z, al=0.5, de=0.3, mu=0.64, J=0.25):
-    """Equations (3.2) of the paper with their variational equations, written by hand.
-
-    z = (Z1, Z2, V11, V12, V21, V22), V the 2 x 2 fundamental matrix (row-major)."""
-    Z1, Z2 = z[0], z[1]
-    c, s = math.cos(t), math.sin(t)
-    D = J + mu * (1 - mu) * s * s
-    A = Z2 - al * mu * c
-    f1 = A * (de * A + mu * c * D) / (D * D)
-    f2 = -de * A * Z1 / D
-    j12 = (2 * de * A + mu * c * D) / (D * D)
-    j21 = -de * A / D
-    j22 = -de * Z1 / D
-    v11, v12, v21, v22 = z[2], z[3], z[4], z[5]
-    return [f1, f2, j12 * v21, j12 * v22, j21 * v11 + j22 * v21, j21 * v12 + j22 * v22]
+def ensemble(n, rng):
+    """The issue's ensemble: points (n, 2) at (5, 0), params (n, 2) = (alpha, mu)."""
+    params = np.column_stack([rng.uniform(0.0, 0.8, n), rng.uniform(0.05, 0.95, n)])
+    return np.tile([5.0, 0.0], (n, 1)), params
 
 
-def reference_map(points, rtol=1e-13, atol=1e-15):
-    """(y(T), V(T)) for each point from a tight DOP853 integration over one period."""
+def reference_states(points, params, periods, rtol=1e-13):
+    """The states along each member after 0 .. periods periods (tight DOP853), each with its
+    parameters: returns (states, params, next states)."""
     from scipy.integrate import solve_ivp
 
-    ys, vs = [], []
-    for y in points:
-        r = solve_ivp(variational_rhs, (0.0, TWO_PI), [y[0], y[1], 1.0, 0.0, 0.0, 1.0],
-                      method="DOP853", rtol=rtol, atol=atol)
-        ys.append(r.y[:2, -1])
-        vs.append(r.y[2:, -1].reshape(2, 2))
-    return np.array(ys), np.array(vs)
-
-
-def log_norms(V):
-    """log |R_ii| of the QR factorisation of each matrix (the per-period Lyapunov sums)."""
-    return np.log(np.abs(np.diagonal(np.linalg.qr(V)[1], axis1=-2, axis2=-1)))
-
-
-# ---------------------------------------------------------------- the peers
-def scipy_lyapunov(points, periods, rtol, atol):
-    """solve_ivp DOP853 on the hand-written variational system, QR every period."""
-    from scipy.integrate import solve_ivp
-
-    out = []
-    for y in points:
+    xs, ps, nxt = [], [], []
+    for y, p in zip(points, params, strict=True):
         z = np.array([y[0], y[1], 1.0, 0.0, 0.0, 1.0])
-        acc = np.zeros(2)
-        for k in range(periods):
-            r = solve_ivp(variational_rhs, (k * TWO_PI, (k + 1) * TWO_PI), z, method="DOP853",
-                          rtol=rtol, atol=atol)
-            zk = r.y[:, -1]
-            q, rr = np.linalg.qr(zk[2:].reshape(2, 2))
-            acc += np.log(np.abs(np.diag(rr)))
-            z = np.concatenate([zk[:2], q.ravel()])
-        out.append(acc / (periods * TWO_PI))
-    return np.array(out)
+        for _k in range(periods):
+            r = solve_ivp(peers.variational_rhs, (0.0, TWO_PI), z, method="DOP853",
+                          rtol=rtol, atol=rtol * 1e-2, args=tuple(p))
+            xs.append(z[:2].copy())
+            ps.append(p)
+            z = np.concatenate([r.y[:2, -1], [1.0, 0.0, 0.0, 1.0]])
+            nxt.append(z[:2].copy())
+    return np.array(xs), np.array(ps), np.array(nxt)
 
 
-def scipy_error(points, ref_y, rtol, atol):
-    from scipy.integrate import solve_ivp
-
-    ys = []
-    for y in points:
-        r = solve_ivp(variational_rhs, (0.0, TWO_PI), [y[0], y[1], 1.0, 0.0, 0.0, 1.0],
-                      method="DOP853", rtol=rtol, atol=atol)
-        ys.append(r.y[:2, -1])
-    return float(np.abs(np.array(ys) - ref_y).max())
+def map_error(y, ref):
+    """sleigh's norm of the promise: max |y - ref| / max(1, |ref|) over the states."""
+    scale = np.maximum(1.0, np.abs(ref).max(axis=1))
+    return float((np.abs(y - ref).max(axis=1) / scale).max())
 
 
-def jitcode_module():
-    """jitcode_lyap for equations (3.2), compiled once (returns the object and the time)."""
-    import symengine
-    from jitcode import jitcode_lyap, t, y
-
-    al, de, mu, J = (PARAMS[k] for k in ("alpha", "delta", "mu", "J"))
-    D = J + mu * (1 - mu) * symengine.sin(t) ** 2
-    A = y(1) - al * mu * symengine.cos(t)
-    f = [A * (de * A + mu * symengine.cos(t) * D) / D**2, -de * A * y(0) / D]
-    start = time.perf_counter()
-    ode = jitcode_lyap(f, n_lyap=2, simplify=False, verbose=False)
-    # jitcode builds its module with setuptools' setup(), which reads a pyproject.toml in the
-    # working directory: this project's (a PEP 639 licence string) fails setuptools' older
-    # schema, so the build runs in an empty directory
-    here = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp:
-        os.chdir(tmp)
-        try:
-            ode.compile_C(extra_compile_args=["-O3", "-march=native"], verbose=False,
-                          modulename="bench_sleigh_jitcode")
-        finally:
-            os.chdir(here)
-    return ode, time.perf_counter() - start
-
-
-def _jitcode_integrator(ode, rtol, atol):
-    # jitcode 1.7 restores the old state on set_integrator with the wrong dimension for
-    # jitcode_lyap; forget the old integrator first (it is replaced anyway)
-    ode.integrator = None
-    ode.set_integrator("dop853", rtol=rtol, atol=atol)
-
-
-def _jitcode_start(ode, y0):
-    """Start from y0 with the identity as tangent frame, as the other methods do (jitcode_lyap
-    itself would draw random tangent vectors)."""
-    from jitcode import jitcode, jitcode_lyap
-
-    assert isinstance(ode, jitcode_lyap)
-    jitcode.set_initial_value(ode, np.concatenate([np.asarray(y0, float), np.eye(2).ravel()]),
-                              0.0)
-
-
-def jitcode_lyapunov(ode, points, periods, rtol, atol):
-    out = []
-    _jitcode_integrator(ode, rtol, atol)
-    for y0 in points:
-        _jitcode_start(ode, y0)
-        acc = np.zeros(2)
-        for k in range(periods):
-            _, lyaps, _ = ode.integrate((k + 1) * TWO_PI)
-            acc += lyaps * TWO_PI
-        out.append(np.sort(acc / (periods * TWO_PI))[::-1])
-    return np.array(out)
-
-
-def jitcode_error(ode, points, ref_y, rtol, atol):
-    ys = []
-    _jitcode_integrator(ode, rtol, atol)
-    for y0 in points:
-        _jitcode_start(ode, y0)
-        state, _, _ = ode.integrate(TWO_PI)
-        ys.append(np.array(state))
-    return float(np.abs(np.array(ys) - ref_y).max())
-
-
-NUMBA = None
-
-
-def numba_module():
-    """The same fixed-step RK8 (sleigh's DOP853 tableau) on the hand-written variational
-    system, compiled by numba, trajectories in parallel (prange), Gram-Schmidt every period.
-    Returns ``run(points, periods, steps) -> (exponents, y_final)`` and the compile time."""
-    global NUMBA
-    if NUMBA is not None:
-        return NUMBA
-    import logging
-
-    import numba
-
-    logging.getLogger("numba").setLevel(logging.WARNING)  # its compiler passes log at DEBUG
-
-    from sleigh.integrate.ensemble import RK8
-
-    A, B, C = np.array(RK8.A), np.array(RK8.b), np.array(RK8.c)
-    S = len(B)
-    al, de, mu, J = (PARAMS[k] for k in ("alpha", "delta", "mu", "J"))
-
-    @numba.njit(cache=False, fastmath=False)
-    def rhs(t, z, out):
-        c, s = math.cos(t), math.sin(t)
-        D = J + mu * (1 - mu) * s * s
-        Aq = z[1] - al * mu * c
-        out[0] = Aq * (de * Aq + mu * c * D) / (D * D)
-        out[1] = -de * Aq * z[0] / D
-        j12 = (2 * de * Aq + mu * c * D) / (D * D)
-        j21 = -de * Aq / D
-        j22 = -de * z[0] / D
-        out[2] = j12 * z[4]
-        out[3] = j12 * z[5]
-        out[4] = j21 * z[2] + j22 * z[4]
-        out[5] = j21 * z[3] + j22 * z[5]
-
-    @numba.njit(parallel=True, cache=False, fastmath=False)
-    def run(points, periods, steps):
-        n = points.shape[0]
-        lam = np.zeros((n, 2))
-        yf = np.zeros((n, 2))
-        h = TWO_PI / steps
-        for i in numba.prange(n):
-            z = np.array([points[i, 0], points[i, 1], 1.0, 0.0, 0.0, 1.0])
-            K = np.zeros((S, 6))
-            tmp = np.zeros(6)
-            acc = np.zeros(2)
-            for _k in range(periods):
-                for j in range(steps):
-                    t = j * h
-                    for st in range(S):
-                        for q in range(6):
-                            v = z[q]
-                            for r in range(st):
-                                v += h * A[st, r] * K[r, q]
-                            tmp[q] = v
-                        rhs(t + C[st] * h, tmp, K[st])
-                    for q in range(6):
-                        v = 0.0
-                        for st in range(S):
-                            v += B[st] * K[st, q]
-                        z[q] += h * v
-                # Gram-Schmidt of the columns (z[2], z[4]) and (z[3], z[5])
-                n1 = math.sqrt(z[2] * z[2] + z[4] * z[4])
-                z[2] /= n1
-                z[4] /= n1
-                d = z[2] * z[3] + z[4] * z[5]
-                z[3] -= d * z[2]
-                z[5] -= d * z[4]
-                n2 = math.sqrt(z[3] * z[3] + z[5] * z[5])
-                z[3] /= n2
-                z[5] /= n2
-                acc[0] += math.log(n1)
-                acc[1] += math.log(n2)
-            lam[i, 0] = acc[0] / (periods * TWO_PI)
-            lam[i, 1] = acc[1] / (periods * TWO_PI)
-            yf[i, 0] = z[0]
-            yf[i, 1] = z[1]
-        return lam, yf
-
-    start = time.perf_counter()
-    run(np.zeros((2, 2)) + 0.1, 1, 8)
-    NUMBA = (run, time.perf_counter() - start)
-    return NUMBA
-
-
-def numba_error(points, ref_y, steps):
-    run, _ = numba_module()
-    _, yf = run(np.ascontiguousarray(points), 1, steps)
-    return float(np.abs(yf - ref_y).max())
+def full_params(params):
+    """(alpha, mu) -> the law's parameter vector (alpha, delta, mu, J)."""
+    n = len(params)
+    return np.column_stack([params[:, 0], np.full(n, peers.DELTA), params[:, 1],
+                            np.full(n, peers.J)])
 
 
 # ---------------------------------------------------------------- peak flops
@@ -383,31 +202,10 @@ def nominal_ghz() -> float | None:
     return None
 
 
-# ---------------------------------------------------------------- main
-def attractor_points(system, n, rng):
-    """n points spread over a box around the attractor, relaxed onto it for 100 periods (at
-    the steps sleigh chooses for them)."""
-    y = np.column_stack([rng.uniform(-1.0, 1.5, n), rng.uniform(-0.6, 0.6, n)])
-    r = lyapunov_spectrum(system, y, periods=2, transient=100, blocks=2)
-    ok = r.status == 0
-    return r.y_final[ok]
-
 
 def _cpu() -> float:
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
-
-
-def timed(fn, repeats):
-    """Median wall time, all wall times, median CPU time (all threads), the last result."""
-    times, cpus = [], []
-    result = None
-    for _ in range(repeats):
-        c0, start = _cpu(), time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-        cpus.append(_cpu() - c0)
-    return float(np.median(times)), times, float(np.median(cpus)), result
 
 
 PEERS = {"numba": "numba", "jax": "jax", "diffrax": "diffrax", "jitcode": "jitcode"}
@@ -420,15 +218,33 @@ def missing_peers() -> list[str]:
     return [name for name, mod in PEERS.items() if importlib.util.find_spec(mod) is None]
 
 
+def cheapest(error_of, ladder, label):
+    """The first setting of the ladder whose per-period error is <= 1e-9 (and the errors
+    tried); None when none is."""
+    tried = []
+    for setting in ladder:
+        e = error_of(setting)
+        tried.append((setting, e))
+        if e <= TARGET_ERROR:
+            print(f"  {label}: {setting:g} -> {e:.2e}"
+                  + (f" ({', '.join(f'{s:g}: {v:.1e}' for s, v in tried[:-1])} miss)"
+                     if len(tried) > 1 else ""))
+            return setting, e
+    print(f"  {label}: no setting of {ladder} meets 1e-9 (last {tried[-1][1]:.2e})")
+    return None, tried[-1][1]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trajectories", type=int, default=10_000)
-    ap.add_argument("--periods", type=int, default=100,
-                    help="periods per timed run of ours (10 blocks)")
+    ap.add_argument("--periods", type=int, default=20)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--subset", type=int, default=20, help="trajectories for the slow peers")
-    ap.add_argument("--peer-periods", type=int, default=10)
-    ap.add_argument("--samples", type=int, default=64, help="points for the accuracy check")
+    ap.add_argument("--subset", type=int, default=20, help="trajectories for scipy, jitcode")
+    ap.add_argument("--peer-periods", type=int, default=4, help="periods for scipy, jitcode")
+    ap.add_argument("--sample-members", type=int, default=20,
+                    help="members followed by the reference (x --sample-periods states)")
+    ap.add_argument("--sample-periods", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
 
@@ -436,208 +252,188 @@ def main(argv=None) -> int:
     if reason is not None:
         print(f"compiled backend unavailable ({reason}); nothing to benchmark", file=sys.stderr)
         return 1
-    system = sleigh.load("transverse", **PARAMS)
     cores = os.cpu_count() or 1
-    rng = np.random.default_rng(2024)
+    rng = np.random.default_rng(args.seed)
     load0 = os.getloadavg()
-    print(f"transverse {PARAMS}; {cores} cores; load average at start "
-          f"{', '.join(f'{v:.2f}' for v in load0)}")
+    N, per = args.trajectories, args.periods
+    points, params = ensemble(N, rng)
+    P = full_params(params)
+    # the issue's box reaches outside the physical region (J > alpha^2 mu) for some members:
+    # the equations are the same, and so is the work
+    system = sleigh.load("transverse", alpha=P[:, 0], delta=peers.DELTA, mu=P[:, 2], J=peers.J,
+                         allow_unphysical=True)
+    print(f"transverse, {N} members: alpha ~ U[0, 0.8], mu ~ U[0.05, 0.95], delta = "
+          f"{peers.DELTA}, J = {peers.J}, from (5, 0); {per} periods; {cores} cores; load "
+          f"average at start {', '.join(f'{v:.2f}' for v in load0)}")
     missing = missing_peers()
-    print("peers missing (pip install -e '.[peers]'): " + (", ".join(missing) or "none")
-          + "; jax and diffrax have no contender here yet")
+    print("peers missing (pip install -e '.[peers]'): " + (", ".join(missing) or "none"))
 
-    # ---- accuracy: steps per period for the fixed-step RK8, tolerances for the peers
-    points = attractor_points(system, args.trajectories, rng)
-    sample = points[: args.samples]
-    ref_y, ref_V = reference_map(sample)
-    ref_check, _ = reference_map(sample[:8], rtol=1e-12, atol=1e-14)
-    ref_err = float(np.abs(ref_check - ref_y[:8]).max())
-    print(f"reference: DOP853 rtol 1e-13 (differs from rtol 1e-12 by {ref_err:.1e}); "
-          f"{len(sample)} sample points on the attractor")
-    ref_logs = log_norms(ref_V)
-    probe = lyapunov_spectrum(system, points, periods=2, transient=0, blocks=2,
-                              backend="compiled")
-    auto = probe.steps
-    print(f"sleigh's own choice on the {len(points)} points: {auto.line()}")
-    rows_acc = []
-    cheapest = None
-    for steps in sorted({24, 32, 40, 48, 56, 64, 72, 80, auto.steps}):
+    # ---- accuracy on the same ensemble
+    t0 = time.perf_counter()
+    xs, ps, ref = reference_states(points[:args.sample_members], params[:args.sample_members],
+                                   args.sample_periods)
+    _, _, chk = reference_states(points[:1], params[:1], 4, rtol=1e-12)
+    print(f"reference: DOP853 rtol 1e-13 on {len(xs)} states ({args.sample_members} members x "
+          f"{args.sample_periods} periods; {time.perf_counter() - t0:.0f} s); it differs from "
+          f"rtol 1e-12 by {map_error(chk, ref[:4]):.1e} (on the first 4 states)")
+    nS = len(xs)
+    Ps = full_params(ps)
+    print("cheapest setting meeting 1e-9 per period on those states (steps per period, or "
+          "rtol):")
+
+    def sleigh_error(steps):
         pm = compiled.CompiledPeriodMap(system, steps=steps)
-        n = len(sample)
-        yo, _, lg, _, _ = pm.advance(sample, np.broadcast_to(np.eye(2), (n, 2, 2)).copy(),
-                                     np.zeros(n), np.broadcast_to(system.p, (n, 4)).copy(),
-                                     np.full(n, TWO_PI / steps), 1, 1e8)
-        e_state = float(np.abs(yo - ref_y).max())
-        e_tan = float(np.abs(lg[:, 0] - ref_logs).max())
-        rows_acc.append((steps, e_state, e_tan))
-        if cheapest is None and e_state <= TARGET_ERROR:
-            cheapest = steps
-    print("RK8 steps per period -> per-period error against DOP853 (state, tangent log-norms):")
-    for steps, es, et in rows_acc:
-        mark = ("  <- sleigh's choice (estimate x safety <= 1e-9)" if steps == auto.steps else
-                "  <- cheapest meeting 1e-9 on the sample" if steps == cheapest else "")
-        print(f"  {steps:3d}: {es:.2e}  {et:.2e}{mark}")
-    chosen = auto.steps
-    err_ours = dict((s_, (es, et)) for s_, es, et in rows_acc)[chosen]
+        yo = pm.advance(xs, np.broadcast_to(np.eye(2), (nS, 2, 2)).copy(), np.zeros(nS), Ps,
+                        np.full(nS, TWO_PI / steps), 1, 1e8)[0]
+        return map_error(yo, ref)
 
-    def peer_tolerance(error_of, label):
-        for rtol in (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12):
-            e = error_of(rtol, rtol * 1e-2)
-            if e <= TARGET_ERROR:
-                print(f"{label}: rtol {rtol:g}, atol {rtol * 1e-2:g} -> per-period error "
-                      f"{e:.2e}")
-                return rtol, e
-        return 1e-12, e
-
-    sub = points[: args.subset]
-    rtol_sp, err_sp = peer_tolerance(lambda r, a: scipy_error(sample[:16], ref_y[:16], r, a),
-                                     "scipy DOP853")
-    ode = jit_compile = None
-    if "jitcode" not in missing:
+    probe = lyapunov_spectrum(system, points, periods=per, transient=0, blocks=min(10, per))
+    auto = probe.steps
+    err_auto = sleigh_error(auto.steps)
+    print(f"  sleigh's defaults on the {N} members: {auto.line()}; on the {nS} states "
+          f"{err_auto:.2e}")
+    cheapest_sleigh, _ = cheapest(sleigh_error, STEP_LADDER, "sleigh RK8 (for comparison)")
+    settings, errors, makers, compile_s = {}, {}, {}, {}
+    fixed = [("numba", lambda: peers.make_numba(False), "numba"),
+             ("numba, tabulated", lambda: peers.make_numba(True), "numba"),
+             ("JAX", peers.make_jax, "jax"), ("diffrax", peers.make_diffrax, "diffrax")]
+    for name, make, mod in fixed:
+        if mod in missing:
+            continue
         try:
-            ode, jit_compile = jitcode_module()
-            rtol_jc, err_jc = peer_tolerance(
-                lambda r, a: jitcode_error(ode, sample[:16], ref_y[:16], r, a), "jitcode dop853")
+            start = time.perf_counter()
+            run, _ = make()
+            settings[name], errors[name] = cheapest(
+                lambda s, run=run: map_error(run(xs, ps, 1, s)[1], ref), STEP_LADDER, name)
+            compile_s[name] = time.perf_counter() - start
+            makers[name] = run
         except Exception as exc:  # noqa: BLE001 - a failing peer is reported, not fatal
-            ode = None
-            print(f"jitcode failed: {type(exc).__name__}: {exc}")
-    nb_steps = nb_compile = None
-    if "numba" not in missing:
-        _, nb_compile = numba_module()
-        for steps in (24, 32, 40, 48, 56, 64, 72, 80, 96):
-            e = numba_error(sample, ref_y, steps)
-            if e <= TARGET_ERROR:
-                nb_steps, err_nb = steps, e
-                print(f"numba RK8: {steps} steps -> per-period error {e:.2e}")
-                break
+            print(f"  {name} failed: {type(exc).__name__}: {exc}")
+    sub = slice(0, min(nS, 40))
+    adaptive = [("scipy", lambda: (peers.scipy_run, 0.0), None),
+                ("jitcode", peers.make_jitcode, "jitcode")]
+    for name, make, mod in adaptive:
+        if mod in missing:
+            continue
+        try:
+            run, compile_s[name] = make()
+            settings[name], errors[name] = cheapest(
+                lambda r, run=run: map_error(run(xs[sub], ps[sub], 1, r)[1], ref[sub]),
+                RTOL_LADDER, f"{name} (first {sub.stop} states)")
+            makers[name] = run
+        except Exception as exc:  # noqa: BLE001
+            print(f"  {name} failed: {type(exc).__name__}: {exc}")
 
     # ---- timings, interleaved: each repeat runs every contender once, in turn
-    N = len(points)
-    lyapunov_spectrum(system, points[:64], periods=2, transient=0, blocks=2,
-                      steps_per_period=chosen, backend="compiled")
-    n_np = min(N, 1000)
+    kernel = compiled.CompiledPeriodMap(system, steps=auto.steps)
+    kernel1 = compiled.CompiledPeriodMap(system, steps=auto.steps, threads=1)
+    Q0 = np.broadcast_to(np.eye(2), (N, 2, 2)).copy()
+    hN = np.full(N, TWO_PI / auto.steps)
 
-    def ours(threads=None, y=points, periods=args.periods, backend="compiled"):
-        return lyapunov_spectrum(system, y, periods=periods, transient=0,
-                                 blocks=min(10, periods), backend=backend, threads=threads)
+    def kernel_only(pm):
+        block = per // min(10, per)
+        return pm.advance(points, Q0, np.zeros(N), P, hN, per, 1e8, block=block)
 
     contenders = [
-        ("sleigh compiled", N, args.periods, lambda: ours(), err_ours[0]),
-        ("sleigh compiled, 1 thread", N, args.periods, lambda: ours(threads=1), err_ours[0]),
-        ("sleigh numpy", n_np, 2, lambda: ours(y=points[:n_np], periods=2, backend="numpy"),
-         err_ours[0]),
-        ("scipy solve_ivp DOP853", len(sub), args.peer_periods,
-         lambda: scipy_lyapunov(sub, args.peer_periods, rtol_sp, rtol_sp * 1e-2), err_sp)]
-    if nb_steps is not None:
-        run_nb, _ = numba_module()
-        contenders.append((f"numba RK8 ({nb_steps} steps, prange)", N, args.periods,
-                           lambda: run_nb(np.ascontiguousarray(points), args.periods, nb_steps),
-                           err_nb))
-    if ode is not None:
-        contenders.append(("jitcode_lyap (dop853)", len(sub), args.peer_periods,
-                           lambda: jitcode_lyapunov(ode, sub, args.peer_periods, rtol_jc,
-                                                    rtol_jc * 1e-2), err_jc))
+        ("sleigh (defaults)", N, per, lambda: lyapunov_spectrum(
+            system, points, periods=per, transient=0, blocks=min(10, per)), err_auto),
+        ("sleigh, 1 thread", N, per, lambda: lyapunov_spectrum(
+            system, points, periods=per, transient=0, blocks=min(10, per), threads=1),
+         err_auto),
+        (f"sleigh kernel only ({auto.steps} steps)", N, per, lambda: kernel_only(kernel),
+         err_auto),
+        ("sleigh kernel only, 1 thread", N, per, lambda: kernel_only(kernel1), err_auto)]
+    for name, run in makers.items():
+        s_ = settings.get(name)
+        if s_ is None:
+            continue
+        slow = name in ("scipy", "jitcode")
+        n_, p_ = (args.subset, args.peer_periods) if slow else (N, per)
+        label = f"{name} ({'rtol ' if slow else ''}{s_:g}{'' if slow else ' steps'})"
+        contenders.append((label, n_, p_, lambda run=run, n_=n_, p_=p_, s_=s_:
+                           run(points[:n_], params[:n_], p_, s_), errors[name]))
+    for name, run in makers.items():  # the jit peers compile per (periods, steps): not timed
+        if name in ("JAX", "diffrax") and settings.get(name):
+            start = time.perf_counter()
+            run(points, params, per, settings[name])
+            compile_s[name] += time.perf_counter() - start
     walls = {c[0]: [] for c in contenders}
     cpus = {c[0]: [] for c in contenders}
-    results = {}
     for rep in range(args.repeats):
         for name, _, _, fn, _ in contenders:
-            if rep >= 3 and name not in ("sleigh compiled", "sleigh compiled, 1 thread") \
-                    and not name.startswith("numba"):
+            if rep >= 3 and name.startswith(("scipy", "jitcode")):
                 continue  # the slow peers: three runs
             c0, t0 = _cpu(), time.perf_counter()
-            results[name] = fn()
+            fn()
             walls[name].append(time.perf_counter() - t0)
             cpus[name].append(_cpu() - c0)
-    t_ours = float(np.median(walls["sleigh compiled"]))
-    c_ours = float(np.median(cpus["sleigh compiled"]))
-    c_one = float(np.median(cpus["sleigh compiled, 1 thread"]))
-    res_ours = results["sleigh compiled"]
-    rate_ours = N * args.periods / t_ours
-    cpu_rate_ours = N * args.periods / c_ours
+    load1 = os.getloadavg()
+    ref_name = contenders[0][0]
+    rate_ref = N * per / float(np.median(walls[ref_name]))
+    crate_ref = N * per / float(np.median(cpus[ref_name]))
     print()
     print("rate: trajectory-periods per second of wall time; per CPU s: per second of CPU time")
-    print("of the process (all threads), which the other work on the machine does not inflate;")
-    print("medians of runs interleaved with the other contenders")
-    print(f"{'method':<33}{'traj x periods':>15}{'wall s':>8}{'rate':>10}{'per CPU s':>11}"
-          f"{'ours/it':>10}{'(CPU)':>10}{'map err':>9}")
+    print("of the process (all threads); medians of runs interleaved with the others; "
+          "sleigh/it: how many times faster sleigh's defaults are")
+    print(f"{'contender':<36}{'traj x periods':>15}{'wall s':>8}{'rate':>10}{'per CPU s':>11}"
+          f"{'sleigh/it':>10}{'(CPU)':>10}{'map err':>9}")
     table = []
     for name, ntraj, nper, _, err in contenders:
         t, c = float(np.median(walls[name])), float(np.median(cpus[name]))
         rate, crate = ntraj * nper / t, ntraj * nper / c
-        table.append({"method": name, "trajectories": ntraj, "periods": nper, "seconds": t,
-                      "cpu_seconds": c, "rate": rate, "rate_per_cpu_second": crate,
-                      "ratio": rate_ours / rate, "ratio_cpu": cpu_rate_ours / crate,
-                      "map_error": err})
-        print(f"{name:<33}{f'{ntraj} x {nper}':>15}{t:>8.3f}{rate:>10.3g}{crate:>11.3g}"
-              f"{rate_ours / rate:>10.3g}{cpu_rate_ours / crate:>10.3g}{err:>9.1e}")
-    print(f"sleigh compiled runs: {', '.join(f'{v:.3f}' for v in walls['sleigh compiled'])} s"
-          f"; {chosen} steps a period (chosen in each run, the pilot included in the time)"
-          + (f"; jitcode compile {jit_compile:.1f} s" if jit_compile else "")
-          + (f"; numba compile {nb_compile:.1f} s" if nb_compile else "") + ", not counted")
-    print(f"with the {cores} cores to itself, ours would run at about {cores} x "
-          f"{N * args.periods / c_one:.3g} = {cores * N * args.periods / c_one:.3g} "
-          "trajectory-periods/s (single-thread rate per CPU second times the cores)")
-
-    mine = ours(y=sub, periods=args.peer_periods).exponents[:, [0, 2]]
-    agree = f"|ours - scipy| max {np.abs(mine - results['scipy solve_ivp DOP853']).max():.1e}"
-    if ode is not None:
-        agree += f", |ours - jitcode| max {np.abs(mine - results['jitcode_lyap (dop853)']).max():.1e}"
-    print(f"agreement on the subset after {args.peer_periods} periods: {agree}")
-    print(f"ensemble mean exponents (ours, {N} x {args.periods} periods): "
-          f"{np.round(np.nanmean(res_ours.exponents, axis=0), 4)}")
+        table.append({"contender": name, "trajectories": ntraj, "periods": nper,
+                      "seconds": t, "cpu_seconds": c, "rate": rate,
+                      "rate_per_cpu_second": crate, "ratio": rate_ref / rate,
+                      "ratio_cpu": crate_ref / crate, "map_error": err})
+        print(f"{name:<36}{f'{ntraj} x {nper}':>15}{t:>8.3f}{rate:>10.3g}{crate:>11.3g}"
+              f"{rate_ref / rate:>10.3g}{crate_ref / crate:>10.3g}{err:>9.1e}")
+    print("compile, not counted: " + ", ".join(f"{k} {v:.1f} s" for k, v in compile_s.items()))
+    rows = {r["contender"]: r for r in table}
+    k_all = rows[f"sleigh kernel only ({auto.steps} steps)"]
+    share = k_all["rate"] and rate_ref / k_all["rate"]
+    print(f"sleigh's defaults run at {100 * share:.0f}% of the kernel-only rate (the pilot that "
+          f"chooses the steps, the statistics and the messages are the rest); {auto.steps} "
+          f"steps, estimated error {auto.error:.1e}, {err_auto:.1e} on the {nS} states")
 
     # ---- floating-point work against the FMA peak of this CPU
-    from sleigh.analysis.lyapunov import MAX_GROUP, MIN_CALL
-
     st = compiled.kernel_stats(system)
-    main_ops = sum(st["main"].values())
-    pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos"))
-    trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
+    main_ops = sum(v for k, v in st["main"].items() if k != "neg")
     gs = 2 * 2 * 2 + 2 * 2 + 2 * 3  # one projection, two norms, scaling (m = 2)
-    per_tp = chosen * main_ops + gs
-    pre_per_call = chosen * (pre_ops + 30 * trig)  # a vector sin or cos is about 30 flops
-    size = args.periods // min(10, args.periods)
-    per_call = size * min(min(10, args.periods), MAX_GROUP, max(1, -(-MIN_CALL // size)))
-    amortised = pre_per_call / per_call
-    flops_tp = per_tp + amortised
-    gflops = N * args.periods * flops_tp / t_ours / 1e9
-    gflops_core = N * args.periods * flops_tp / c_ours / 1e9  # per core-second
+    per_tp = auto.steps * main_ops + gs
+    k_one = rows["sleigh kernel only, 1 thread"]
+    gflops_core = k_one["rate_per_cpu_second"] * per_tp / 1e9
     vec = cpu_vector()
-    peak_all = measured_peak(cores, vec)
     peak_one = measured_peak(1, vec)
-    ghz = nominal_ghz()
+    peak_all = measured_peak(cores, vec)
     print()
-    print(f"flops per trajectory-period: {chosen} steps x {main_ops} of the compiled step "
-          f"+ {gs} (Gram-Schmidt) = {per_tp}, plus the hoisted time/parameter part "
-          f"({pre_ops} ops and {trig} sin/cos per step, once per call of {per_call} periods) "
-          f"{amortised:.0f}: {flops_tp:.0f}")
-    print(f"achieved: {gflops:.1f} GFLOP/s of wall time on {cores} cores; {gflops_core:.1f} "
-          "GFLOP/s per second of CPU time of one core")
+    print(f"flops per trajectory-period: {auto.steps} steps x {main_ops} (adds, subtracts, "
+          f"multiplies of the step) + {gs} (Gram-Schmidt) = {per_tp}; the hoisted "
+          f"time/parameter part ({sum(st['pre'].values())} operations a step, once per call) "
+          "not counted")
     print(f"CPU: {vec['isa']} ({vec['width']} doubles a vector, {vec['registers']} vector "
           f"registers); FMA loop of {vec['accumulators']} independent accumulators, same flags")
-    if peak_all and peak_one:
-        print(f"FMA peak measured: {peak_all[0]:.1f} GFLOP/s of wall time on {cores} cores, "
-              f"{peak_one[1]:.1f} per CPU second of one core: ours is "
-              f"{100 * gflops / peak_all[0]:.0f}% (wall) and {100 * gflops_core / peak_one[1]:.0f}%"
-              " (per core) of it")
+    fraction = None
+    if peak_one and peak_all:
+        fraction = gflops_core / peak_one[1]
+        print(f"FMA peak measured: {peak_one[1]:.1f} GFLOP/s per CPU second of one core, "
+              f"{peak_all[0]:.1f} of wall time on {cores} cores")
+        print(f"the kernel, one thread: {gflops_core:.1f} GFLOP/s per CPU second = "
+              f"{100 * fraction:.0f}% of the measured peak of one core")
+    ghz = nominal_ghz()
     if ghz:
         units = 2 if vec["fma"] else 1
-        nominal = ghz * units * vec["width"] * 2
-        print(f"nominal peak: {ghz:.2f} GHz x {units} FMA units x {vec['width']} doubles x 2 = "
-              f"{nominal:.0f} GFLOP/s per core, {cores * nominal:.0f} on {cores}: ours is "
-              f"{100 * gflops_core / nominal:.0f}% per core")
-    load1 = os.getloadavg()
-    print(f"target 1e6 trajectory-periods/s (wall): {'met' if rate_ours >= 1e6 else 'not met'}"
-          f" ({rate_ours:.3g}); load average at end {', '.join(f'{v:.2f}' for v in load1)}")
+        print(f"nominal: {ghz:.2f} GHz x {units} FMA units x {vec['width']} doubles x 2 = "
+              f"{ghz * units * vec['width'] * 2:.0f} GFLOP/s per core")
+    print(f"load average at end {', '.join(f'{v:.2f}' for v in load1)}")
     if args.json:
         Path(args.json).write_text(json.dumps({
-            "steps_per_period": chosen, "steps_choice": auto.to_dict(), "cheapest": cheapest,
-            "accuracy": rows_acc, "table": table, "peers_missing": missing,
-            "gflops": gflops, "gflops_per_core_second": gflops_core, "cpu": vec,
-            "peak_measured": peak_all, "peak_one_core": peak_one,
-            "flops_per_trajectory_period": flops_tp,
-            "load_start": load0, "load_end": load1}, indent=2))
+            "steps_choice": auto.to_dict(), "map_error_defaults": err_auto,
+            "cheapest_sleigh": cheapest_sleigh, "settings": settings, "errors": errors,
+            "table": table, "peers_missing": missing, "compile_seconds": compile_s,
+            "defaults_share_of_kernel": share, "flops_per_trajectory_period": per_tp,
+            "gflops_per_core_second": gflops_core, "cpu": vec, "peak_one_core": peak_one,
+            "peak_all_cores": peak_all, "fraction_of_peak": fraction,
+            "load_start": load0, "load_end": load1}, indent=2, default=float))
     return 0
 
 

@@ -377,8 +377,7 @@ DRIVER = r"""
 #define KMAX @KMAX@
 #define G @G@
 #define BL (G * W)
-int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem) {
-  (void)iw; (void)wk; (void)mem;
+static int advance_block(const double** arg, double** res, vd* tab) {
   const int nper = (int)arg[5][0], nsteps = (int)arg[5][1];
   const double blow = arg[5][2];
   /* periods per block < 0: no re-orthonormalisation, Q_out is the product of the
@@ -402,8 +401,6 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
      times within a period do not change), computed once per call; tab holds those that
      change from step to step, tc those that do not */
   const size_t per_group = (size_t)TAB * (size_t)nsteps;
-  vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * per_group * G) : 0;
-  if (TAB > 0 && !tab) return 1;
   for (int g = 0; g < G; ++g) {
     const vd hv[1] = {h[g]};
     for (int j = 0; (TAB > 0 || TABC > 0) && j < (TAB > 0 ? nsteps : 1); ++j) {
@@ -449,7 +446,6 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
         for (int i = 0; i < N; ++i) vstore(res[5] + (k * N + i) * BL + g * W, y[g][i]);
     }
   }
-  free(tab);
   for (int g = 0; g < G; ++g) {
     if (res[0]) for (int i = 0; i < N; ++i) vstore(res[0] + i * BL + g * W, y[g][i]);
     if (res[1]) for (int i = 0; i < M * M; ++i) vstore(res[1] + i * BL + g * W, Q[g][i]);
@@ -457,6 +453,38 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
     if (res[3]) vstore(res[3] + g * W, acc[g]);
     if (res[4]) vstore(res[4] + g * W, fail[g]);
   }
+  return 0;
+}
+static vd* table_for(const double** arg) {
+  const size_t n = (size_t)TAB * (size_t)arg[5][1] * G;
+  return TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * (n > 0 ? n : 1)) : 0;
+}
+int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem) {
+  (void)iw; (void)wk; (void)mem;
+  vd* tab = table_for(arg);
+  if (TAB > 0 && !tab) return 1;
+  const int r = advance_block(arg, res, tab);
+  free(tab);
+  return r;
+}
+/* nb consecutive blocks in one call (one table for all): block b's inputs and outputs start
+   b block sizes after the pointers given (ctrl, arg[5], is shared); a NULL output stays NULL.
+   Returns 0, or 1 + the first block that was refused. */
+int @NAME@_blocks(long long nb, const double** arg, double** res) {
+  static const long long in_size[5] = {BL * N, BL, BL * M * M, BL * (NP > 0 ? NP : 1), BL};
+  static const long long out_size[6] = {BL * N, BL * M * M, BL * M * KMAX, BL, BL,
+                                        BL * N * KMAX};
+  vd* tab = table_for(arg);
+  if (TAB > 0 && !tab) return 1;
+  for (long long b = 0; b < nb; ++b) {
+    const double* a[6];
+    double* o[6];
+    for (int i = 0; i < 5; ++i) a[i] = arg[i] + b * in_size[i];
+    a[5] = arg[5];
+    for (int i = 0; i < 6; ++i) o[i] = res[i] ? res[i] + b * out_size[i] : 0;
+    if (advance_block(a, o, tab)) { free(tab); return (int)(1 + b); }
+  }
+  free(tab);
   return 0;
 }
 static const long long s_y[3] = {BL, N, 1}, s_1[3] = {BL, 1, 1}, s_q[3] = {BL, M * M, 1},

@@ -109,14 +109,15 @@ class CompiledPeriodMap:
         self.fn, self.library, self._maps = _LOADED[key]
 
     def _ctypes(self):
-        """The library's entry point through ctypes (shared by every map of this law): called
-        block by block from Python threads, with the GIL released during each call."""
+        """The library's entry point for consecutive blocks through ctypes (shared by every map
+        of this law): one call per Python thread for its range of blocks, with the GIL
+        released during the call (one table allocation, no Python work per block)."""
         if "ctypes" not in self._maps:
             import ctypes
 
-            fn = ctypes.CDLL(str(self.library)).sleigh_period_map
+            fn = ctypes.CDLL(str(self.library)).sleigh_period_map_blocks
             dpp = ctypes.POINTER(ctypes.POINTER(ctypes.c_double))
-            fn.argtypes = [dpp, dpp, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+            fn.argtypes = [ctypes.c_longlong, dpp, dpp]
             fn.restype = ctypes.c_int
             self._maps["ctypes"] = fn
         return self._maps["ctypes"]
@@ -170,13 +171,13 @@ class CompiledPeriodMap:
             arg = (dp * 6)()
             res = (dp * 6)()  # res[5], the trace, stays NULL unless asked
             arg[5] = cp
-            for b in range(*bounds):
-                for i, a in enumerate(ins):
-                    arg[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
-                for i, a in enumerate(outs):
-                    res[i] = ctypes.cast(a.ctypes.data + b * a[0].nbytes, dp)
-                if fn(arg, res, None, None, 0):
-                    raise SleighError("compiled backend: the period map refused its input")
+            b0, b1 = bounds
+            for i, a in enumerate(ins):
+                arg[i] = ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp)
+            for i, a in enumerate(outs):
+                res[i] = ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp)
+            if fn(b1 - b0, arg, res):
+                raise SleighError("compiled backend: the period map refused its input")
 
         threads = max(1, min(self.threads, nb))
         cuts = np.linspace(0, nb, threads + 1).astype(int)
