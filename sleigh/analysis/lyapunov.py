@@ -109,8 +109,8 @@ class LyapunovResult:
         return self.steps.error if self.steps is not None else math.nan
 
     def __post_init__(self):
-        if isinstance(self.message, np.ndarray) and self.message.ndim == 0:
-            self.message = str(self.message.item())
+        if np.ndim(self.status) == 0:
+            self.message = str(np.asarray(self.message).item())
             self.status = int(self.status)
             self.divergence_mean = float(self.divergence_mean)
             self.converged = bool(self.converged)
@@ -324,7 +324,10 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     est[bad] = np.nan
     drift = drift_test(est, axis=1)
     converged = (status == OK) & ~np.any(drift["drifting"], axis=-1)
-    msgs = _messages(status, converged, floored, drift, fail_period, blowup, transient)
+    def msgs():
+        return _messages(status, converged, floored, drift, fail_period, blowup,
+                         transient).reshape(shape)
+
     k1 = m + (1 if time_direction == "exact" else 0)
     extra = {"fail_period": fail_period.reshape(shape), "drift_threshold": drift["threshold"],
              "liouville_last": floored.reshape(shape)}
@@ -339,7 +342,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     return LyapunovResult(
         exponents=lam.reshape(shape + (k1,)), stderr=err.reshape(shape + (k1,)),
         divergence_mean=divm.reshape(shape), blocks=est.reshape(shape + (blocks, k1)),
-        status=status.reshape(shape), message=msgs.reshape(shape),
+        status=status.reshape(shape), message=msgs,
         y_final=y.reshape(shape + (n,)), periods=periods, transient=transient,
         steps_per_period=int(steps_per_period),
         period=float(per[0]) if np.all(per == per[0]) else per.reshape(shape),
@@ -348,6 +351,23 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         extra=extra,
         converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)),
         steps=choice)
+
+
+def _message(self) -> np.ndarray | str:
+    m = self.__dict__["_message"]
+    if callable(m):  # built on first use: formatting a line for every drifting row of a
+        m = m()      # large ensemble costs more than the statistics (docs/performance.md)
+        self.__dict__["_message"] = m
+    return m
+
+
+def _set_message(self, value) -> None:
+    self.__dict__["_message"] = value
+
+
+LyapunovResult.message = property(_message, _set_message, doc=(
+    "``batch`` strings (one trajectory: a str): ``\"ok\"``, or why not (blow-up, NaN, drift), "
+    "or the Liouville note"))
 
 
 def memory_estimate(N: int, n: int, periods: int, blocks: int, record_states: bool) -> float:

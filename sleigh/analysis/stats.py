@@ -189,12 +189,13 @@ def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENC
     nothing is flagged). A constant (zero-scatter) series has ``t = 0`` and is not drifting
     unless its slope is nonzero; NaN rows are not drifting.
     """
-    est = np.moveaxis(np.asarray(estimates, dtype=float), axis, -1)
+    # contiguous along the blocks: the reductions below run over the last axis
+    est = np.ascontiguousarray(np.moveaxis(np.asarray(estimates, dtype=float), axis, -1))
     K = est.shape[-1]
     x = np.arange(K, dtype=float) - (K - 1) / 2
     sxx = float(np.sum(x ** 2)) if K > 1 else 1.0
     mean = est.mean(axis=-1)
-    slope = np.sum(x * (est - mean[..., None]), axis=-1) / sxx
+    slope = (est @ x) / sxx  # sum(x * (est - mean)): the x are centred
     out = {"slope": slope, "first": mean + slope * x[0] if K else mean,
            "last": mean + slope * x[-1] if K else mean, "blocks": int(K),
            "tested": K >= 4, "confidence": confidence}
