@@ -67,9 +67,11 @@ ALWAYS vd vsincos(vd x, long long shift) {
         + z * -1.13596475577881948265e-11))))));
     vd v = vsel((q & 1) != 0, c, s);
     v = vsel((q & 2) != 0, -v, v);
-    vl big = vabs(x) > 1e6;
-    for (int l = 0; l < W; ++l)
-        if (big[l]) v[l] = shift ? cos(x[l]) : sin(x[l]);
+    vl big = vabs(x) > 1e6, any = big;
+    for (int l = 1; l < W; ++l) any[0] |= big[l];  /* branch-free: one test below */
+    if (__builtin_expect(any[0] != 0, 0))
+        for (int l = 0; l < W; ++l)
+            if (big[l]) v[l] = shift ? cos(x[l]) : sin(x[l]);
     return v;
 }
 ALWAYS vd vsin(vd x) { return vsincos(x, 0); }
