@@ -443,8 +443,20 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     tq = t_quantile(confidence, blocks - 1)
     t0q = t_quantile(0.975, blocks - 1)
     times = t0 + (transient + np.arange(periods + 1)) * T
-    dt = np.full(m, np.nan)
     tname = system.time
+    # the statistics of every row at once (each row's series contiguous, so each reduction
+    # is the one a single series gets); the verdicts below are per row
+    qs = return_periods(pts, tol, max_period)
+    L = np.ascontiguousarray(np.asarray(logs, dtype=float).T) / T  # (m, periods)
+    lam[:] = L.mean(axis=1)
+    cuts = np.cumsum([0] + [len(b) for b in np.array_split(np.arange(L.shape[1]), blocks)])
+    means = np.column_stack([L[:, a:b].mean(axis=1) for a, b in zip(cuts[:-1], cuts[1:],
+                                                                     strict=True)])
+    lse[:] = block_stderr(means, axis=1)
+    drifts = drift_test(means, axis=1)
+    dt = np.array(drifts["t"], dtype=float)
+    gone = failed | (esc_at > 0)  # no statistics for an orbit that failed or escaped
+    lam[gone], lse[gone], dt[gone] = np.nan, np.nan, np.nan
     for i in range(m):
         if failed[i]:
             kind[i], reason[i] = "escape", f"integration failed: {messages.get(i, '')}"
@@ -452,19 +464,13 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
         if esc_at[i] > 0:
             kind[i], reason[i] = "escape", f"|y| > {threshold:g} after {esc_at[i]} periods"
             continue
-        orbit = pts[:, i]
-        q = return_period(orbit, tol, max_period)
+        q = int(qs[i])
         if q:
             kind[i], per[i] = "periodic", q
             reason[i] = f"returns within {tol:g} after {q} period(s)"
-        L = logs[:, i] / T
-        lam[i] = L.mean()
-        means = [b.mean() for b in np.array_split(L, blocks)]
-        lse[i] = block_stderr(means)
-        drift = drift_test(means)
-        dt[i] = drift["t"]
-        if q:
             continue
+        orbit = pts[:, i]
+        drift = {k: (v[i] if isinstance(v, np.ndarray) else v) for k, v in drifts.items()}
         late = slice(periods // 2, None)
         norms = np.linalg.norm(orbit[late], axis=1)
         if times[late][0] > 0:
@@ -564,6 +570,26 @@ def exponent_verdict(lam: float, se: float, drift: dict, *, tq: float, t0q: floa
     return "unresolved", (f"{est} ({ratio:.3g} standard errors): neither compatible with 0 "
                           f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, "
                           "run longer")
+
+
+def return_periods(orbits: np.ndarray, tol: float, max_period: int) -> np.ndarray:
+    """:func:`return_period` of every orbit of ``orbits`` (shape ``(K, m, n)``: K points of m
+    orbits) at once: an int array of m."""
+    K, m = orbits.shape[:2]
+    out = np.zeros(m, dtype=int)
+    left = np.ones(m, dtype=bool)
+    window = max(K // 4, 2)
+    for q in range(1, max_period + 1):
+        w = max(window, 2 * q + 1)
+        if w + q > K or not left.any():
+            break
+        rows = np.flatnonzero(left)
+        a, b = orbits[K - w - q:K - q, rows], orbits[K - w:, rows]
+        d = np.linalg.norm(b - a, axis=-1) / (1.0 + np.linalg.norm(a, axis=-1))
+        hit = np.all(d <= tol, axis=0)
+        out[rows[hit]] = q
+        left[rows[hit]] = False
+    return out
 
 
 def return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:

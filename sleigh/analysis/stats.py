@@ -195,7 +195,9 @@ def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENC
     x = np.arange(K, dtype=float) - (K - 1) / 2
     sxx = float(np.sum(x ** 2)) if K > 1 else 1.0
     mean = est.mean(axis=-1)
-    slope = (est @ x) / sxx  # sum(x * (est - mean)): the x are centred
+    # sum(x * (est - mean)) with centred x; a reduction along the last axis, so one series
+    # and a row of a batch get the same bits
+    slope = np.sum(est * x, axis=-1) / sxx
     out = {"slope": slope, "first": mean + slope * x[0] if K else mean,
            "last": mean + slope * x[-1] if K else mean, "blocks": int(K),
            "tested": K >= 4, "confidence": confidence}

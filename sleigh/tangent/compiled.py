@@ -56,6 +56,8 @@ from sleigh.tangent.c_emitter import GROUPS, LANES, c_source, flow_source, kerne
 from sleigh.tangent.toolchain import build, compiler, ensure, library_path, unavailable_reason  # noqa: F401
 
 _LOADED: dict = {}
+#: block-periods of a call below which it runs on the calling thread
+SERIAL_BELOW = 16
 #: the modules whose text the generated C depends on (part of the cache key)
 _SOURCES = ("casadi_step.py", "c_emitter.py", "compiled.py")
 
@@ -179,7 +181,9 @@ class CompiledPeriodMap:
             if fn(b1 - b0, arg, res):
                 raise SleighError("compiled backend: the period map refused its input")
 
-        threads = max(1, min(self.threads, nb))
+        # threads only where there is work for them: a thread pool costs about as much as
+        # a few blocks of one period (the Newton steps of the periodic-point search)
+        threads = max(1, min(self.threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
         cuts = np.linspace(0, nb, threads + 1).astype(int)
         parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
         if len(parts) == 1:
@@ -279,7 +283,7 @@ class CompiledFlow:
             if rc:
                 raise SleighError(f"compiled flow kernel failed (code {rc})")
 
-        threads = max(1, min(self.threads, nb))
+        threads = max(1, min(self.threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
         cuts = np.linspace(0, nb, threads + 1).astype(int)
         parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
         if len(parts) == 1:

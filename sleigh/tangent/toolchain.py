@@ -8,6 +8,7 @@ kill the process that loads it: a bus error, an illegal instruction)."""
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -34,13 +35,20 @@ def unavailable_reason() -> str | None:
     """None when the compiled backend can be used, else why not (one line)."""
     if os.environ.get("SLEIGH_NO_COMPILE"):
         return "SLEIGH_NO_COMPILE is set"
-    if shutil.which(compiler()) is None:
+    if _which(compiler(), os.environ.get("PATH", "")) is None:
         return f"no C compiler ({compiler()!r} not found; set CC)"
     try:
         import casadi  # noqa: F401
     except ImportError:
         return "casadi is not installed"
     return None
+
+
+@functools.lru_cache(maxsize=8)
+def _which(name: str, path: str) -> str | None:
+    """``shutil.which``, once per compiler and PATH (a Newton iteration builds a period map
+    per step: looking the compiler up on disk each time cost more than its kernel)."""
+    return shutil.which(name, path=path)
 
 
 def cache_dir() -> Path:
