@@ -12,7 +12,7 @@ tested for a return. The regime of a cell, in this order:
     the integration failed (NaN, blow-up), with the period it happened in;
 ``periodic``
     the last ``KMAX + 1`` iterates return within ``1e-6`` (relative) after ``k <= 10``
-    periods (:func:`sleigh.analysis.poincare.return_period`), ``period = k``; or the largest
+    periods (:func:`sleigh.analysis.poincare.return_periods`), ``period = k``; or the largest
     exponent of the map is significantly negative (attracted to a periodic orbit not yet
     reached or of longer period; ``period = 0``);
 ``accelerating``
@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from sleigh.analysis.lyapunov import lyapunov_spectrum
-from sleigh.analysis.poincare import exponent_verdict, return_period
+from sleigh.analysis.poincare import exponent_verdict, return_periods
 from sleigh.analysis.stats import block_sizes, drift_test, power_law_fit, t_quantile
 from sleigh.integrate.base import DEFAULT_BLOWUP, OK
 from sleigh.tangent import period_map
@@ -134,11 +134,17 @@ def _chunk(spec, a, b, threads, backend):
     tq = t_quantile(CONFIDENCE, spec.blocks - 1)
     t0q = t_quantile(0.975, spec.blocks - 1)
     status = np.asarray(r.status)
+    # the return periods and drift tests of every cell at once (each cell's series a
+    # contiguous row: the same bits as one cell at a time)
+    qs = return_periods(np.swapaxes(trace, 0, 1), RETURN_TOL, MAX_PERIOD)
+    drifts = drift_test(r.extra["state_blocks"][:, :, 0], axis=1)
     for i in range(CHUNK):
+        drift = {k: (v[i].item() if isinstance(v, np.ndarray) else v) for k, v in drifts.items()}
         regime, period, k, why = _regime(
-            status[i], str(r.message[i]), trace[i], r.extra["block_states"][i],
-            ends * float(np.ravel(per)[min(i, per.size - 1)]), out["lambda1"][i],
-            out["lambda1_stderr"][i], r.extra["state_blocks"][i, :, 0], tq, t0q, spec.time)
+            status[i], r.message[i] if status[i] != OK else "", trace[i],
+            r.extra["block_states"][i], ends * float(np.ravel(per)[min(i, per.size - 1)]),
+            out["lambda1"][i], out["lambda1_stderr"][i], int(qs[i]), drift, tq, t0q,
+            spec.time)
         out["regime"][i], out["period"][i], out["growth_exponent"][i] = CODE[regime], period, k
         err = out["sum_error"][i]
         if np.isfinite(err) and abs(err) > SUM_TOL * max(1.0, abs(out["divergence_mean"][i])):
@@ -164,13 +170,14 @@ def _trace(system, r, spec, threads, backend) -> np.ndarray:
     return orbit
 
 
-def _regime(status, message, orbit, block_states, times, lam, se, blocks, tq, t0q, tname):
-    """``(regime, period, growth exponent, reason)`` of one cell (the module's rules)."""
+def _regime(status, message, orbit, block_states, times, lam, se, q, drift, tq, t0q, tname):
+    """``(regime, period, growth exponent, reason)`` of one cell (the module's rules), given
+    its return period ``q`` (:func:`sleigh.analysis.poincare.return_periods` of ``orbit``) and
+    the drift test of its block estimates of lambda1."""
     if status != OK:
-        return "failed", 0, np.nan, message
+        return "failed", 0, np.nan, str(message)
     if not np.all(np.isfinite(orbit)):
         return "failed", 0, np.nan, "the iterates after the run failed (NaN or blow-up)"
-    q = return_period(orbit, RETURN_TOL, MAX_PERIOD)
     if q:
         return "periodic", q, np.nan, f"returns within {RETURN_TOL:g} after {q} period(s)"
     late = slice(len(times) // 2, None)
@@ -189,8 +196,6 @@ def _regime(status, message, orbit, block_states, times, lam, se, blocks, tq, t0
         return "accelerating", 0, float(fit["exponent"]), (
             f"|y| grows like {tname}^{fit['exponent']:.3g} (interval {lo:.3g}..{hi:.3g} "
             "over the windows of the second half, and over the whole run)")
-    drift = drift_test(blocks)
-    drift = {k: (v.item() if isinstance(v, np.ndarray) else v) for k, v in drift.items()}
     T = float(times[-1] - times[0]) * len(times) / max(len(times) - 1, 1)
     kind, why = exponent_verdict(float(lam), float(se), drift, tq=tq, t0q=t0q,
                                  max_period=MAX_PERIOD, resolution=math.log(T) / T,
