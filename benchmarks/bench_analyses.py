@@ -16,8 +16,8 @@ Workloads (transverse law):
   classify      poincare.classify on a 10 x 10 grid (Z1 in [-1, 1], Z2 in [0, 0.8]),
                 fig50 parameters, 500 periods after 100
   contact       contact_path of fig22, y0 = (0, 0.3), 2000 periods, 48 samples a period
-  chart         sleigh.charts.chart over mu x alpha (8 x 8 cells, 200 periods after 50),
-                fig22's other parameters, serial scheduler (no scipy path)
+  chart         sleigh.charts.chart over mu x alpha (8 x 8 and 32 x 32 cells, 200 periods
+                after 50), fig22's other parameters, serial scheduler (no scipy path)
   lyapunov      lyapunov_spectrum(s, (5, 0), periods=20) at its defaults (transient 100, and
                 again with transient 0) on 10**4 trajectories with mu ~ U[0.05, 0.95],
                 alpha ~ U[0, 0.8], delta = 0.3, J = 0.25 (allow_unphysical: part of that box
@@ -222,13 +222,16 @@ def main(argv=None) -> int:
                                          method="DOP853", rtol=rtol, atol=rtol * 1e-2),
             2000 / scaled(2000)),
     }
-    def chart_cells():
+    def chart_cells(n):
         from sleigh.charts import chart
 
-        return chart(s22, x=("mu", 0.1, 0.9, 8), y=("alpha", 0.0, 0.8, 8), y0=(0.0, 0.3),
+        return chart(s22, x=("mu", 0.1, 0.9, n), y=("alpha", 0.0, 0.8, n), y0=(0.0, 0.3),
                      periods=200, transient=50, scheduler="serial", steps=48)
 
-    work["chart 8x8x(200+50), serial"] = (chart_cells, None, 1.0)
+    # a small chart (its fixed costs: the dataset, the scheduler) and one of the size a
+    # parameter study starts at (a chunk of cells is 256; 8 x 8 pads one chunk)
+    work["chart 8x8x(200+50), serial"] = (lambda: chart_cells(8), None, 1.0)
+    work["chart 32x32x(200+50), serial"] = (lambda: chart_cells(32), None, 1.0)
     # warm the compiled kernels (built once per law and variant, then cached on disk)
     contact.contact_path(s22, y22, periods=1, samples_per_period=48)
     growth.fit_growth(s22, y22, periods=4)

@@ -29,7 +29,10 @@ Contenders (the peers are the optional extra ``peers``; a missing one is named):
 
 Floating-point work is counted from the compiled step: the adds, subtracts and multiplies of
 the emitted RK8 step (a fused multiply-add is two; sign changes are not counted), times the
-steps, plus the Gram-Schmidt step. The peak is a fused multiply-add loop sized from the CPU's
+steps, plus the Gram-Schmidt step, plus the table of the time/parameter part (its operations,
+a vector sin or cos taken as 30 flops, for every step of a period) once per call, amortised
+over the call's periods; the fraction without the table is printed too. The peak is a fused
+multiply-add loop sized from the CPU's
 flags (width and accumulators, see ``cpu_vector``), compiled with the same flags; the
 kernel's fraction of it is per second of CPU time of one core, from a one-thread run.
 
@@ -400,16 +403,22 @@ def main(argv=None) -> int:
     main_ops = sum(v for k, v in st["main"].items() if k != "neg")
     gs = 2 * 2 * 2 + 2 * 2 + 2 * 3  # one projection, two norms, scaling (m = 2)
     per_tp = auto.steps * main_ops + gs
+    # the table: its adds, multiplies and divisions, a vector sin or cos about 30 flops,
+    # for every step of a period, once per call (one call of `per` periods here)
+    trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
+    pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos", "neg"))
+    table_tp = auto.steps * (pre_ops + 30 * trig) / per
     k_one = rows["sleigh kernel only, 1 thread"]
-    gflops_core = k_one["rate_per_cpu_second"] * per_tp / 1e9
+    gflops_core = k_one["rate_per_cpu_second"] * (per_tp + table_tp) / 1e9
+    gflops_step = k_one["rate_per_cpu_second"] * per_tp / 1e9
     vec = cpu_vector()
     peak_one = measured_peak(1, vec)
     peak_all = measured_peak(cores, vec)
     print()
     print(f"flops per trajectory-period: {auto.steps} steps x {main_ops} (adds, subtracts, "
-          f"multiplies of the step) + {gs} (Gram-Schmidt) = {per_tp}; the hoisted "
-          f"time/parameter part ({sum(st['pre'].values())} operations a step, once per call) "
-          "not counted")
+          f"multiplies of the step) + {gs} (Gram-Schmidt) = {per_tp}, plus the table "
+          f"({pre_ops} operations and {trig} sin/cos a step, once per call of {per} periods) "
+          f"{table_tp:.0f}: {per_tp + table_tp:.0f}")
     print(f"CPU: {vec['isa']} ({vec['width']} doubles a vector, {vec['registers']} vector "
           f"registers); FMA loop of {vec['accumulators']} independent accumulators, same flags")
     fraction = None
@@ -418,7 +427,8 @@ def main(argv=None) -> int:
         print(f"FMA peak measured: {peak_one[1]:.1f} GFLOP/s per CPU second of one core, "
               f"{peak_all[0]:.1f} of wall time on {cores} cores")
         print(f"the kernel, one thread: {gflops_core:.1f} GFLOP/s per CPU second = "
-              f"{100 * fraction:.0f}% of the measured peak of one core")
+              f"{100 * fraction:.0f}% of the measured peak of one core ({gflops_step:.1f}, "
+              f"{100 * gflops_step / peak_one[1]:.0f}%, counting the steps' flops only)")
     ghz = nominal_ghz()
     if ghz:
         units = 2 if vec["fma"] else 1
@@ -430,7 +440,8 @@ def main(argv=None) -> int:
             "steps_choice": auto.to_dict(), "map_error_defaults": err_auto,
             "cheapest_sleigh": cheapest_sleigh, "settings": settings, "errors": errors,
             "table": table, "peers_missing": missing, "compile_seconds": compile_s,
-            "defaults_share_of_kernel": share, "flops_per_trajectory_period": per_tp,
+            "defaults_share_of_kernel": share, "flops_per_trajectory_period": per_tp + table_tp,
+            "flops_of_the_steps": per_tp,
             "gflops_per_core_second": gflops_core, "cpu": vec, "peak_one_core": peak_one,
             "peak_all_cores": peak_all, "fraction_of_peak": fraction,
             "load_start": load0, "load_end": load1}, indent=2, default=float))

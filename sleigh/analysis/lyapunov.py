@@ -311,18 +311,40 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
     if time_direction == "exact":
         so = np.argsort(-lam, axis=-1, kind="stable")
         s_est = np.take_along_axis(est, so[:, None, :], axis=-1)
-        state_only = (np.take_along_axis(lam, so, axis=-1), block_stderr(s_est, axis=1), s_est)
-        lam = np.concatenate([lam, np.zeros((N, 1))], axis=-1)
-        est = np.concatenate([est, np.zeros((N, blocks, 1))], axis=-1)
-    order = np.argsort(-lam, axis=-1, kind="stable")
-    lam = np.take_along_axis(lam, order, axis=-1)
-    est = np.take_along_axis(est, order[:, None, :], axis=-1)
-    err = block_stderr(est, axis=1)
+        s_err = block_stderr(s_est, axis=1)
+        state_only = (np.take_along_axis(lam, so, axis=-1), s_err, s_est)
+        # the spectrum is the state exponents with the exact zero of the time direction
+        # put in its place: the statistics of its columns are those of the state columns
+        # (and of a zero series), permuted, so they are not computed again
+        s_drift = drift_test(s_est, axis=1)
+        lam = np.concatenate([state_only[0], np.zeros((N, 1))], axis=-1)
+        est = np.concatenate([s_est, np.zeros((N, blocks, 1))], axis=-1)
+        err = np.concatenate([s_err, np.zeros((N, 1))], axis=-1)
+        order = np.argsort(-lam, axis=-1, kind="stable")
+        lam = np.take_along_axis(lam, order, axis=-1)
+        est = np.take_along_axis(est, order[:, None, :], axis=-1)
+        err = np.take_along_axis(err, order, axis=-1)
+        drift = dict(s_drift)
+        for key in ("slope", "t", "first", "last", "drifting"):
+            zero = np.zeros((N, 1), dtype=s_drift[key].dtype)
+            drift[key] = np.take_along_axis(np.concatenate([s_drift[key], zero], axis=-1),
+                                            order, axis=-1)
+    else:
+        order = np.argsort(-lam, axis=-1, kind="stable")
+        lam = np.take_along_axis(lam, order, axis=-1)
+        est = np.take_along_axis(est, order[:, None, :], axis=-1)
+        err = block_stderr(est, axis=1)
+        drift = None
     divm = divint / T
     bad = status != OK
     lam[bad], err[bad], divm[bad] = np.nan, np.nan, np.nan
     est[bad] = np.nan
-    drift = drift_test(est, axis=1)
+    if drift is None:
+        drift = drift_test(est, axis=1)
+    else:  # what drift_test says of a NaN row
+        for key in ("slope", "t", "first", "last"):
+            drift[key][bad] = np.nan
+        drift["drifting"][bad] = False
     converged = (status == OK) & ~np.any(drift["drifting"], axis=-1)
     def msgs():
         return _messages(status, converged, floored, drift, fail_period, blowup,
