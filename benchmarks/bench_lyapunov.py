@@ -34,7 +34,8 @@ a vector sin or cos taken as 30 flops, for every step of a period) once per call
 over the call's periods; the fraction without the table is printed too. The peak is a fused
 multiply-add loop sized from the CPU's
 flags (width and accumulators, see ``cpu_vector``), compiled with the same flags; the
-kernel's fraction of it is per second of CPU time of one core, from a one-thread run.
+kernel's fraction of it is per second of CPU time of one core, from the best of the one-thread
+runs (the peak is the best of its runs too).
 
     python benchmarks/bench_lyapunov.py [--trajectories 10000] [--periods 20] [--repeats 5]
 """
@@ -408,9 +409,11 @@ def main(argv=None) -> int:
     trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
     pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos", "neg"))
     table_tp = auto.steps * (pre_ops + 30 * trig) / per
-    k_one = rows["sleigh kernel only, 1 thread"]
-    gflops_core = k_one["rate_per_cpu_second"] * (per_tp + table_tp) / 1e9
-    gflops_step = k_one["rate_per_cpu_second"] * per_tp / 1e9
+    # the best of the one-thread kernel runs, as the peak is the best of its runs: the least
+    # disturbed run of each, on a machine that other work may share
+    best_one = N * per / min(cpus["sleigh kernel only, 1 thread"])
+    gflops_core = best_one * (per_tp + table_tp) / 1e9
+    gflops_step = best_one * per_tp / 1e9
     vec = cpu_vector()
     peak_one = measured_peak(1, vec)
     peak_all = measured_peak(cores, vec)
@@ -426,7 +429,8 @@ def main(argv=None) -> int:
         fraction = gflops_core / peak_one[1]
         print(f"FMA peak measured: {peak_one[1]:.1f} GFLOP/s per CPU second of one core, "
               f"{peak_all[0]:.1f} of wall time on {cores} cores")
-        print(f"the kernel, one thread: {gflops_core:.1f} GFLOP/s per CPU second = "
+        print(f"the kernel, one thread (its best run of {len(cpus['sleigh kernel only, 1 thread'])}"
+              f"): {gflops_core:.1f} GFLOP/s per CPU second = "
               f"{100 * fraction:.0f}% of the measured peak of one core ({gflops_step:.1f}, "
               f"{100 * gflops_step / peak_one[1]:.0f}%, counting the steps' flops only)")
     ghz = nominal_ghz()
