@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "3b41371c6c5fd70e814b911e7af6ef270c6ce058a3cd22c0f74563b90c0322eb",
+        "sha256": "ac9412c4c61a5020043fbc7f2a6a233ee54269584414ceb1b071a0a8a556b046",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "7a0f8a499cde3ba6c1b5fb2c31f6db39212f32835cf6541b8e82e72e79fb9d05",
+        "sha256": "0d01d1df9f440267c9c9235b6fb848930072f8c58a0d3b3885c67343e35dc4c5",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "4553a6dcd68069ee776a9422b8f5630896f5fc4c5a72243b64c300b778d049b3",
+        "sha256": "a8d8d0608504c9987bc50ad0afa811f46dbea1e25c77df86120059ba5e96d31c",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0f5094a76a5fc782eac077c5cb4f3b7959b5e1c01140eaf76b40e14344f69696",
+        "sha256": "8b1bf580df99b9da305a222d1c1a612545c35fb9642c1a621341b49844bb435f",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "e8e9ed9e5621f47dfb7c665f3c7e3034a0d004790dca4be3452db83344c85e1b",
+        "sha256": "16a8ef0ef02bb8470115a3a4f4f3e58f86fb566b6e519fe8aa5c2f0802dac01b",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -368,7 +368,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "e4899cde3fde93145bb1b1ef3eaf21dfaeaeb7386ceb74a18979a57a6a3171fe",
+        "sha256": "1e63f6fa0a3f34b1d404464191f74291b88376986696cd2b9f7e683a855770c4",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "slider": {
@@ -408,7 +408,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "9c12bd93468d047bf70c5be5855cff5b115073ab81277bd91b37d3db4a95198f",
+        "sha256": "c41701a937977e53c28afe8ff6991fab5aaf7ef81a5b42c7e0664ae09ad5f937",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -474,7 +474,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "226e289c5b1133e97c1fd909b6bd8028b8ce62e513ec409f667b128872dd7b88",
+        "sha256": "6f79f93da4845bda87da6df1286826f069202d4b73334ac6a78a7a44f2b82675",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -540,7 +540,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "edceca625cd6c31193493429ac5146c7b7efd8a0d3b429fb81412f05ff8f91ec",
+        "sha256": "7a2d109d1a6eacad05d8fc17f3b16a605a4eb84da2734632c5ce35c090040234",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -587,7 +587,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "cb1f5356d7d0f765360b793e3e5ba432b028700be5b6edf962763044b8fac283",
+        "sha256": "955e9c8728f0095c61da3a96673e7709036c4280ad4742831430ba74386eb477",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -695,7 +695,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "e5d7458a7b1d6852067ef7f10f07457688e3bff063e4120467de28cd84e41fa5",
+        "sha256": "57df838cdc20d69ee3a00ea90bdd7d628f85b0d6300d4d6389ed79e1c26a382b",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -739,7 +739,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "7865e947aca856bbf4e54f6c7a1dbbb603bcdfa8b6896d77b329eff2924babc4",
+        "sha256": "b3ef0a788162ae6c9cf31b686c0d4ca175db1da89f915a9ca3a51e4c23cd7855",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

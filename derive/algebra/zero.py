@@ -16,7 +16,16 @@ import sympy as sp
 from derive.algebra import functions
 
 
-def _trig_to_symbols(expr: sp.Expr):
+def trig_symbols(expr: sp.Expr):
+    """``(e, relations, back)``: ``expr`` in the symbols of sin and cos of its base angles
+    (:func:`_trig_to_symbols`), their pairs, and the substitution back to sin and cos of
+    those angles (multiple angles come back expanded: sin(2*Omega*t) as
+    2*sin(Omega*t)*cos(Omega*t)). The trigonometric normal form of the zero tests, shared
+    by the asymptotics (:func:`derive.asymptotics.region.normal_form`)."""
+    return _trig_to_symbols(sp.sympify(expr), back=True)
+
+
+def _trig_to_symbols(expr: sp.Expr, back: bool = False):
     """Replace sin(a), cos(a) (after expanding multiple angles) by symbols, tan by S/C.
 
     Only angles free of trigonometric functions are expanded (sin(3*Omega*t) in powers of
@@ -39,6 +48,8 @@ def _trig_to_symbols(expr: sp.Expr):
         subs[sp.sin(a)] = s
         subs[sp.cos(a)] = c
         relations.append((s, c))
+    if back:
+        return expr.xreplace(subs), relations, {v: k for k, v in subs.items()}
     return expr.xreplace(subs), relations
 
 

@@ -344,8 +344,10 @@ def _side(a, tau, charts, assumptions, params, inertia=None):
             continue
         pair = _definite(f.expr, tau, charts) if f.power % 2 else None
         if pair is None:
+            shown = _harmonics(f.expr)
+            shown = -shown if shown.could_extract_minus_sign() else shown  # its sign is open
             raise NotApplicable(f"the rate of omega towards the slow manifold may change "
-                                f"sign over a period: its factor {_brief(f.expr)} is not "
+                                f"sign over a period: its factor {_brief(shown)} is not "
                                 f"shown to keep one")
         added.append(pair)
     if not added:
@@ -356,16 +358,28 @@ def _side(a, tau, charts, assumptions, params, inertia=None):
     return 1, rels, regions.charts_with(assumptions, rels, params, charts)
 
 
+def _harmonics(e):
+    """``e`` with products and powers of sines and cosines written as sums of multiple
+    angles (2*sin(t)*cos(t) as sin(2*t)): the inverse of the normal form's expansion."""
+    from sympy.simplify.fu import TR8
+
+    return sp.expand(TR8(sp.expand(e)))
+
+
 def _brief(e, width: int = 100) -> str:
     text = sp.sstr(e)
     return text if len(text) <= width else text[:width - 3] + "..."
 
 
 def _definite(f, tau, charts):
-    """(the relation making ``f`` > 0 for every tau, the one making it < 0), or None."""
+    """(the relation making ``f`` > 0 for every tau, the one making it < 0), or None.
+    ``f`` is first written in harmonics (products of sines and cosines of one angle as sums
+    of multiple angles: the normal form expands sin(2 tau) into 2 sin(tau) cos(tau)), so
+    that A + B sin(k tau) is seen as one harmonic."""
     zero = sp.Integer(0)
     if not f.has(tau):
         return Relation(f, ">", zero), Relation(f, "<", zero)
+    f = _harmonics(f)
     angles = {z.args[0] for z in f.atoms(sp.sin, sp.cos)}
     if len(angles) != 1:
         return None

@@ -14,6 +14,7 @@ import sympy as sp
 
 from derive.algebra import signs
 from derive.algebra.signs import NEGATIVE, POSITIVE, Relation
+from derive.algebra.zero import trig_symbols
 
 
 # ---------------------------------------------------------------- assumptions
@@ -102,18 +103,17 @@ def charts_with(assumptions, added, params, charts) -> signs.Charts:
 
 
 def normal_form(e: sp.Expr) -> sp.Expr:
-    """A canonical form: a rational function of the sines and cosines of the angles and
-    the parameters, numerator and denominator reduced by cos(a)**2 = 1 - sin(a)**2 for
-    every angle a (so a zero coefficient becomes 0 exactly)."""
+    """A canonical form: a rational function of the sines and cosines of the base angles
+    and the parameters, multiple angles expanded (sin(2*Omega*t) in sin(Omega*t) and
+    cos(Omega*t), as the zero tests do: derive.algebra.zero.trig_symbols), numerator and
+    denominator reduced by cos(a)**2 = 1 - sin(a)**2 for every angle a (so a zero
+    coefficient becomes 0 exactly, also where it is zero only by a multiple-angle
+    identity)."""
     e = sp.sympify(e)
     if e == 0:
         return sp.Integer(0)
-    angles = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
-    pairs = [(sp.Dummy("S"), sp.Dummy("C")) for _ in angles]
-    sub = {}
-    for a, (S, C) in zip(angles, pairs, strict=True):
-        sub[sp.sin(a)], sub[sp.cos(a)] = S, C
-    r = sp.cancel(sp.together(e.xreplace(sub)))
+    x, pairs, back = trig_symbols(e)
+    r = sp.cancel(sp.together(x))
     num, den = sp.fraction(r)
     for S, C in pairs:
         rel = C**2 + S**2 - 1
@@ -122,7 +122,7 @@ def normal_form(e: sp.Expr) -> sp.Expr:
     if num == 0:
         return sp.Integer(0)
     out = sp.cancel(num / den)
-    return out.xreplace({v: k for k, v in sub.items()})
+    return out.xreplace(back)
 
 
 def reduced_inertia(model, system) -> sp.Expr | None:

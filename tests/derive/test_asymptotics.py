@@ -117,6 +117,33 @@ def test_refusals_are_one_line_naming_why(law, form, words):
     assert words in text and "\n" not in text
 
 
+def test_normal_form_knows_the_multiple_angles():
+    """The normal form of the expansion is the zero tests' (derive.algebra.zero.trig_symbols):
+    a coefficient that vanishes only by a double-angle identity is 0 (with sin(2t) taken as
+    an angle of its own it was not, and a drift term that is zero could have been counted,
+    refusing the expansion as needing second-order averaging); and a rate factor A + B
+    sin(2t), which the normal form writes with sin(t) cos(t), is still one harmonic."""
+    from derive.asymptotics.expansion import _definite
+    from derive.asymptotics.region import charts_for, normal_form
+
+    t = sp.Symbol("t", real=True)
+    a, b = sp.symbols("a b", positive=True)
+    assert normal_form(sp.sin(2 * t) - 2 * sp.sin(t) * sp.cos(t)) == 0
+    assert normal_form(sp.cos(2 * t) + 2 * sp.sin(t) ** 2 - 1) == 0
+    assert normal_form(b * sp.sin(3 * t) ** 2 + b * sp.cos(3 * t) ** 2 - b) == 0
+    assert normal_form(sp.sin(2 * t) - sp.sin(t)) != 0
+    f = normal_form(a + b * sp.sin(2 * t))
+    assert f.has(sp.sin(t)) and not f.has(sp.sin(2 * t))
+    from derive.algebra.signs import Relation
+
+    charts = charts_for((Relation(b, ">", sp.Integer(0)),), (a, b))
+    pos, neg = _definite(f, t, charts)
+    assert sp.simplify(pos.lhs - (a - b)) == 0 and pos.op == ">"
+    assert sp.simplify(neg.lhs - (a + b)) == 0 and neg.op == "<"
+    assert _definite(normal_form(a + b * sp.sin(2 * t) + b * sp.cos(t)), t,
+                     charts) is None  # two harmonics: not decided
+
+
 def test_order_bounds():
     model = derive.derive(derive.load_law("reaction_wheel"))
     with pytest.raises(NotApplicable):
