@@ -235,6 +235,21 @@ def _jax_gram_schmidt(jnp, z):
             jnp.stack([jnp.log(n1), jnp.log(n2)]))
 
 
+def _jitted(build, jnp):
+    """``(run, cache)``: ``run(points, params, periods, steps)`` with the function that
+    ``build(periods, steps)`` jit-compiles, built once per (periods, steps)."""
+    cache: dict = {}
+
+    def run(points, params, periods, steps):
+        key = (periods, steps)
+        if key not in cache:
+            cache[key] = build(periods, steps)
+        lam, yf = cache[key](jnp.asarray(points), jnp.asarray(params))
+        return np.asarray(lam), np.asarray(yf)
+
+    return run, cache
+
+
 def make_jax():
     """Fixed-step RK8 (sleigh's tableau) in JAX, float64: ``vmap`` over the trajectories,
     ``lax.scan`` over the periods and ``fori_loop`` over the steps, jit-compiled once per
@@ -249,7 +264,6 @@ def make_jax():
     A, B, C = np.array(RK8.A), np.array(RK8.b), np.array(RK8.c)
     S = len(B)
     rhs = _jax_rhs(jnp)
-    cache: dict = {}
 
     def build(periods, steps):
         h = TWO_PI / steps
@@ -277,14 +291,7 @@ def make_jax():
 
         return jax.jit(jax.vmap(one))
 
-    def run(points, params, periods, steps):
-        key = (periods, steps)
-        if key not in cache:
-            cache[key] = build(periods, steps)
-        lam, yf = cache[key](jnp.asarray(points), jnp.asarray(params))
-        return np.asarray(lam), np.asarray(yf)
-
-    return run, cache
+    return _jitted(build, jnp)
 
 
 def make_diffrax():
@@ -299,7 +306,6 @@ def make_diffrax():
     rhs = _jax_rhs(jnp)
     term = diffrax.ODETerm(lambda t, z, args: rhs(t, z, args[0], args[1]))
     solver = diffrax.Dopri8()
-    cache: dict = {}
 
     def build(periods, steps):
         def one(y0, p):
@@ -318,11 +324,4 @@ def make_diffrax():
 
         return jax.jit(jax.vmap(one))
 
-    def run(points, params, periods, steps):
-        key = (periods, steps)
-        if key not in cache:
-            cache[key] = build(periods, steps)
-        lam, yf = cache[key](jnp.asarray(points), jnp.asarray(params))
-        return np.asarray(lam), np.asarray(yf)
-
-    return run, cache
+    return _jitted(build, jnp)

@@ -140,27 +140,16 @@ def step_function(system, *, time_direction: str = "exact"):
     from sleigh.integrate.ensemble import RK8
 
     n, npar = system.dimension, len(system.parameters)
-    tangent = time_direction == "tangent"
-    m = n + 1 if tangent else n
-    rhs, jac, div = _regrouped(system)
+    m = n + 1 if time_direction == "tangent" else n
+    F = field_function(system, time_direction=time_direction)
     t = ca.SX.sym("t")
     h = ca.SX.sym("h")
     y = ca.SX.sym("y", n)
     Q = ca.SX.sym("Q", m * m)
     p = ca.SX.sym("p", npar)
-    ts = ca.SX.sym("ts")
 
     def field(tt, yy, QQ):
-        f = rhs(tt, yy, p)
-        Jy = jac(tt, yy, p)
-        Qm = ca.reshape(QQ, m, m).T  # row-major
-        if tangent:
-            ft = ca.substitute(ca.jacobian(rhs(ts, yy, p), ts), ts, tt)
-            top = ca.mtimes(Jy, Qm[:n, :]) + ca.mtimes(ft, Qm[n:, :])
-            dQ = ca.vertcat(top, ca.SX.zeros(1, m))
-        else:
-            dQ = ca.mtimes(Jy, Qm)
-        return f, ca.reshape(dQ.T, m * m, 1), div(tt, yy, p)
+        return F(tt, yy, QQ, p)
 
     A, b, c = RK8.A, RK8.b, RK8.c
     ks = []
