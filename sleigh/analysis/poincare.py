@@ -64,7 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr, drift_test, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_stderr, drift_row, drift_test, power_law_fit, t_quantile
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
@@ -470,7 +470,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             reason[i] = f"returns within {tol:g} after {q} period(s)"
             continue
         orbit = pts[:, i]
-        drift = {k: (v[i] if isinstance(v, np.ndarray) else v) for k, v in drifts.items()}
+        drift = drift_row(drifts, i)
         late = slice(periods // 2, None)
         norms = np.linalg.norm(orbit[late], axis=1)
         if times[late][0] > 0:
@@ -573,8 +573,9 @@ def exponent_verdict(lam: float, se: float, drift: dict, *, tq: float, t0q: floa
 
 
 def return_periods(orbits: np.ndarray, tol: float, max_period: int) -> np.ndarray:
-    """:func:`return_period` of every orbit of ``orbits`` (shape ``(K, m, n)``: K points of m
-    orbits) at once: an int array of m."""
+    """For each of the m orbits of ``orbits`` (shape ``(K, m, n)``: K points of m orbits), the
+    smallest p <= max_period with |y_{j+p} - y_j| <= tol (1 + |y_j|) over the last quarter of
+    the orbit (at least 2p + 1 points), else 0: an int array of m."""
     K, m = orbits.shape[:2]
     out = np.zeros(m, dtype=int)
     left = np.ones(m, dtype=bool)
@@ -590,22 +591,6 @@ def return_periods(orbits: np.ndarray, tol: float, max_period: int) -> np.ndarra
         out[rows[hit]] = q
         left[rows[hit]] = False
     return out
-
-
-def return_period(orbit: np.ndarray, tol: float, max_period: int) -> int:
-    """Smallest p <= max_period with |y_{j+p} - y_j| <= tol (1 + |y_j|) over the last
-    quarter of the orbit (at least 2p + 1 points), else 0."""
-    K = orbit.shape[0]
-    window = max(K // 4, 2)
-    for q in range(1, max_period + 1):
-        w = max(window, 2 * q + 1)
-        if w + q > K:
-            break
-        a, b = orbit[K - w - q:K - q], orbit[K - w:]
-        d = np.linalg.norm(b - a, axis=1) / (1.0 + np.linalg.norm(a, axis=1))
-        if np.all(d <= tol):
-            return q
-    return 0
 
 
 class _batched:

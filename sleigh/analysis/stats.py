@@ -30,6 +30,12 @@ def block_sizes(n: int, blocks: int) -> list[int]:
     return [q + 1] * r + [q] * (int(blocks) - r)
 
 
+def drift_row(drift: dict, i) -> dict:
+    """The :func:`drift_test` of series ``i`` of a batch, as the test of that one series
+    alone gives it (its arrays as Python scalars)."""
+    return {k: (v[i].item() if isinstance(v, np.ndarray) else v) for k, v in drift.items()}
+
+
 def block_stderr(estimates, axis: int = -1) -> np.ndarray:
     """Standard error of the mean of block estimates along ``axis``: their standard
     deviation (ddof 1) over ``sqrt(blocks)`` (blocks much longer than the correlation time

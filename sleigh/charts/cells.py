@@ -50,7 +50,7 @@ import numpy as np
 
 from sleigh.analysis.lyapunov import lyapunov_spectrum
 from sleigh.analysis.poincare import exponent_verdict, return_periods
-from sleigh.analysis.stats import block_sizes, drift_test, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_sizes, drift_row, drift_test, power_law_fit, t_quantile
 from sleigh.integrate.base import DEFAULT_BLOWUP, OK
 from sleigh.tangent import period_map
 from sleigh.tangent.base import KMAX
@@ -139,7 +139,7 @@ def _chunk(spec, a, b, threads, backend):
     qs = return_periods(np.swapaxes(trace, 0, 1), RETURN_TOL, MAX_PERIOD)
     drifts = drift_test(r.extra["state_blocks"][:, :, 0], axis=1)
     for i in range(CHUNK):
-        drift = {k: (v[i].item() if isinstance(v, np.ndarray) else v) for k, v in drifts.items()}
+        drift = drift_row(drifts, i)
         regime, period, k, why = _regime(
             status[i], r.message[i] if status[i] != OK else "", trace[i],
             r.extra["block_states"][i], ends * float(np.ravel(per)[min(i, per.size - 1)]),

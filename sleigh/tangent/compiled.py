@@ -58,6 +58,23 @@ from sleigh.tangent.toolchain import build, compiler, ensure, library_path, unav
 _LOADED: dict = {}
 #: block-periods of a call below which it runs on the calling thread
 SERIAL_BELOW = 16
+
+
+def in_threads(run, nb: int, threads: int, nper: int) -> None:
+    """``run((b0, b1))`` over ``nb`` blocks split into contiguous ranges, one per thread (the
+    ctypes calls release the GIL); on the calling thread only where there is little work: a
+    thread pool costs about as much as a few blocks of one period (the Newton steps of the
+    periodic-point search)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    threads = max(1, min(threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
+    cuts = np.linspace(0, nb, threads + 1).astype(int)
+    parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+    if len(parts) == 1:
+        run(parts[0])
+    else:
+        with ThreadPoolExecutor(len(parts)) as ex:
+            list(ex.map(run, parts))
 #: the modules whose text the generated C depends on (part of the cache key)
 _SOURCES = ("casadi_step.py", "c_emitter.py", "compiled.py")
 
@@ -145,7 +162,6 @@ class CompiledPeriodMap:
         """See :class:`sleigh.tangent.base.PeriodMap`; ``trace=True`` also returns the
         state after each period (N, nper, n), ``nper <= KMAX``."""
         import ctypes
-        from concurrent.futures import ThreadPoolExecutor
 
         N = y.shape[0]
         W, n, m = self.width, self.n, self.m
@@ -181,16 +197,7 @@ class CompiledPeriodMap:
             if fn(b1 - b0, arg, res):
                 raise SleighError("compiled backend: the period map refused its input")
 
-        # threads only where there is work for them: a thread pool costs about as much as
-        # a few blocks of one period (the Newton steps of the periodic-point search)
-        threads = max(1, min(self.threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
-        cuts = np.linspace(0, nb, threads + 1).astype(int)
-        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
-        if len(parts) == 1:
-            run(parts[0])
-        else:
-            with ThreadPoolExecutor(len(parts)) as ex:
-                list(ex.map(run, parts))
+        in_threads(run, nb, self.threads, nper)
         yo = self._rows(outs[0], N)
         Qo = self._rows(outs[1], N).reshape(N, m, m)
         lg = self._rows(outs[2], N).reshape(N, KMAX, m)[:, :nblk]
@@ -254,7 +261,6 @@ class CompiledFlow:
 
     def run(self, y, q, t0, p, h, nper: int, nsteps: int, every: int, blowup: float):
         import ctypes
-        from concurrent.futures import ThreadPoolExecutor
 
         N, W, n, nq = y.shape[0], self.lanes, self.n, self.nq
         if nsteps % every:
@@ -283,13 +289,6 @@ class CompiledFlow:
             if rc:
                 raise SleighError(f"compiled flow kernel failed (code {rc})")
 
-        threads = max(1, min(self.threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
-        cuts = np.linspace(0, nb, threads + 1).astype(int)
-        parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
-        if len(parts) == 1:
-            chunk(parts[0])
-        else:
-            with ThreadPoolExecutor(len(parts)) as ex:
-                list(ex.map(chunk, parts))
+        in_threads(chunk, nb, self.threads, nper)
         samples = out.transpose(1, 0, 3, 2).reshape(S + 1, nb * W, n + nq)[:, :N]
         return samples, fail.reshape(nb * W)[:N].astype(int)
