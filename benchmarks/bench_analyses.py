@@ -236,6 +236,10 @@ def main(argv=None) -> int:
     contact.contact_path(s22, y22, periods=1, samples_per_period=48)
     growth.fit_growth(s22, y22, periods=4)
     poincare.classify(s50, grid[:2], periods=40, transient=0)
+    t_first = time.perf_counter()
+    chart_cells(2)  # and the chart's first use in a process: its imports (xarray)
+    print(f"first chart in this process: {time.perf_counter() - t_first:.2f} s (imports; "
+          "not counted below)")
     rows = []
     print()
     clock = KernelClock()

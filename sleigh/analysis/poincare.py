@@ -64,7 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr, drift_row, drift_test, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_stderr, drift_row, drift_test, late_exceeds_early, power_law_fit, t_quantile
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
@@ -286,13 +286,16 @@ def find_periodic_point(system, guess, *, k: int = 1, t0: float = 0.0, tol: floa
     ``steps_per_period``) or ``"DOP853"`` for the map and its monodromy matrix.
     """
     k = whole_number(k, "k")
+    T = period_of(system, period)
     rows, p, shape = flow.broadcast_states(system, guess)
     m, n = rows.shape
-    sub = _batched(system, p)
 
     def evaluate(idx, pts):
-        img, Mi = monodromy(sub(idx), pts, t0=t0, k=k, period=period, rtol=rtol, atol=atol,
-                            method=method, steps_per_period=steps_per_period)
+        # the rows' parameters straight to the map: a Newton step of a few rows is a small
+        # call, and a sub-system per call (with_parameters) would cost as much as the step
+        img, Mi = variational.monodromy(system, pts, p[idx], t0=t0, T=T, k=k, method=method,
+                                        steps_per_period=steps_per_period, rtol=rtol,
+                                        atol=atol)
         r = img - pts
         ri = np.linalg.norm(r, axis=1)
         far = np.linalg.norm(pts - rows[idx], axis=1) > max_distance
@@ -457,6 +460,13 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     dt = np.array(drifts["t"], dtype=float)
     gone = failed | (esc_at > 0)  # no statistics for an orbit that failed or escaped
     lam[gone], lse[gone], dt[gone] = np.nan, np.nan, np.nan
+    # |y| over the second half, and the rows whose growth needs a power-law fit: where the
+    # late values do not exceed the early ones (or the samples start at t = 0) the fit
+    # cannot say accelerating (stats.late_exceeds_early, its own last condition)
+    late = slice(periods // 2, None)
+    norms = np.ascontiguousarray(np.linalg.norm(pts[late], axis=-1).T)  # (m, samples)
+    may_grow = ((~np.all(np.isfinite(norms), axis=1) | late_exceeds_early(norms))
+                & (times[late][0] > 0))
     for i in range(m):
         if failed[i]:
             kind[i], reason[i] = "escape", f"integration failed: {messages.get(i, '')}"
@@ -469,12 +479,9 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             kind[i], per[i] = "periodic", q
             reason[i] = f"returns within {tol:g} after {q} period(s)"
             continue
-        orbit = pts[:, i]
         drift = drift_row(drifts, i)
-        late = slice(periods // 2, None)
-        norms = np.linalg.norm(orbit[late], axis=1)
-        if times[late][0] > 0:
-            fit = power_law_fit(times[late], norms, confidence=0.99, time_name=tname)
+        if may_grow[i]:
+            fit = power_law_fit(times[late], norms[i], confidence=0.99, time_name=tname)
             if fit["accelerating"]:
                 kind[i] = "escape"
                 reason[i] = (f"|y| grows like {tname}^{fit['exponent']:.3g} "

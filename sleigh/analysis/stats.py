@@ -162,13 +162,12 @@ def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float 
                prefactor=math.exp(fit["intercept"]), n=fit["n"], window_exponents=local,
                converged=fit["converged"], convergence=fit["convergence"])
     signs = np.sign(values)
-    n = values.size
     if not (np.all(signs > 0) or np.all(signs < 0)):
         out["reason"] = "changes sign in the fit window"
     elif not lo > min_exponent:
         out["reason"] = (f"exponent interval {lo:.3g}..{hi:.3g} (over the windows) does not "
                          f"lie above {min_exponent:g}")
-    elif not np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]):
+    elif not late_exceeds_early(mag):
         out["reason"] = "late values do not exceed the early ones"
     else:
         out["accelerating"] = True
@@ -176,6 +175,21 @@ def power_law_fit(tau, values, *, confidence: float = 0.95, min_exponent: float 
                          f"{lo:.3g}..{hi:.3g} > {min_exponent:g}"
                          + (" in every window" if local else " (windows not tested)"))
     return out
+
+
+def late_exceeds_early(values) -> np.ndarray | bool:
+    """The last condition of :func:`power_law_fit`'s ``accelerating``: the median of
+    ``|values|`` over the last tenth of the samples lies above their maximum over the first
+    half. Along the last axis, for every row of a batch at once (a bool array; a bool for one
+    series). Cheap, so a batch tests it first: a row that fails it cannot be accelerating,
+    and only the others need the fit."""
+    mag = np.abs(np.asarray(values, dtype=float))
+    n = mag.shape[-1]
+    if n == 0:
+        return np.zeros(mag.shape[:-1], dtype=bool) if mag.ndim > 1 else False
+    out = (np.median(mag[..., -max(n // 10, 1):], axis=-1)
+           > np.max(mag[..., :max(n // 2, 1)], axis=-1))
+    return out if mag.ndim > 1 else bool(out)
 
 
 # ---------------------------------------------------------------------- drift

@@ -37,9 +37,13 @@ The largest exponent of the map, ``lambda1``, leaves out the exact zero of the t
 direction (the paper's chart plots it: negative on a stable periodic orbit); ``lyapunov``
 holds the whole spectrum of the extended system, that zero included.
 
-Results do not depend on the block a cell is computed in: cells run in chunks of exactly
-``CHUNK`` (the last one padded with copies of its last cell), so every numpy reduction sees
-the same shapes, and the compiled kernel treats its lanes independently.
+Results do not depend on the block a cell is computed in: the compiled kernel treats its
+lanes independently, and every reduction over a cell's series runs along that cell's own row
+(so a batch's row gets the bits of the series alone). Cells run in chunks of at most
+``CHUNK``, the last one padded with copies of its last cell to a whole block of the kernel
+(``LANES x GROUPS`` lanes), not to ``CHUNK``: a chart of 64 cells computes 64, not 256. The
+identity is tested across block sizes that give chunks of different shapes
+(``tests/runtime/test_chart.py``).
 """
 
 from __future__ import annotations
@@ -50,10 +54,11 @@ import numpy as np
 
 from sleigh.analysis.lyapunov import lyapunov_spectrum
 from sleigh.analysis.poincare import exponent_verdict, return_periods
-from sleigh.analysis.stats import block_sizes, drift_row, drift_test, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_sizes, drift_row, drift_test, late_exceeds_early, power_law_fit, t_quantile
 from sleigh.integrate.base import DEFAULT_BLOWUP, OK
 from sleigh.tangent import period_map
 from sleigh.tangent.base import KMAX
+from sleigh.tangent.c_emitter import GROUPS, LANES
 
 from .grid import ChartSpec, load_system
 from .panels import inside_region
@@ -61,8 +66,10 @@ from .panels import inside_region
 #: the regimes, in the order of their codes in a chart's ``regime`` variable
 REGIMES = ("accelerating", "periodic", "quasi-periodic", "chaotic", "unresolved", "failed")
 CODE = {name: i for i, name in enumerate(REGIMES)}
-#: cells per call of the spectrum (a multiple of the compiled kernel's lanes)
+#: cells per call of the spectrum, at most (a multiple of the compiled kernel's block)
 CHUNK = 256
+#: a chunk is padded to a multiple of this: one block of the compiled kernel
+PAD = LANES * GROUPS
 RETURN_TOL = 1e-6
 MAX_PERIOD = 10
 CONFIDENCE = 0.999
@@ -109,15 +116,16 @@ def compute_block(spec: ChartSpec, start: int, stop: int, threads: int | None = 
 def _chunk(spec, a, b, threads, backend):
     base = load_system((spec.law, spec.form, spec.path))
     rows = spec.parameter_rows(a, b)
-    if rows.shape[0] < CHUNK:
-        rows = np.concatenate([rows, np.repeat(rows[-1:], CHUNK - rows.shape[0], axis=0)])
+    cells = -(-rows.shape[0] // PAD) * PAD
+    if rows.shape[0] < cells:
+        rows = np.concatenate([rows, np.repeat(rows[-1:], cells - rows.shape[0], axis=0)])
     system = base.with_parameters(**{n: rows[:, j] for j, n in enumerate(spec.parameters)})
     n = system.dimension
-    y0 = np.broadcast_to(np.asarray(spec.y0, dtype=float), (CHUNK, n))
+    y0 = np.broadcast_to(np.asarray(spec.y0, dtype=float), (cells, n))
     r = lyapunov_spectrum(system, y0, periods=spec.periods, transient=spec.transient,
                           steps_per_period=spec.steps, blocks=spec.blocks, threads=threads,
                           backend=backend, record_states=True, check_steps=False)
-    out = empty(spec, CHUNK)
+    out = empty(spec, cells)
     out["lyapunov"][:] = r.exponents
     out["lyapunov_stderr"][:] = r.stderr
     out["lambda1"][:] = r.extra["state_exponents"][:, 0]
@@ -138,11 +146,13 @@ def _chunk(spec, a, b, threads, backend):
     # contiguous row: the same bits as one cell at a time)
     qs = return_periods(np.swapaxes(trace, 0, 1), RETURN_TOL, MAX_PERIOD)
     drifts = drift_test(r.extra["state_blocks"][:, :, 0], axis=1)
-    for i in range(CHUNK):
+    norms = np.linalg.norm(r.extra["block_states"], axis=-1)  # (cells, blocks)
+    grows = _may_grow(norms)
+    for i in range(b - a):  # the padding's cells are computed, not judged
         drift = drift_row(drifts, i)
         regime, period, k, why = _regime(
-            status[i], r.message[i] if status[i] != OK else "", trace[i],
-            r.extra["block_states"][i], ends * float(np.ravel(per)[min(i, per.size - 1)]),
+            status[i], r.message[i] if status[i] != OK else "", trace[i], norms[i],
+            grows[i], ends * float(np.ravel(per)[min(i, per.size - 1)]),
             out["lambda1"][i], out["lambda1_stderr"][i], int(qs[i]), drift, tq, t0q,
             spec.time)
         out["regime"][i], out["period"][i], out["growth_exponent"][i] = CODE[regime], period, k
@@ -170,9 +180,11 @@ def _trace(system, r, spec, threads, backend) -> np.ndarray:
     return orbit
 
 
-def _regime(status, message, orbit, block_states, times, lam, se, q, drift, tq, t0q, tname):
+def _regime(status, message, orbit, norms, grows, times, lam, se, q, drift, tq, t0q,
+            tname):
     """``(regime, period, growth exponent, reason)`` of one cell (the module's rules), given
-    its return period ``q`` (:func:`sleigh.analysis.poincare.return_periods` of ``orbit``) and
+    its return period ``q`` (:func:`sleigh.analysis.poincare.return_periods` of ``orbit``),
+    ``|y|`` at its block ends (``norms``) with :func:`_may_grow`'s verdicts ``grows``, and
     the drift test of its block estimates of lambda1."""
     if status != OK:
         return "failed", 0, np.nan, str(message)
@@ -181,10 +193,9 @@ def _regime(status, message, orbit, block_states, times, lam, se, q, drift, tq, 
     if q:
         return "periodic", q, np.nan, f"returns within {RETURN_TOL:g} after {q} period(s)"
     late = slice(len(times) // 2, None)
-    norms = np.linalg.norm(block_states, axis=1)
     fits = []
-    for part in (late, slice(None)):
-        if len(norms[part]) < 3 or not _late_exceed_early(norms[part]):
+    for part, may in zip((late, slice(None)), grows, strict=True):
+        if len(norms[part]) < 3 or not may:
             break
         fits.append(power_law_fit(times[part], norms[part], confidence=0.99,
                                   min_exponent=GROWTH_MIN_EXPONENT, time_name=tname))
@@ -203,9 +214,10 @@ def _regime(status, message, orbit, block_states, times, lam, se, q, drift, tq, 
     return kind, 0, np.nan, why
 
 
-def _late_exceed_early(mag) -> bool:
-    """The last condition of :func:`sleigh.analysis.stats.power_law_fit`'s
-    ``accelerating`` (the median of the last tenth above the maximum of the first half),
-    tested first because it is cheap: where it fails, the fit cannot say accelerating."""
-    n = mag.size
-    return bool(np.median(mag[-max(n // 10, 1):]) > np.max(mag[:max(n // 2, 1)]))
+def _may_grow(norms) -> np.ndarray:
+    """``(cells, 2)``: whether the second half and the whole of each cell's ``|y|`` at its
+    block ends (``norms``, (cells, blocks)) pass :func:`sleigh.analysis.stats.
+    late_exceeds_early`, the last condition of a power-law fit's ``accelerating``, tested
+    first because it is cheap: where it fails, the fit cannot say accelerating."""
+    late = norms[:, norms.shape[1] // 2:]
+    return np.column_stack([late_exceeds_early(late), late_exceeds_early(norms)])

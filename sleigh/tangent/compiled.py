@@ -60,21 +60,44 @@ _LOADED: dict = {}
 SERIAL_BELOW = 16
 
 
-def in_threads(run, nb: int, threads: int, nper: int) -> None:
-    """``run((b0, b1))`` over ``nb`` blocks split into contiguous ranges, one per thread (the
-    ctypes calls release the GIL); on the calling thread only where there is little work: a
-    thread pool costs about as much as a few blocks of one period (the Newton steps of the
-    periodic-point search)."""
+_POOL: dict = {}
+
+
+def _pool(workers: int):
+    """The process's helper threads (at least ``workers``), made once: starting threads per
+    call cost about 1 ms, a chart's chunk makes dozens of calls. Keyed by the process, so a
+    forked worker makes its own."""
     from concurrent.futures import ThreadPoolExecutor
 
+    key = os.getpid()
+    pool = _POOL.get(key)
+    if pool is None or pool[1] < workers:
+        if pool is not None:
+            pool[0].shutdown(wait=False)  # its queued work still runs
+        pool = _POOL[key] = (ThreadPoolExecutor(workers, thread_name_prefix="sleigh"), workers)
+    return pool[0]
+
+
+def in_threads(run, nb: int, threads: int, nper: int) -> None:
+    """``run((b0, b1))`` over ``nb`` blocks split into contiguous ranges, one per thread (the
+    ctypes calls release the GIL): the first range on the calling thread, the others on the
+    process's helper threads (:func:`_pool`); all on the calling thread where there is
+    little work: handing work to a thread costs about as much as a few blocks of one period
+    (the Newton steps of the periodic-point search)."""
     threads = max(1, min(threads, nb)) if nb * max(nper, 1) >= SERIAL_BELOW else 1
     cuts = np.linspace(0, nb, threads + 1).astype(int)
     parts = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
     if len(parts) == 1:
         run(parts[0])
-    else:
-        with ThreadPoolExecutor(len(parts)) as ex:
-            list(ex.map(run, parts))
+        return
+    futures = [_pool(len(parts) - 1).submit(run, part) for part in parts[1:]]
+    try:
+        run(parts[0])
+    finally:
+        for f in futures:  # every range finishes before the caller reads the outputs
+            f.exception()
+    for f in futures:
+        f.result()
 #: the modules whose text the generated C depends on (part of the cache key)
 _SOURCES = ("casadi_step.py", "c_emitter.py", "compiled.py")
 
