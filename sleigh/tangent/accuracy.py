@@ -15,13 +15,15 @@ representative), and every :data:`PILOT_EVERY`-th state (the start included) is 
 state (every state where the sample is smaller, so that it has about as many states). At
 each pilot state the map with ``N`` steps is compared with ``2 N`` steps (step
 doubling): for a method of order 8 the error of ``N`` steps is ``|y_N - y_2N| * 256/255``
-(Richardson). The estimate is the largest over the pilot states; the smallest ``N`` of
-:data:`LADDER` whose estimate times :data:`SAFETY` is at most :data:`MAP_ERROR` is used.
+(Richardson); where a map of at least ``1.5 N`` steps was already made on the same states,
+it is the reference instead (:func:`map_errors`). The estimate is the largest over the
+pilot states; the smallest ``N`` of :data:`LADDER` whose estimate times :data:`SAFETY` is
+at most :data:`MAP_ERROR` is used.
 
-:data:`SAFETY` (4) covers what a sample can miss: the worst state of a large ensemble is
-worse than the worst of a sample (on 10**4 random-parameter trajectories of the transverse
-law the ensemble's worst was up to about 2x the pilot's; see docs/performance.md); a factor
-4 in the error costs ``4**(1/8) = 1.19`` times the steps. Nothing is cached: each call
+:data:`SAFETY` (8) covers what a sample can miss: the errors over an ensemble have a heavy
+tail, and the worst member of 10**4 random-parameter trajectories of the transverse law is
+several times worse than the worst pilot state (docs/performance.md); a factor 8 in the
+error costs ``8**(1/8) = 1.30`` times the steps. Nothing is cached: each call
 estimates on its own ensemble.
 """
 
@@ -43,9 +45,11 @@ PILOT_TRAJECTORIES = 64
 PILOT_PERIODS = 32
 PILOT_EVERY = 4
 PILOT_STEPS = 32
-#: Richardson's factor for order 8 under step doubling: err(N) = |y_N - y_2N| * 2^8/(2^8-1)
+#: the order of the method: err(N) = |y_N - y_r| / (1 - (N/r)^8) against r steps
 ORDER = 8
-RICHARDSON = 2.0 ** ORDER / (2.0 ** ORDER - 1.0)
+#: a finer map already made serves as the reference where it has at least this many times
+#: the steps (else the steps are doubled)
+REFERENCE = 1.5
 
 
 @dataclass
@@ -90,9 +94,13 @@ def pilot_sample(N: int, seed: int, size: int = PILOT_TRAJECTORIES) -> np.ndarra
 
 
 def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) -> np.ndarray:
-    """The one-period map error estimate of ``steps`` steps at each state (step doubling,
-    Richardson, relative norm max(1, |y|)); ``cache``: steps -> mapped states, shared
-    between calls on the same states."""
+    """The one-period map error estimate of ``steps`` steps at each state (relative norm
+    max(1, |y|)): against a finer map with ``r`` steps, ``|y_N - y_r| / (1 - (N/r)^8)``
+    (Richardson for order 8). ``r`` is a finer map already made on these states, where one
+    has at least 1.5 N steps (the estimate at 48 steps makes 96, which then serves 64),
+    else 2 N (step doubling: the factor 256/255); the factor corrects for the error of the
+    finer map, at most (1/1.5)^8 = 4 % of the estimate. ``cache``: steps -> mapped states,
+    shared between calls on the same states."""
     def mapped(k):
         if k not in cache:
             pm = make_map(k)
@@ -102,9 +110,11 @@ def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) 
             cache[k] = np.where((out[4] < 0)[:, None], out[0], np.nan)
         return cache[k]
 
-    a, b = mapped(steps), mapped(2 * steps)
+    finer = sorted(k for k in cache if k >= REFERENCE * steps)
+    r = finer[0] if finer else 2 * steps
+    a, b = mapped(steps), mapped(r)
     scale = np.maximum(1.0, np.max(np.abs(b), axis=-1))
-    return RICHARDSON * np.max(np.abs(a - b), axis=-1) / scale
+    return np.max(np.abs(a - b), axis=-1) / scale / (1.0 - (steps / r) ** ORDER)
 
 
 def _worst(e: np.ndarray) -> float:

@@ -117,6 +117,20 @@ def test_estimator_follows_the_error():
         ratio = est[big] / true[big]
         assert np.median(ratio) == pytest.approx(1.0, rel=0.3), np.median(ratio)
         assert est.max() == pytest.approx(true.max(), rel=0.5)
+    # a finer map already made (48 for 32) is the reference instead of 2 N, and gives the
+    # same estimate up to the finer map's own error ((32/48)^8 = 4 %) and what is left of
+    # the terms beyond order 8 at 32 steps (a few % per state; the states' worst within 5 %)
+    cache: dict = {}
+    accuracy.map_errors(make_map, y, p, per, t0, 24, 1e8, cache)
+    reused = accuracy.map_errors(make_map, y, p, per, t0, 32, 1e8, cache)
+    assert 64 not in cache and 48 in cache
+    doubled = accuracy.map_errors(make_map, y, p, per, t0, 32, 1e8, {})
+    big = doubled > 1e-11
+    assert big.sum() >= 10
+    ratio = reused[big] / doubled[big]
+    assert np.median(ratio) == pytest.approx(1.0, abs=0.03)
+    assert np.all(np.abs(ratio - 1) < 0.2)
+    assert reused.max() == pytest.approx(doubled.max(), rel=0.05)
     low = accuracy.choose_steps(make_map, y, p, per, t0, steps=24, blowup=1e8)
     assert not low.meets and low.error > accuracy.MAP_ERROR
     auto = accuracy.choose_steps(make_map, y, p, per, t0, blowup=1e8)
