@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "ac9412c4c61a5020043fbc7f2a6a233ee54269584414ceb1b071a0a8a556b046",
+        "sha256": "4a2f95d15957168622ab0ee20c27227bf45c2b78570fcf349bfdf4d105c1cbb1",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "0d01d1df9f440267c9c9235b6fb848930072f8c58a0d3b3885c67343e35dc4c5",
+        "sha256": "a52a90a52a28183b93af948e734a51fce7a05df0c1b32bf86cfe83f93ddcadb4",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "a8d8d0608504c9987bc50ad0afa811f46dbea1e25c77df86120059ba5e96d31c",
+        "sha256": "d74ae6de87d95d941b36a86a5833e2140ff5b51fd71b37f7db1c8f00a061cf19",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "8b1bf580df99b9da305a222d1c1a612545c35fb9642c1a621341b49844bb435f",
+        "sha256": "0a50bb69961faca3f77745f7adaa4bc71dca95d64cebc270211d93f2e96cfb23",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "16a8ef0ef02bb8470115a3a4f4f3e58f86fb566b6e519fe8aa5c2f0802dac01b",
+        "sha256": "15c338b7233f5a6f95408dd01c4dc3aeff3ca58df49821dcc946ebcd4405684b",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "rotor": {
@@ -368,8 +368,82 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "1e63f6fa0a3f34b1d404464191f74291b88376986696cd2b9f7e683a855770c4",
+        "sha256": "e6f0c0a66af8602770238a273bdad0d3877eda2cc4da839659c23d240530a5f1",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
+    },
+    "sleigh_slip": {
+        "claims": {
+            "Inv01-constant-slip": "proved",
+            "Inv01-periodic-slip": "refuted",
+            "Inv01-with-sigma1": "proved",
+            "Sigma-s-slip": "proved",
+            "asymptotic-growth-periodic-slip": "proved",
+            "delta-sign": "proved",
+            "density-slip": "proved",
+            "eq001": "proved",
+            "eq03-slip": "proved",
+            "eq04-no-slip": "proved",
+            "eq04-slip": "proved",
+            "integral-Z2": "proved",
+            "momenta-slip": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "sleigh_slip/dimensional_casadi.py",
+                "claims_casadi": "sleigh_slip/dimensional_claims_casadi.py",
+                "claims_numpy": "sleigh_slip/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "sleigh_slip/dimensional_numpy.py",
+                "parameters": [
+                    "m_s",
+                    "I_s",
+                    "d1",
+                    "m_p",
+                    "a",
+                    "b",
+                    "Omega",
+                    "s0",
+                    "s1"
+                ],
+                "state": [
+                    "P",
+                    "M"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "sleigh_slip/dimensionless_casadi.py",
+                "claims_casadi": "sleigh_slip/dimensionless_claims_casadi.py",
+                "claims_numpy": "sleigh_slip/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "sleigh_slip/dimensionless_numpy.py",
+                "parameters": [
+                    "alpha",
+                    "delta",
+                    "mu",
+                    "J",
+                    "sigma0",
+                    "sigma1"
+                ],
+                "state": [
+                    "Z1",
+                    "Z2"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/sleigh_slip.toml",
+        "report": "sleigh_slip/REPORT.md",
+        "sha256": "a79da7db14941c9a7e3d79b3e6ef34a8f978895c63ee175bb8c714701b71cff0",
+        "summary": "The transverse law of section 3 on a knife edge whose sideways speed is prescribed (an inhomogeneous constraint)"
     },
     "slider": {
         "claims": {
@@ -408,7 +482,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "c41701a937977e53c28afe8ff6991fab5aaf7ef81a5b42c7e0664ae09ad5f937",
+        "sha256": "926fe6500514a3bb60935878af4e4624e12f3dc6e119bb1c28f9f8c2ecc00bdc",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard_rotor": {
@@ -474,7 +548,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "6f79f93da4845bda87da6df1286826f069202d4b73334ac6a78a7a44f2b82675",
+        "sha256": "530589123a3a45cbe0ded51858f6a2aa5d4949bd54a739cdae9505b723c6bc54",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -540,7 +614,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "7a2d109d1a6eacad05d8fc17f3b16a605a4eb84da2734632c5ce35c090040234",
+        "sha256": "1b4f5fd9c5c1e5b1e44f052ec2fce711cdad050f40989907500f4d5aada5ccef",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -587,7 +661,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "955e9c8728f0095c61da3a96673e7709036c4280ad4742831430ba74386eb477",
+        "sha256": "cca4e277e65386b6dd130fab286483054f611e727bf757a16238213149da692e",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -695,7 +769,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "57df838cdc20d69ee3a00ea90bdd7d628f85b0d6300d4d6389ed79e1c26a382b",
+        "sha256": "32282a7f715d9383f35929f574c1a729b469e1b1e8d170bb12f8ea2ed12f4e43",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -739,7 +813,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "b3ef0a788162ae6c9cf31b686c0d4ca175db1da89f915a9ca3a51e4c23cd7855",
+        "sha256": "53e90f7935515a963c62a58c8b8adafcf019a7ffcd916c2de3d7f4843f2c662e",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -76,12 +76,14 @@ def specs(system, results) -> list[ClaimSpec]:
 
 def in_state(system, expr):
     """``expr`` with the platform's velocities written in the form's state: v1 and omega
-    by ``system.velocities`` (eq004 (1.8)) and v2 = 0 (the constraint), so that a claim
+    by ``system.velocities`` (eq004 (1.8)) and v2 by the constraint (0 on the paper's
+    edge; a law's ``[[edges]]`` give it in ``system.velocities``), so that a claim
     stated over the velocities (an equation ``over = "velocities"``, such as eq02 (1.6))
     becomes a function of (t, y, p) like every other generated function."""
     sub = {s: system.velocities[s.name] for s in expr.free_symbols
            if s.name in system.velocities and s not in system.state}
-    sub.update({s: 0 for s in expr.free_symbols if s.name == "v2"})
+    sub.update({s: system.velocities.get("v2", 0) for s in expr.free_symbols
+                if s.name == "v2"})
     return expr.xreplace(sub) if sub else expr
 
 

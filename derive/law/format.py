@@ -33,8 +33,8 @@ FORMS = ("dimensional", "dimensionless")
 MAX_CLAIM_ID = 64
 _ASSUMPTIONS = ("positive", "nonnegative", "negative", "nonzero", "real")
 _PARAM_KEYS = set(_ASSUMPTIONS) | {"value", "doc", "dim"}
-_TOP_TABLES = {"law", "parameters", "platform", "points", "rotors", "bodies", "dissipation",
-               "dimensionless", "claims"}
+_TOP_TABLES = {"law", "parameters", "platform", "points", "rotors", "bodies", "edges",
+               "dissipation", "dimensionless", "claims"}
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,18 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Edge:
+    """A knife edge (or a wheel pair) of an ``[[edges]]`` entry: its contact ``point`` in the
+    platform frame and the ``angle`` of its rolling direction from e1 (prescribed functions
+    of t: a point of the platform, or of a body moved by a prescribed law), and the
+    prescribed sideways speed ``slip`` of that point (0: the edge does not slip)."""
+    point: tuple[sp.Expr, sp.Expr]
+    angle: sp.Expr
+    slip: sp.Expr
+    name: str = ""
+
+
+@dataclass(frozen=True)
 class Dissipation:
     """Viscous resistance, from the Rayleigh function R = (along*v1**2 + turning*omega**2)/2:
     the force -along*v1 at R along the knife edge and the torque -turning*omega."""
@@ -110,6 +122,8 @@ class Law:
     rotors: tuple[Body, ...] = ()
     bodies: tuple[Body, ...] = ()
     dissipation: Dissipation = field(default_factory=Dissipation)
+    #: the ``[[edges]]``; none declared: the paper's one knife edge at R along e1, v2 = 0
+    edges: tuple[Edge, ...] = ()
 
     @property
     def rigid_bodies(self) -> tuple[Body, ...]:
@@ -259,7 +273,8 @@ class _Reader:
         points = self.read_points(scope, scope_t)
         rotors = self.read_bodies("rotors", scope, scope_t)
         bodies = self.read_bodies("bodies", scope, scope_t)
-        self.check_part_names(points, rotors, bodies)
+        edges = self.read_edges(scope_t)
+        self.check_part_names(points, rotors, bodies, edges)
         dissipation = self.read_dissipation(scope)
 
         period = None
@@ -274,12 +289,13 @@ class _Reader:
             self.check_periodic(points, period)
             self.check_periodic_bodies(rotors, "rotors", period)
             self.check_periodic_bodies(bodies, "bodies", period)
+            self.check_periodic_edges(edges, period)
         claims = self.read_claims()
         return Law(
             path=self.path, name=name, summary=summary, period=period, parameters=params,
             platform_mass=pm, platform_inertia=pI, platform_com=pcom, points=points,
             dimensionless=dimless, claims=claims, source=self.raw,
-            rotors=rotors, bodies=bodies, dissipation=dissipation,
+            rotors=rotors, bodies=bodies, dissipation=dissipation, edges=edges,
         )
 
     def expr(self, text, scope, where) -> sp.Expr:
@@ -387,11 +403,13 @@ class _Reader:
             out.append(Point(mass, r, name))
         return tuple(out)
 
-    def check_part_names(self, points, rotors, bodies) -> None:
-        """The names of points, rotors and bodies are distinct identifiers: the generated
-        ``ACTUATORS`` and the optimiser's limits call them ``<name>.<quantity>``."""
+    def check_part_names(self, points, rotors, bodies, edges=()) -> None:
+        """The names of points, rotors, bodies and edges are distinct identifiers: the
+        generated ``ACTUATORS`` and the optimiser's limits call them ``<name>.<quantity>``,
+        the refusals of dependent edges name them."""
         seen = {}
-        for key, parts in (("points", points), ("rotors", rotors), ("bodies", bodies)):
+        for key, parts in (("points", points), ("rotors", rotors), ("bodies", bodies),
+                           ("edges", edges)):
             for i, part in enumerate(parts):
                 where = f"[[{key}]][{i}] name"
                 self.name(part.name, where)
@@ -445,6 +463,49 @@ class _Reader:
                 raise self.err(f"{where} name", "expected a string")
             out.append(Body(mass, inertia, r, angle, name, "rotor" if rotor else "body"))
         return tuple(out)
+
+    def read_edges(self, scope_t) -> tuple[Edge, ...]:
+        """``[[edges]]``: ``point`` (default [0, 0], the contact point R), ``angle`` (default
+        0, along e1), ``slip`` (default 0), ``name`` (default e1, e2, ...); each a function
+        of t. At most two (three leave no motion; derive.mechanics.constraints refuses
+        them, and dependent ones, in one line)."""
+        if "edges" not in self.data:
+            return ()
+        raw = self.data["edges"]
+        if not isinstance(raw, list) or not all(isinstance(e, dict) for e in raw) or not raw:
+            raise self.err("[[edges]]", "expected an array of tables ([[edges]] ...)")
+        keys = {"point", "angle", "slip", "name"}
+        out = []
+        for i, e in enumerate(raw):
+            where = f"[[edges]][{i}]"
+            unknown = set(e) - keys
+            if unknown:
+                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))} "
+                               f"(expected: {', '.join(sorted(keys))})")
+            pos = e.get("point", ["0", "0"])
+            if not isinstance(pos, list) or len(pos) != 2:
+                raise self.err(f"{where} point", "expected a list of two expressions [e1, e2]")
+            r = tuple(self.expr(c, scope_t, f"{where} point[{j}]") for j, c in enumerate(pos))
+            angle = self.expr(e.get("angle", "0"), scope_t, f"{where} angle")
+            slip = self.expr(e.get("slip", "0"), scope_t, f"{where} slip")
+            name = e.get("name", f"e{i + 1}")
+            if not isinstance(name, str):
+                raise self.err(f"{where} name", "expected a string")
+            out.append(Edge(r, angle, slip, name))
+        return tuple(out)
+
+    def check_periodic_edges(self, edges, period) -> None:
+        """An edge's point, the direction of its rolling (the angle modulo 2 pi: its rate)
+        and its slip repeat with the period."""
+        from derive.algebra.zero import is_zero
+
+        for i, e in enumerate(edges):
+            checks = [(f"point[{j}]", r) for j, r in enumerate(e.point)]
+            checks += [("angle (its rate)", sp.diff(e.angle, t)), ("slip", e.slip)]
+            for label, f in checks:
+                if not is_zero(sp.expand(f.subs(t, t + period)) - f):
+                    raise self.err(f"[[edges]][{i}] {label}",
+                                   f"not periodic with the declared period {period} ([law] period)")
 
     def read_dissipation(self, scope) -> Dissipation:
         table = self.table("dissipation", required=False)

@@ -75,6 +75,8 @@ class Model:
     momenta: dict[str, sp.Expr]
     dimensional: System
     dimensionless: System | None
+    #: the constraint in the velocities: v2 in (v1, omega, t) (the paper's edge: 0)
+    constraint: dict = field(default_factory=lambda: {"v2": sp.Integer(0)})
 
     def form(self, name: str) -> System:
         if name == "dimensional":
@@ -218,7 +220,11 @@ def derive(law: Law) -> Model:
     """Derive every equation of ``law`` (see derive.mechanics.equations for the chain)."""
     geo = mechanics.mass_geometry(law)
     T = mechanics.kinetic_energy(law)
-    red = mechanics.reduce_equations(T, mechanics.rayleigh_function(law))
+    constraint = {"v2": sp.Integer(0)}
+    if law.edges:    # the edges the law declares (derive.mechanics.constraints)
+        red, constraint = _on_edges(law)
+    else:            # the paper's one knife edge at R, v2 = 0: eq01 -> eq03 as printed
+        red = mechanics.reduce_equations(T, mechanics.rayleigh_function(law))
     state = (P, M)
     rhs = tuple(_compact(e) for e in red.rhs)
     config = tuple(_compact(e) for e in red.configuration)
@@ -237,8 +243,31 @@ def derive(law: Law) -> Model:
     return Model(
         law=law, m=geo.m, c1=sp.cancel(geo.c1), c2=sp.cancel(geo.c2), I=geo.I, k=geo.k, T=T,
         momenta={n: _compact(e) for n, e in red.momenta.items()},
-        dimensional=dim, dimensionless=dimless,
+        dimensional=dim, dimensionless=dimless, constraint=constraint,
     )
+
+
+def _on_edges(law: Law) -> tuple[mechanics.Reduced, dict]:
+    """The reduced system of a law with ``[[edges]]``, as the one of the paper's edge: its
+    momenta must be those of v1 and omega (P, M). A law whose edges leave another number of
+    momenta, or other velocities free, is refused in one line: the rest of the chain (the
+    dimensionless form, the claims, the generated code, the runtime) takes (P, M) for now."""
+    from derive.mechanics.constraints import reduce_law
+
+    red = reduce_law(law)
+    if tuple(red.state) != (P, M):
+        names = ", ".join(e.name for e in law.edges)
+        raise DerivationError(
+            f"{path_text(law.path)}: [[edges]] ({names}): the edges leave the momenta "
+            f"{', '.join(map(str, red.state)) or 'none'} of {', '.join(map(str, red.independent))}; "
+            "the equations are derived (derive.mechanics.constraints.reduce_law), but the "
+            "dimensionless form, the claims, the generated code and the runtime take the "
+            "two momenta P, M of v1 and omega for now (docs/mechanisms.md)")
+    return mechanics.Reduced(
+        momenta={"P": red.momenta["P"], "M": red.momenta["M"]},
+        velocities={"v1": red.velocities["v1"], "omega": red.velocities["omega"],
+                    "v2": red.velocities["v2"]},   # the constraint's: not 0 off R or slipping
+        rhs=red.rhs, configuration=red.configuration), {"v2": red.dependent["v2"]}
 
 
 def _signed(e: sp.Expr, syms, strict: bool) -> bool:
@@ -326,12 +355,15 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
             raise DerivationError(f"{where} position: expected X = x/s, Y = y/s with one "
                                   "constant scale s")
         v1t = in_new_vars(dim.velocities["v1"] * sx / kappa)
+        # an edge law's sideways speed, scaled as v1 (the paper's edge has none: v2 = 0)
+        v2t = (in_new_vars(dim.velocities["v2"] * sx / kappa) if "v2" in dim.velocities
+               else None)
         config = [in_new_vars(dim.configuration[0] / kappa),
                   in_new_vars(dim.configuration[1] * sx / kappa),
                   in_new_vars(dim.configuration[2] * sy / kappa)]
         cstate = (phi, Xs, Ys)
     else:
-        v1t = None
+        v1t = v2t = None
         config, cstate = [], ()
 
     # parameters: solve the definitions for as many dimensional parameters
@@ -370,7 +402,7 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
             continue
         extra = [_in_new_parameters(e.xreplace(sub), allowed | {phi}, dynamic | {phi},
                                     values)[0]
-                 for e in [om, *config] + ([v1t] if v1t is not None else [])]
+                 for e in [om, *config] + [v for v in (v1t, v2t) if v is not None]]
         survivors = set().union(*(e.free_symbols for e in extra)) - allowed - {phi}
         if survivors:
             first_failure = first_failure or (combo, survivors)
@@ -378,7 +410,9 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
         om_n, *config_n = extra[: 1 + len(config)]
         velocities = {"omega": om_n}
         if v1t is not None:
-            velocities = {"v1": extra[-1], "omega": om_n}
+            velocities = {"v1": extra[1 + len(config)], "omega": om_n}
+        if v2t is not None:
+            velocities["v2"] = extra[-1]
         period = None
         if law.period is not None:
             period = sp.simplify((kappa * law.period).xreplace(sub))

@@ -200,8 +200,10 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
                          ("I", I, model.I), ("k", k, model.k)):
         lhs = sp.latex(sym) + ("" if name == "m" else "(t)")
         lines.append(_block(lhs, e))
-    lines += ["", "### Kinetic energy and momenta (on the constraint $v_{2} = 0$)", "",
-              _block("T", model.T.subs(v2, 0)),
+    on = model.constraint["v2"]
+    lines += ["", "### Kinetic energy and momenta (on the constraint "
+              f"$v_{{2}} = {sp.latex(on)}$)", "",
+              _block("T", model.T.subs(v2, on)),
               _block("P", model.momenta["P"]), _block("M", model.momenta["M"]), ""]
     lines += ["### Reduced system, dimensional form", ""]
     if main is model.dimensional:

@@ -125,7 +125,8 @@ class Frame:
                 geo[f"{name}_t"] = sp.diff(e, t)
                 geo[f"{name}_tt"] = sp.diff(e, t, 2)
             self.reserved = {n: S(e) for n, e in geo.items()}
-            on = {v2: 0, v1: sys.velocities["v1"], omega: sys.velocities["omega"]}
+            on = {v2: sys.velocities.get("v2", 0), v1: sys.velocities["v1"],
+                  omega: sys.velocities["omega"]}
             self.T_state = S(model.T.xreplace(on))
             self.T = S(model.T)
             self.momenta = {n: S(e) for n, e in model.momenta.items()}

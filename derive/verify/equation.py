@@ -144,9 +144,10 @@ def _velocity_truth(ctx: Context, name: str, printed) -> str | None:
         return None
     t0 = sp.Rational(rng.randint(1, 30), 7)
     v10, om0 = sp.Rational(rng.randint(-20, 20), 9), sp.Rational(rng.randint(-20, 20), 11)
-    at = {v1: v10, omega: om0, v2: 0, t: t0}
-    P0 = sp.diff(model.T, v1).xreplace(at).xreplace(vals)
-    M0 = sp.diff(model.T, omega).xreplace(at).xreplace(vals)
+    at = {v1: v10, omega: om0, t: t0}
+    # the momenta on the constraints (dT/dv1, dT/domega at the constraint's v2)
+    P0 = model.momenta["P"].xreplace(at).xreplace(vals)
+    M0 = model.momenta["M"].xreplace(at).xreplace(vals)
     if fr.form == "dimensional":
         pt = {P: P0, M: M0, t: t0, **vals}
         truth = v10 if name == "v1" else om0

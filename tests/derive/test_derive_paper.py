@@ -15,6 +15,11 @@ from derive.law.symbols import M, P, omega, phi, t, v1, v2
 from .. import paper
 from ..conftest import SHIPPED
 
+#: the shipped laws on the paper's one knife edge (v2 = 0): eq02, eq03 and eq004 are printed
+#: for it; a law's [[edges]] (a slip, several edges) have their own claims and the Kane
+#: cross-check (tests/derive/test_edges.py)
+PAPER_EDGE = tuple(n for n in SHIPPED if not derive.load_law(n).edges)
+
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_mass_geometry_is_eq001(models, name):
@@ -34,7 +39,7 @@ def test_kinetic_energy_has_the_papers_form(models, name):
     assert is_zero(model.T - paper.kinetic_energy(model.law, v1, v2, omega) - relative)
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", PAPER_EDGE)
 def test_momenta_are_eq02(models, name):
     model = models(name)
     P_, M_ = paper.eq02(model.law, v1, omega)
@@ -42,7 +47,7 @@ def test_momenta_are_eq02(models, name):
     assert is_zero(model.momenta["M"] - M_)
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", PAPER_EDGE)
 def test_reduced_system_is_eq03_with_eq004(models, name):
     model = models(name)
     sys = model.dimensional
