@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "4a2f95d15957168622ab0ee20c27227bf45c2b78570fcf349bfdf4d105c1cbb1",
+        "sha256": "e1b6c69f33e898c686e8cd71b35addea2ee5dc8c4e8206978b5f9bf119bf1023",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "a52a90a52a28183b93af948e734a51fce7a05df0c1b32bf86cfe83f93ddcadb4",
+        "sha256": "f47e49e1194a676f4e2147048dda93497009a65e45a889f3cdc1c27c297f767d",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "d74ae6de87d95d941b36a86a5833e2140ff5b51fd71b37f7db1c8f00a061cf19",
+        "sha256": "5e35c666919c299ca1abd53984db41abfb3f9d6366a167f0ee2cdde473347889",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "0a50bb69961faca3f77745f7adaa4bc71dca95d64cebc270211d93f2e96cfb23",
+        "sha256": "4f4de0a059102a44f1596f145587cf27c1a4a2572660710a42051e1111c39aab",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,8 +305,72 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "15c338b7233f5a6f95408dd01c4dc3aeff3ca58df49821dcc946ebcd4405684b",
+        "sha256": "e391535c8519de6483bb54b0b02c74e969c2bfb61eb2ecee16b6ecb4e79fcaa8",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
+    },
+    "roller_racer": {
+        "claims": {
+            "kinematics": "proved",
+            "no-swing": "proved",
+            "no-swing-general": "refuted"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "roller_racer/dimensional_casadi.py",
+                "claims_casadi": "roller_racer/dimensional_claims_casadi.py",
+                "claims_numpy": "roller_racer/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "roller_racer/dimensional_numpy.py",
+                "parameters": [
+                    "m_r",
+                    "I_r",
+                    "d_r",
+                    "l_h",
+                    "m_f",
+                    "I_f",
+                    "d_f",
+                    "l_f",
+                    "psi0",
+                    "Omega"
+                ],
+                "state": [
+                    "P"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "roller_racer/dimensionless_casadi.py",
+                "claims_casadi": "roller_racer/dimensionless_claims_casadi.py",
+                "claims_numpy": "roller_racer/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "roller_racer/dimensionless_numpy.py",
+                "parameters": [
+                    "mu",
+                    "delta_r",
+                    "delta_f",
+                    "lam",
+                    "J_r",
+                    "J_f",
+                    "A"
+                ],
+                "state": [
+                    "Z"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/roller_racer.toml",
+        "report": "roller_racer/REPORT.md",
+        "sha256": "8e6429eff51e1c15ac1d0da0e4d51dee5a90c7c9a062363988aceb543b43f000",
+        "summary": "The roller racer: two platforms on wheel pairs joined at a hinge, driven by swinging the front one (Krishnaprasad-Tsakiris)"
     },
     "rotor": {
         "claims": {
@@ -368,7 +432,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "e6f0c0a66af8602770238a273bdad0d3877eda2cc4da839659c23d240530a5f1",
+        "sha256": "bb11798a55f9c22885c07d2a8feba2eab2a913ac27ad1644536cedde87ee9cf2",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "sleigh_slip": {
@@ -442,7 +506,7 @@ LAWS = {
         },
         "law_file": "derive/laws/sleigh_slip.toml",
         "report": "sleigh_slip/REPORT.md",
-        "sha256": "a79da7db14941c9a7e3d79b3e6ef34a8f978895c63ee175bb8c714701b71cff0",
+        "sha256": "b3299704c3fd2dc404e46170960bb8101e94123dba0eb1346c449851023b4369",
         "summary": "The transverse law of section 3 on a knife edge whose sideways speed is prescribed (an inhomogeneous constraint)"
     },
     "slider": {
@@ -482,8 +546,71 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "926fe6500514a3bb60935878af4e4624e12f3dc6e119bb1c28f9f8c2ecc00bdc",
+        "sha256": "484496531d7d6827ddbc5ed080bdf1c0e316fbe322b7a55b7cd7ee10d562b65d",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
+    },
+    "snakeboard": {
+        "claims": {
+            "kinematics": "proved",
+            "momentum": "proved",
+            "momentum-equation": "proved",
+            "no-rotor": "proved",
+            "no-rotor-general": "refuted",
+            "no-steering": "proved"
+        },
+        "forms": {
+            "dimensional": {
+                "casadi": "snakeboard/dimensional_casadi.py",
+                "claims_casadi": "snakeboard/dimensional_claims_casadi.py",
+                "claims_numpy": "snakeboard/dimensional_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "x",
+                    "y"
+                ],
+                "numpy": "snakeboard/dimensional_numpy.py",
+                "parameters": [
+                    "m_b",
+                    "I_b",
+                    "l",
+                    "J_r",
+                    "phi0",
+                    "psi0",
+                    "theta0",
+                    "Omega"
+                ],
+                "state": [
+                    "P"
+                ],
+                "time": "t"
+            },
+            "dimensionless": {
+                "casadi": "snakeboard/dimensionless_casadi.py",
+                "claims_casadi": "snakeboard/dimensionless_claims_casadi.py",
+                "claims_numpy": "snakeboard/dimensionless_claims_numpy.py",
+                "configuration": [
+                    "phi",
+                    "X",
+                    "Y"
+                ],
+                "numpy": "snakeboard/dimensionless_numpy.py",
+                "parameters": [
+                    "J",
+                    "j",
+                    "A",
+                    "B",
+                    "theta"
+                ],
+                "state": [
+                    "Z"
+                ],
+                "time": "tau"
+            }
+        },
+        "law_file": "derive/laws/snakeboard.toml",
+        "report": "snakeboard/REPORT.md",
+        "sha256": "8631bd22742ee6c12627fa2bce20fb3655cb32015f10a623486b66b0ef84eb77",
+        "summary": "The snakeboard: a board on two steered wheel pairs, the axes turned in opposition, the rider a balanced rotor (Ostrowski)"
     },
     "snakeboard_rotor": {
         "claims": {
@@ -548,7 +675,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "530589123a3a45cbe0ded51858f6a2aa5d4949bd54a739cdae9505b723c6bc54",
+        "sha256": "4976133c6cb2bc109a8fbdec6e4a4eea5b77bedf0dc132a1824650348586996e",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -614,7 +741,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "1b4f5fd9c5c1e5b1e44f052ec2fce711cdad050f40989907500f4d5aada5ccef",
+        "sha256": "4f2b9afd212b2378cf5810bd0b7bd3cade189475a12be39af4c2d01df884d9bd",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -661,7 +788,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "cca4e277e65386b6dd130fab286483054f611e727bf757a16238213149da692e",
+        "sha256": "3081caee9d519fd318a9943408b1e8d1d95513760d4220fc18d84040a26c5e0c",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -769,7 +896,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "32282a7f715d9383f35929f574c1a729b469e1b1e8d170bb12f8ea2ed12f4e43",
+        "sha256": "798d8977a400ccb1331b5fd758f2e642f96f36f2e371f5bd228e855586e7fad7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -813,7 +940,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "53e90f7935515a963c62a58c8b8adafcf019a7ffcd916c2de3d7f4843f2c662e",
+        "sha256": "7d1df8ac87892df72968ea96be7e172090352f8ac8868475d634f1a2456baceb",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -34,7 +34,10 @@ def _trig_to_symbols(expr: sp.Expr, back: bool = False):
     (sin(6*s - 8*s**3) with s = sin(Omega*t)) would turn it into several angles that depend
     on each other (s, s**3, 6*s - 8*s**3), and a normal form that treats those as
     independent would call a zero expression nonzero."""
-    expr = expr.rewrite(sp.tan, sp.sin) if expr.has(sp.tan) else expr
+    # tan(a) as sin(a)/cos(a) of the same angle (sympy's rewrite to sin gives
+    # 2*sin(a)**2/sin(2*a), a double angle that a compound a keeps whole: an independent
+    # pair of symbols, and a zero expression called nonzero)
+    expr = expr.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a)) if expr.has(sp.tan) else expr
     expr = expr.replace(
         lambda f: isinstance(f, (sp.sin, sp.cos)) and not f.args[0].has(sp.sin, sp.cos),
         sp.expand_trig)

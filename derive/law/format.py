@@ -283,7 +283,7 @@ class _Reader:
             if t in period.free_symbols:
                 raise self.err("[law] period", "the period must not depend on t")
 
-        dimless = self.read_dimensionless(scope)
+        dimless = self.read_dimensionless(scope, momenta=3 - max(1, len(edges)))
         self.check_dimensions(params)
         if period is not None:
             self.check_periodic(points, period)
@@ -566,7 +566,9 @@ class _Reader:
                         f"not periodic with the declared period {period} ([law] period)",
                     )
 
-    def read_dimensionless(self, scope) -> Dimensionless | None:
+    def read_dimensionless(self, scope, momenta: int = 2) -> Dimensionless | None:
+        """``[dimensionless]``: its ``state`` has one entry per momentum (``momenta``: two on
+        one edge, one on two)."""
         table = self.table("dimensionless", required=False)
         if not table:
             return None
@@ -578,13 +580,14 @@ class _Reader:
                 raise self.err("[dimensionless]", f"missing key {key!r}")
         dim_scope = dict(scope, **RESERVED)
 
-        def pairs(key, expected, allowed):
+        def pairs(key, expected, allowed, why=""):
             sub = table[key]
             if not isinstance(sub, dict):
                 raise self.err(f"[dimensionless] {key}", "expected an inline table { NAME = \"expression\" }")
             if expected is not None and len(sub) != expected:
                 entries = "entry" if expected == 1 else "entries"
-                raise self.err(f"[dimensionless] {key}", f"expected {expected} {entries}, got {len(sub)}")
+                raise self.err(f"[dimensionless] {key}",
+                               f"expected {expected} {entries}{why}, got {len(sub)}")
             out = []
             for name, text in sub.items():
                 self.define(name, f"[dimensionless] {key}")
@@ -602,7 +605,9 @@ class _Reader:
         time = pairs("time", 1, {t})[0]
         if sp.diff(time[1], t, 2) != 0 or sp.diff(time[1], t) == 0 or time[1].subs(t, 0) != 0:
             raise self.err("[dimensionless] time", f"expected a time proportional to t, got {time[1]}")
-        state = pairs("state", 2, {P, M, t} | consts)
+        why = (f" (one per momentum: {len(self.data.get('edges', []))} [[edges]] leave "
+               f"{momenta})" if momenta != 2 else "")
+        state = pairs("state", momenta, {P, M, t} | consts, why)
         params = pairs("parameters", None, consts)
         position = pairs("position", 2, {x, y}) if "position" in table else ()
         return Dimensionless(time, state, params, position)

@@ -160,6 +160,9 @@ def reduce_constrained(T: sp.Expr, con: Constrained, R: sp.Expr | None = None) -
     back: dict = {}
 
     def place(e, name):
+        # each coefficient on its own, with sin**2 + cos**2 = 1 of its angles (a body turned
+        # by a prescribed angle psi(t) puts cos(psi)**2 + sin(psi)**2 in T and in N)
+        e = _trig_tidy(e)
         if e.is_number:
             return e
         d = sp.Dummy(name)
@@ -203,6 +206,27 @@ def reduce_constrained(T: sp.Expr, con: Constrained, R: sp.Expr | None = None) -
     on = con.wp + con.N * sp.Matrix(con.independent)
     dependent = {str(v): sp.cancel(on[i]) for i, v in enumerate(W) if v not in con.independent}
     return ReducedN(state, con.independent, momenta, velocities, rhs, configuration, dependent)
+
+
+#: a coefficient larger than this (operations) is placed as it is
+TIDY_OPS = 400
+
+
+def _trig_tidy(e: sp.Expr) -> sp.Expr:
+    """``e`` through sympy's ``trigsimp`` (Fu's rules: sin**2 + cos**2 = 1 of a compound
+    angle such as A*sin(Omega*t), which the rational normal forms of the chain do not
+    see), where that is shorter. Only coefficients with a compound angle, of at most
+    TIDY_OPS operations: the others are left as the rest of the chain writes them."""
+    from derive.algebra.zero import ops_above
+
+    compound = any(f.args[0].has(sp.sin, sp.cos) for f in e.atoms(sp.sin, sp.cos))
+    if e.is_number or not compound or ops_above(e, TIDY_OPS):
+        return e
+    f = sp.trigsimp(sp.expand(e))
+    # in sin and cos, as the rest of the chain writes them (the zero tests read tan as S/C
+    # of the same angle, but a tan of a nested angle is better not left to them)
+    f = f.replace(sp.tan, lambda a: sp.sin(a) / sp.cos(a))
+    return f if sp.count_ops(f) < sp.count_ops(e) else e
 
 
 def law_rows(law) -> list[EdgeRow]:

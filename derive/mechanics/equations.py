@@ -160,11 +160,13 @@ def poincare_equations(T: sp.Expr, lam: sp.Symbol,
 
 @dataclass(frozen=True)
 class Reduced:
-    """The reduced system in (P, M), before any simplification."""
+    """The reduced system in (P, M), before any simplification (a law's ``[[edges]]``: in
+    the momenta ``state`` of their independent velocities, derive.mechanics.constraints)."""
     momenta: dict[str, sp.Expr]        # P, M in (v1, omega, t) on v2 = 0
     velocities: dict[str, sp.Expr]     # v1, omega in (P, M, t)
-    rhs: tuple[sp.Expr, sp.Expr]       # dP/dt, dM/dt in (P, M, t)
+    rhs: tuple[sp.Expr, ...]           # dP/dt, dM/dt in (P, M, t)
     configuration: tuple[sp.Expr, ...]  # dphi/dt, dx/dt, dy/dt in (P, M, t, phi)
+    state: tuple[sp.Symbol, ...] = (P, M)
 
 
 #: a coefficient of T whose expansion would have more than this many terms is kept as

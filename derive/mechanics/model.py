@@ -225,14 +225,15 @@ def derive(law: Law) -> Model:
         red, constraint = _on_edges(law)
     else:            # the paper's one knife edge at R, v2 = 0: eq01 -> eq03 as printed
         red = mechanics.reduce_equations(T, mechanics.rayleigh_function(law))
-    state = (P, M)
+    state = tuple(red.state)
     rhs = tuple(_compact(e) for e in red.rhs)
     config = tuple(_compact(e) for e in red.configuration)
     velocities = {name: _compact(e) for name, e in red.velocities.items()}
     omega_dot = None
     if law.rotors:          # omega' along the motion, for the rotors' torques
         w = velocities["omega"]
-        omega_dot = _compact(sp.diff(w, P) * rhs[0] + sp.diff(w, M) * rhs[1] + sp.diff(w, t))
+        omega_dot = _compact(sum((sp.diff(w, s) * f for s, f in zip(state, rhs, strict=True)),
+                                 sp.Integer(0)) + sp.diff(w, t))
     dim = System(
         form="dimensional", state=state, time=t, parameters=law.symbols, rhs=rhs,
         velocities=velocities, configuration=config, configuration_state=(phi, x, y),
@@ -248,26 +249,24 @@ def derive(law: Law) -> Model:
 
 
 def _on_edges(law: Law) -> tuple[mechanics.Reduced, dict]:
-    """The reduced system of a law with ``[[edges]]``, as the one of the paper's edge: its
-    momenta must be those of v1 and omega (P, M). A law whose edges leave another number of
-    momenta, or other velocities free, is refused in one line: the rest of the chain (the
-    dimensionless form, the claims, the generated code, the runtime) takes (P, M) for now."""
+    """The reduced system of a law with ``[[edges]]`` (derive.mechanics.constraints): the
+    momenta of the velocities the edges leave free, (P, M) on one edge, P on two, and the
+    constraints solved for the others. v1 must be free (it is, unless an edge stops the
+    forward motion for all t): the runtime reads the forward speed as v1; a law whose edges
+    leave only omega, or v2, is refused in one line."""
     from derive.mechanics.constraints import reduce_law
 
     red = reduce_law(law)
-    if tuple(red.state) != (P, M):
+    if "P" not in red.momenta or "P2" in red.momenta:
         names = ", ".join(e.name for e in law.edges)
         raise DerivationError(
-            f"{path_text(law.path)}: [[edges]] ({names}): the edges leave the momenta "
-            f"{', '.join(map(str, red.state)) or 'none'} of {', '.join(map(str, red.independent))}; "
-            "the equations are derived (derive.mechanics.constraints.reduce_law), but the "
-            "dimensionless form, the claims, the generated code and the runtime take the "
-            "two momenta P, M of v1 and omega for now (docs/mechanisms.md)")
+            f"{path_text(law.path)}: [[edges]] ({names}): the edges leave the velocities "
+            f"{', '.join(map(str, red.independent))} free; the chain takes the forward speed "
+            "v1 among them, and omega or nothing else (docs/mechanisms.md)")
+    # every velocity, v2 too: the constraint's, not 0 off R or slipping
     return mechanics.Reduced(
-        momenta={"P": red.momenta["P"], "M": red.momenta["M"]},
-        velocities={"v1": red.velocities["v1"], "omega": red.velocities["omega"],
-                    "v2": red.velocities["v2"]},   # the constraint's: not 0 off R or slipping
-        rhs=red.rhs, configuration=red.configuration), {"v2": red.dependent["v2"]}
+        momenta=dict(red.momenta), velocities=dict(red.velocities), rhs=red.rhs,
+        configuration=red.configuration, state=tuple(red.state)), dict(red.dependent)
 
 
 def _signed(e: sp.Expr, syms, strict: bool) -> bool:
@@ -327,16 +326,26 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
     kappa = sp.diff(tau_of_t, t)                       # tau = kappa * t
     new_state = tuple(s for s, _ in spec.state)
     phi_map = [e.xreplace(reserved) for _, e in spec.state]
-    # invert the state map for (P, M)
-    sol = sp.solve([s - e for s, e in zip(new_state, phi_map, strict=True)], [P, M], dict=True)
+    momenta = ", ".join(map(str, dim.state))
+    stray = set().union(*(e.free_symbols for e in phi_map)) & ({P, M} - set(dim.state))
+    if stray:
+        raise DerivationError(f"{where} state: uses {', '.join(sorted(map(str, stray)))}, "
+                              f"not a momentum of this law (its momenta: {momenta})")
+    # invert the state map for the momenta (P, M)
+    sol = sp.solve([s - e for s, e in zip(new_state, phi_map, strict=True)], list(dim.state),
+                   dict=True)
     if len(sol) != 1:
         raise DerivationError(f"{where} state: the map to {', '.join(map(str, new_state))} "
-                              f"is not invertible for P, M")
+                              f"is not invertible for {momenta}")
     inverse = sol[0]
     # chain rule: dZ/dtau = (dZ/dP P' + dZ/dM M' + dZ/dt) / kappa
     new_rhs = []
     for e in phi_map:
-        d = sp.diff(e, P) * dim.rhs[0] + sp.diff(e, M) * dim.rhs[1] + sp.diff(e, t)
+        if dim.state == (P, M):
+            d = sp.diff(e, P) * dim.rhs[0] + sp.diff(e, M) * dim.rhs[1] + sp.diff(e, t)
+        else:
+            d = sum((sp.diff(e, s) * f for s, f in zip(dim.state, dim.rhs, strict=True)),
+                    sp.Integer(0)) + sp.diff(e, t)
         new_rhs.append(d / kappa)
     t_of_tau = tau / kappa
     to_new = {**inverse}

@@ -16,7 +16,7 @@ import sympy as sp
 
 from derive.algebra.zero import more_nodes_than
 from derive.law.commands import own_law_commands
-from derive.law.symbols import I, c1, c2, k, m, v2
+from derive.law.symbols import I, c1, c2, k, m
 from derive.mechanics.model import Model, System
 from derive.verify.decide import NOT_CHECKABLE, PROVED, REFUTED, Result
 
@@ -200,11 +200,12 @@ def render(model: Model, results: list[Result], search: dict | None, header: str
                          ("I", I, model.I), ("k", k, model.k)):
         lhs = sp.latex(sym) + ("" if name == "m" else "(t)")
         lines.append(_block(lhs, e))
-    on = model.constraint["v2"]
-    lines += ["", "### Kinetic energy and momenta (on the constraint "
-              f"$v_{{2}} = {sp.latex(on)}$)", "",
-              _block("T", model.T.subs(v2, on)),
-              _block("P", model.momenta["P"]), _block("M", model.momenta["M"]), ""]
+    on = {sp.Symbol(n, real=True): e for n, e in model.constraint.items()}
+    shown = ", ".join(f"{sp.latex(s)} = {sp.latex(e)}" for s, e in on.items())
+    lines += ["", f"### Kinetic energy and momenta (on the constraint{'s' if len(on) > 1 else ''} "
+              f"${shown}$)", "",
+              _block("T", model.T.xreplace(on)),
+              *(_block(n, e) for n, e in model.momenta.items()), ""]
     lines += ["### Reduced system, dimensional form", ""]
     if main is model.dimensional:
         lines += ["It is the derived system at the top of this report.", ""]

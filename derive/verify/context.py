@@ -156,7 +156,7 @@ class Frame:
         if level == "velocities":
             names.update({"v1": v1, "v2": v2, "omega": omega})
             if self.form == "dimensional":
-                names.update({"P": self.momenta["P"], "M": self.momenta["M"], "T": self.T})
+                names.update({**self.momenta, "T": self.T})
             return names
         for v, e in self.all_flow.items():
             names.setdefault(f"d{v}", e)

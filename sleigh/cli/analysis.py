@@ -271,6 +271,9 @@ def cmd_scattering(args) -> int:
     from sleigh.analysis import scattering
 
     system = _prepare(args)
+    if system.dimension != 2:
+        raise SleighError(f"scattering: the scattering map of section 3.3 needs a state of "
+                          f"two components (Z1, Z2); {system.law} has {system.dimension}")
     eps = args.eps
     if args.y0 and args.z1:
         raise SleighError("give --y0 Z1,EPS or --z1, not both")

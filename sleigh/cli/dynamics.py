@@ -103,7 +103,7 @@ def cmd_simulate(args) -> int:
         cols.update({name: q[:, i] for i, name in enumerate(cfg)})
         options.write_data(args.out, cols)
     if args.plot:
-        plots.plot_simulation(args.plot, system, y, q, result)
+        plots.plot_simulation(args.plot, system, y, q, result, t=t)
     if args.json:
         options.print_json(result)
         return 0

@@ -132,6 +132,16 @@ def state_from_velocities(system, velocities: dict) -> np.ndarray:
     A = np.stack([np.asarray(system.velocities(0.0, e), dtype=float) - base
                   for e in np.eye(n)], axis=-1)
     want = np.array([float(velocities.get("v1", 0.0)), float(velocities.get("omega", 0.0))])
+    if n != 2:  # one momentum: v1 and omega are tied by the constraints; one is given
+        given = [i for i, k in enumerate(("v1", "omega")) if k in velocities]
+        if len(given) != 1:
+            raise ParameterError(f"from: {system.law} has one momentum ({system.state[0]}); "
+                                 "give one of v1 and omega, or the state")
+        i = given[0]
+        if A[i, 0] == 0:
+            raise ParameterError(f"from {('v1', 'omega')[i]}: it does not depend on "
+                                 f"{system.state[0]} at t = 0; give the state")
+        return np.array([(want[i] - base[i]) / A[i, 0]])
     return np.linalg.solve(A, want - base)
 
 

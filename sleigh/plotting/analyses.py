@@ -20,23 +20,38 @@ def plot_orbits(path, system, orbits, out) -> None:
     info = out.get("orbits", [])
     labels = [d.get("class", d.get("fate", "")) for d in info] or [""] * pts.shape[1]
     colours = {}
+    # a one-component state: the map's graph, y_k+1 against y_k (a periodic point lies on
+    # the diagonal); else the first two components
+    one = pts.shape[-1] == 1
+
+    def xy(p):
+        p = np.asarray(p, dtype=float)
+        if not one:
+            return p[..., 0], p[..., 1]
+        if p.ndim >= 2:  # an orbit: consecutive iterates
+            return p[:-1, 0], p[1:, 0]
+        return p[0], p[0]  # a point: on the diagonal
+
     for i in range(pts.shape[1]):
         label = labels[i] if i < len(labels) else ""
         first = label not in colours
-        line, = ax.plot(pts[:, i, 0], pts[:, i, 1], ".", ms=size,
+        line, = ax.plot(*xy(pts[:, i]), ".", ms=size,
                         color=colours.get(label), label=label if first and label else None)
         colours.setdefault(label, line.get_color())
         if i < len(info):
-            ax.plot(info[i]["start"][0], info[i]["start"][1], "o", ms=4, mfc="none",
-                    color=colours[label])
+            ax.plot(*xy(info[i]["start"]), "o", ms=4, mfc="none", color=colours[label])
     if info:
         ax.plot([], [], "ko", ms=4, mfc="none", label="start")
     for j, d in enumerate(out.get("periodic_points", [])):
         if d["converged"]:
-            ax.plot(d["point"][0], d["point"][1], "r*", ms=8,
-                    label="periodic point" if j == 0 else None)
-    ax.set_xlabel(system.state[0])
-    ax.set_ylabel(system.state[1])
+            ax.plot(*xy(d["point"]), "r*", ms=8, label="periodic point" if j == 0 else None)
+    if one:
+        ax.axline((0, 0), slope=1, color="0.6", lw=0.5)
+        ax.set_xlabel(f"{system.state[0]} (period k)")
+        ax.set_ylabel(f"{system.state[0]} (period k + 1)")
+    else:
+        ax.set_xlabel(system.state[0])
+        ax.set_ylabel(system.state[1])
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, markerscale=3)
     set_title(fig, f"stroboscopic map, {system}", ax=ax, fontsize=8)
@@ -127,14 +142,23 @@ def plot_scattering(path, system, res) -> None:
     plt.close(fig)
 
 
-def plot_simulation(path, system, y, q, result) -> None:
-    """A simulated trajectory and its contact point's path into ``path``."""
+def plot_simulation(path, system, y, q, result, t=None) -> None:
+    """A simulated trajectory and its contact point's path into ``path``: the state's
+    phase portrait (its first two components), or for a one-component state (one momentum:
+    two knife edges) the state against the time ``t`` (the sample index where not given)."""
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.5))
-    a.plot(y[:, 0], y[:, 1], lw=0.5)
-    a.plot(y[:1, 0], y[:1, 1], "o", ms=4)
-    a.set_xlabel(system.state[0])
-    a.set_ylabel(system.state[1] if system.dimension > 1 else "")
+    if system.dimension > 1:
+        a.plot(y[:, 0], y[:, 1], lw=0.5)
+        a.plot(y[:1, 0], y[:1, 1], "o", ms=4)
+        a.set_xlabel(system.state[0])
+        a.set_ylabel(system.state[1])
+    else:
+        time = np.arange(len(y)) if t is None else np.asarray(t)
+        a.plot(time, y[:, 0], lw=0.5)
+        a.plot(time[:1], y[:1, 0], "o", ms=4)
+        a.set_xlabel(system.time if t is not None else "sample")
+        a.set_ylabel(system.state[0])
     a.set_title("reduced system")
     names = system.configuration_names
     b.plot(q[:, 1], q[:, 2], lw=0.5)

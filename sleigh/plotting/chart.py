@@ -442,7 +442,10 @@ def draw_panel(ax, panel: Panel, axes: ChartAxes | None = None) -> None:
     for j in range(k):
         colour = cmap(j % cmap.N)
         pts = panel.points[:, j]
-        ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.2, color=colour, rasterized=True)
+        if pts.shape[-1] > 1:
+            ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.2, color=colour, rasterized=True)
+        else:  # one component: the map's graph, y_k+1 against y_k
+            ax.plot(pts[:-1, 0], pts[1:, 0], ".", ms=1.2, color=colour, rasterized=True)
     shown = {n: panel.cell[n] for n in panel.cell}
     if axes is not None:
         shown = {n: panel.values[n] for n in (axes.x, axes.y) if n in panel.values} | shown
@@ -456,6 +459,10 @@ def draw_panel(ax, panel: Panel, axes: ChartAxes | None = None) -> None:
     if notes:
         text += "\n" + "; ".join(notes)
     ax.set_title(text, fontsize=8, color="#b2182b" if not panel.physical else "black")
-    ax.set_xlabel(panel.state[0], fontsize=8)
-    ax.set_ylabel(panel.state[1] if len(panel.state) > 1 else "", fontsize=8)
+    if len(panel.state) > 1:
+        ax.set_xlabel(panel.state[0], fontsize=8)
+        ax.set_ylabel(panel.state[1], fontsize=8)
+    else:
+        ax.set_xlabel(f"{panel.state[0]} (period k)", fontsize=8)
+        ax.set_ylabel(f"{panel.state[0]} (period k + 1)", fontsize=8)
     ax.tick_params(labelsize=7)

@@ -21,15 +21,18 @@ LAWS = [*SHIPPED, str(THREE)]
 
 
 def _pythagorean_pairs(e) -> list:
-    """(angle, sum) for every sum in ``e`` holding both sin(a)**2 and cos(a)**2 factors."""
+    """(angle, sum) for every sum in ``e`` holding c*sin(a)**2 and c*cos(a)**2 with the same
+    coefficient c: the identity sin**2 + cos**2 = 1 left unused. (A sum such as
+    I*sin(a)**2 + m*l**2*cos(a)**2, the snakeboard's inertia about its turning point, has
+    no such pair: either way of writing it keeps one square.)"""
     out = []
     for add in e.atoms(sp.Add):
         sq = {f: set() for f in (sp.sin, sp.cos)}
         for term in add.args:
             for f in sp.Mul.make_args(term):
                 if f.is_Pow and f.exp == 2 and isinstance(f.base, (sp.sin, sp.cos)):
-                    sq[f.base.func].add(f.base.args[0])
-        out += [(a, add) for a in sq[sp.sin] & sq[sp.cos]]
+                    sq[f.base.func].add((f.base.args[0], sp.cancel(term / f)))
+        out += [(a, add) for a, _ in sq[sp.sin] & sq[sp.cos]]
     return out
 
 

@@ -151,11 +151,13 @@ def test_law_without_dimensions_is_unchanged(tmp_path):
 @pytest.mark.parametrize("name", derive.shipped_laws())
 def test_shipped_laws_state_dimensions_and_are_checked(name, tmp_path):
     """Every shipped law states its dimensions and passes, and the check runs on it:
-    declaring its platform mass m_s a length is refused."""
+    declaring its platform mass (m_s, or the parameter its [platform] names) a length is
+    refused."""
     law = derive.load_law(name)
     assert all(p.dim is not None for p in law.parameters)
     lines = derive.law_path(name).read_text().splitlines(keepends=True)
-    i = next(i for i, line in enumerate(lines) if line.startswith("m_s "))
+    mass = str(law.platform_mass)
+    i = next(i for i, line in enumerate(lines) if line.startswith(f"{mass} "))
     assert 'dim = "M",' in lines[i]
     lines[i] = lines[i].replace('dim = "M",', 'dim = "L",')
     broken = "".join(lines)

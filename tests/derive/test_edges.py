@@ -246,18 +246,36 @@ def test_edge_keys_are_checked(tmp_path):
     bad = base.replace('name = "back"', 'name = "rider"')
     with pytest.raises(LawError, match="duplicated name 'rider'"):
         write_law(tmp_path, "snakeboard", bad)
+    # one entry of [dimensionless] state per momentum: two edges leave one
+    from derive.law.format import LAWS_DIR
+
+    shipped = (LAWS_DIR / "snakeboard.toml").read_text()
+    bad = shipped.replace('state      = { Z = "P/(m*l*Omega)" }',
+                          'state      = { Z = "P/(m*l*Omega)", W = "P" }')
+    path = tmp_path / "two.toml"
+    path.write_text(bad)
+    with pytest.raises(LawError, match=r"\[dimensionless\] state: expected 1 entry \(one per "
+                       r"momentum: 2 \[\[edges\]\] leave 1\), got 2"):
+        load_law(path)
 
 
-def test_one_momentum_is_refused_downstream_in_one_line(tmp_path):
-    """The derivation of the roller racer and the snakeboard is there (reduce_law); the
-    dimensionless form, claims, generated code and runtime take (P, M) for now, and say so."""
+def test_edges_that_tie_the_forward_speed_are_refused_in_one_line(tmp_path):
+    """Two crossed edges at R leave only the rotation (omega): the chain reads the forward
+    speed as v1, so the law is refused, in one line naming the edges; two edges that
+    leave v1 derive a one-momentum law (the snakeboard: state (P,), then (Z,))."""
     from derive.mechanics.model import derive
 
-    law = write_law(tmp_path, "snakeboard", LAWS["snakeboard"])
+    crossed = LAWS["snakeboard"].replace('point = ["l", "0"]\nangle = "A*sin(Omega*t)"',
+                                         'point = ["0", "0"]\nangle = "0"').replace(
+        'point = ["-l", "0"]\nangle = "-A*sin(Omega*t)"', 'point = ["0", "0"]\nangle = "pi/2"')
+    law = write_law(tmp_path, "snakeboard", crossed)
     with pytest.raises(DerivationError) as err:
         derive(law)
     msg = str(err.value)
-    assert "\n" not in msg and "[[edges]] (front, back)" in msg and "momenta P of v1" in msg
+    assert "\n" not in msg and "[[edges]] (front, back)" in msg and "leave the velocities omega" in msg
+    model = derive(load_law("snakeboard"))
+    assert [str(s) for s in model.dimensional.state] == ["P"]
+    assert [str(s) for s in model.dimensionless.state] == ["Z"]
 
 
 def test_slip_law_without_slip_is_the_transverse_law():

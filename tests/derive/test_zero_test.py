@@ -19,6 +19,21 @@ def test_a_compound_angle_is_one_pair_of_symbols():
     assert zero_test(zero + sp.sin(u) * sp.sin(x)).value is False
 
 
+def test_tan_of_a_compound_angle_keeps_its_relations():
+    """tan(u) is sin(u)/cos(u) of the same angle u = A sin(x): sympy's rewrite to sin,
+    2 sin(u)**2/sin(2u), brought in the double angle 2u as a pair of symbols of its own, and
+    the exact test called this zero expression nonzero (the snakeboard's steering)."""
+    from derive.algebra.zero import rational_zero
+
+    x, A, Z = sp.symbols("x A Z", real=True)
+    u = A * sp.sin(x)
+    zero = (A * sp.cos(x) * Z * sp.tan(u) / (1 + sp.tan(u) ** 2)
+            - A * sp.cos(x) * Z * sp.sin(u) * sp.cos(u))
+    assert rational_zero(zero) is True
+    assert zero_test(zero).value is True
+    assert zero_test(zero + sp.tan(u) ** 3 / 7).value is False
+
+
 def test_eq001_of_a_law_with_a_nested_angle_is_zero():
     """sin(2*sin(3*Omega*t)) in a position: expanding the compound angle gave angles that
     depend on each other (sin(Omega*t), sin(Omega*t)**3, 8*sin(Omega*t)**3 - 6*sin(Omega*t)),
