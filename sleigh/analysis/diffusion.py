@@ -42,6 +42,10 @@ from sleigh.integrate import flow
 from sleigh.integrate.base import period_of, whole_number
 from sleigh.tangent.sampled import sample_flow
 
+#: a KS test (or the drift test) that rejects below this p-value says "not a diffusion": about
+#: 0.3 % false alarms over the three on a true diffusion
+P_REJECT = 1e-3
+
 
 @dataclass
 class DiffusionResult:
@@ -81,8 +85,37 @@ class DiffusionResult:
     def segments(self) -> int:
         return int(self.r.size)
 
+    @property
+    def verdict(self) -> tuple[bool, str]:
+        """``(diffusive, reason)``: D is a diffusion coefficient only where the walk looks
+        like one: azimuths uniform, distances Rayleigh (each KS test rejecting at
+        :data:`P_REJECT`), and, for one trajectory (its groups in time order), the groups'
+        D free of a drift (:func:`sleigh.analysis.stats.drift_test`): an accelerating or
+        directed motion (a gait) gives a D that grows with the run and means nothing."""
+        from sleigh.analysis.stats import drift_test
+
+        why = []
+        if self.uniform_p < P_REJECT:
+            why.append(f"the azimuths are not uniform (KS p = {self.uniform_p:.2g}): a "
+                       "directed motion, not an isotropic walk")
+        if self.trajectories == 1 and self.D_groups.size >= 4:
+            d = drift_test(self.D_groups, confidence=1 - P_REJECT)
+            if bool(d["drifting"]):
+                why.append(f"the groups' D drift from {float(d['first']):.3g} to "
+                           f"{float(d['last']):.3g} (t = {float(d['t']):.3g}): not stationary")
+        if self.rayleigh_p_fitted < P_REJECT:
+            why.append(f"the distances are not Rayleigh (bootstrap p = "
+                       f"{self.rayleigh_p_fitted:.2g}): not Gaussian yet, or not a walk; "
+                       "lengthen the segments")
+        if not why:
+            return True, ("a diffusion: azimuths uniform, distances Rayleigh"
+                          + (", D steady over the groups" if self.trajectories == 1 else ""))
+        return False, "not a diffusion: " + "; ".join(why) + " (D is not a diffusion coefficient here)"
+
     def summary(self) -> dict:
-        return {"D": self.D, "D_stderr": self.D_stderr, "D_stderr_iid": self.D_stderr_iid,
+        diffusive, why = self.verdict
+        return {"diffusive": diffusive, "verdict": why,
+                "D": self.D, "D_stderr": self.D_stderr, "D_stderr_iid": self.D_stderr_iid,
                 "groups": int(self.D_groups.size),
                 "msd_D": self.msd_D, "half_sum_rate": self.half_sum_rate,
                 "drift": self.drift, "rayleigh_scale": self.rayleigh_scale,

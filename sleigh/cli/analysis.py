@@ -263,6 +263,7 @@ def cmd_diffusion(args) -> int:
     print(f"  distances vs Rayleigh (scale {res.rayleigh_scale:.4g}): KS p = {res.rayleigh_p:.3g}"
           f" (scale fitted, bootstrap p = {res.rayleigh_p_fitted:.3g})")
     print(f"  azimuths vs uniform on [0, 2 pi): KS p = {res.uniform_p:.3g}")
+    print(f"  verdict: {res.verdict[1]}")
     return 0
 
 

@@ -30,6 +30,7 @@ def test_random_walk_recovers_D_and_passes_the_tests():
     assert 0.5 < res.D_stderr / exact < 2.0 and 0.8 < res.D_stderr_iid / exact < 1.25
     assert res.rayleigh_p > 0.01 and res.rayleigh_p_fitted > 0.01 and res.uniform_p > 0.01
     np.testing.assert_allclose(res.half_sum_rate, 2 * res.D)
+    assert res.verdict[0] and res.summary()["diffusive"] is True
 
 
 def test_error_bar_coverage_and_test_sizes():
@@ -57,6 +58,24 @@ def test_tests_reject_what_they_should():
     dX, dY = diffusion.segment_displacements(X, Y, N)
     res = diffusion.displacement_statistics(dX, dY, N * dt)
     assert res.uniform_p < 1e-3 and res.rayleigh_p_fitted < 0.01
+    diffusive, why = res.verdict
+    assert not diffusive and "azimuths are not uniform" in why
+
+
+def test_a_directed_walk_is_not_a_diffusion():
+    """A walk with a growing drift (an accelerating gait): the azimuths are not uniform and
+    the distances not Rayleigh, so the verdict is not a diffusion, whatever D says. (A
+    constant acceleration gives every group the same spread: the groups' D do not drift;
+    the snakeboard's growing speed makes them, tests/runtime/test_mechanisms.py.)"""
+    rng = np.random.default_rng(7)
+    t = np.arange(20001) * 0.1
+    X = 0.02 * t ** 2 + np.concatenate([[0.0], np.cumsum(rng.normal(0, 0.4, 20000))])
+    Y = np.concatenate([[0.0], np.cumsum(rng.normal(0, 0.4, 20000))])
+    dX, dY = diffusion.segment_displacements(X, Y, 50)
+    res = diffusion.displacement_statistics(dX, dY, 5.0)
+    diffusive, why = res.verdict
+    assert not diffusive and "azimuths are not uniform" in why and "not Rayleigh" in why
+    assert res.summary()["diffusive"] is False
 
 
 def test_estimator_formula():

@@ -69,6 +69,12 @@ def test_one_momentum_analyses_run_and_agree():
     assert M.shape == (1, 1) and M[0, 0] == pytest.approx(1.0, abs=1e-9)
     c = poincare.classify(s, np.array([[0.5], [-2.0]]), periods=200, transient=20)
     assert list(c.kind) == ["escape", "escape"], c.reason
+    # the contact point goes somewhere: not a diffusion, and the verdict says so
+    from sleigh.analysis.diffusion import diffusion
+
+    d = diffusion(s, [0.5], segment_periods=10, segments=40, groups=8, transient=0)
+    diffusive, why = d.verdict
+    assert not diffusive and "azimuths are not uniform" in why
 
 
 def test_roller_racer_accelerates_linearly():
