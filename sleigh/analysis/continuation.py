@@ -466,12 +466,20 @@ def _branch_system(mp, k):
     return system
 
 
+#: a Newton iterate beyond this is no periodic point (the orbit bound of the start guess)
+NEWTON_BOUND = 1e6
+
+
 def _newton(mp, y, a, k, tol, maxiter=40):
     """A periodic point of period k near ``y`` at the parameter ``a`` (None if Newton
-    does not converge)."""
+    does not converge, or runs away: the relative residual ``tol (1 + |y|)`` of a point
+    pushed beyond NEWTON_BOUND would accept anything, e.g. the translation Z -> Z + beta
+    of a gait, whose multiplier 1 sends every step to the bound)."""
     n = mp.n
     y = np.array(y, dtype=float)
     for _ in range(maxiter):
+        if np.linalg.norm(y) > NEWTON_BOUND:
+            return None
         Pk, M, _ = mp(y, a, k)
         r = Pk - y
         if not np.all(np.isfinite(r)):

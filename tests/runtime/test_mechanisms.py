@@ -77,6 +77,18 @@ def test_one_momentum_analyses_run_and_agree():
     assert not diffusive and "azimuths are not uniform" in why
 
 
+def test_a_translation_has_no_periodic_point_to_continue():
+    """The snakeboard's period map Z -> Z + beta has no fixed point: Newton's steps run away
+    (multiplier 1), and the continuation refuses in one line instead of starting a branch at
+    Z ~ 1e9, where the relative residual tol (1 + |Z|) would have accepted beta."""
+    from sleigh.analysis.continuation import continuation
+    from sleigh.core.errors import SleighError
+
+    s = sleigh.load("snakeboard", **SNAKEBOARD)
+    with pytest.raises(SleighError, match="no periodic point of period 1 found"):
+        continuation(s, "A", (0.1, 1.0), y0=[0.5])
+
+
 def test_roller_racer_accelerates_linearly():
     """The roller racer swinging its handle bar: the period map is a translation too (the
     same gain from every Z, to 1e-10), so the speed grows linearly (here backwards: Z < 0
