@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "e1b6c69f33e898c686e8cd71b35addea2ee5dc8c4e8206978b5f9bf119bf1023",
+        "sha256": "92f11ff108d4a853ed538f3358b2836e60f3bc75d6430418693a6e856e020dfc",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "f47e49e1194a676f4e2147048dda93497009a65e45a889f3cdc1c27c297f767d",
+        "sha256": "22560bb8942ec8294d2e657bb1b7a993765e9bc92a6d81b8b1c055ad932bdae8",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "5e35c666919c299ca1abd53984db41abfb3f9d6366a167f0ee2cdde473347889",
+        "sha256": "0cbc46b191c50f8c4b295bdf8b30a28fd84c4163bbdf08be5ce420a80aef8e3a",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "4f4de0a059102a44f1596f145587cf27c1a4a2572660710a42051e1111c39aab",
+        "sha256": "405c0345e1375f0008a9a492423d6c25689491298eceb562dbd13f8b617eda1f",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "e391535c8519de6483bb54b0b02c74e969c2bfb61eb2ecee16b6ecb4e79fcaa8",
+        "sha256": "d50fad6250335a23d4ca939b6ff992369f780ab31381a610f5498bb8a8487535",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "roller_racer": {
@@ -369,7 +369,7 @@ LAWS = {
         },
         "law_file": "derive/laws/roller_racer.toml",
         "report": "roller_racer/REPORT.md",
-        "sha256": "8e6429eff51e1c15ac1d0da0e4d51dee5a90c7c9a062363988aceb543b43f000",
+        "sha256": "18fae95f579518073c58f6e571d52099500ddef5b09760ae4bf5ce040474332e",
         "summary": "The roller racer: two platforms on wheel pairs joined at a hinge, driven by swinging the front one (Krishnaprasad-Tsakiris)"
     },
     "rotor": {
@@ -432,7 +432,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "bb11798a55f9c22885c07d2a8feba2eab2a913ac27ad1644536cedde87ee9cf2",
+        "sha256": "0062c4d78d1f92534fb7211c7ef2e7ec74670cad0287c09e631bffe49d0c33f2",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "sleigh_slip": {
@@ -506,7 +506,7 @@ LAWS = {
         },
         "law_file": "derive/laws/sleigh_slip.toml",
         "report": "sleigh_slip/REPORT.md",
-        "sha256": "b3299704c3fd2dc404e46170960bb8101e94123dba0eb1346c449851023b4369",
+        "sha256": "0370b425a60bb4f1c76ad32fbdd146f746f1a7a6f615277ff64504f9e6e376f7",
         "summary": "The transverse law of section 3 on a knife edge whose sideways speed is prescribed (an inhomogeneous constraint)"
     },
     "slider": {
@@ -546,7 +546,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "484496531d7d6827ddbc5ed080bdf1c0e316fbe322b7a55b7cd7ee10d562b65d",
+        "sha256": "70734446afdb717dbeba8ab7de37a2ebbfb69c33cef07ee91d471eda3c27e10f",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard": {
@@ -609,7 +609,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard.toml",
         "report": "snakeboard/REPORT.md",
-        "sha256": "8631bd22742ee6c12627fa2bce20fb3655cb32015f10a623486b66b0ef84eb77",
+        "sha256": "07078902c5952a59a0937863c534525d2c8f31e545fc1cd573d7e16d55ab7c3d",
         "summary": "The snakeboard: a board on two steered wheel pairs, the axes turned in opposition, the rider a balanced rotor (Ostrowski)"
     },
     "snakeboard_rotor": {
@@ -675,7 +675,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "4976133c6cb2bc109a8fbdec6e4a4eea5b77bedf0dc132a1824650348586996e",
+        "sha256": "20a52935b11cb63bee0f1edd61948578e4cae7f0968f2e54b37db05a58d730b8",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -741,7 +741,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "4f2b9afd212b2378cf5810bd0b7bd3cade189475a12be39af4c2d01df884d9bd",
+        "sha256": "07b4fbfe23f905f2153555dc4c6db07992873b92c283917516c91c034bc57f0d",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -788,7 +788,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "3081caee9d519fd318a9943408b1e8d1d95513760d4220fc18d84040a26c5e0c",
+        "sha256": "426ea2abe08aaa08689df989678b6cc63ce3e707e2f70308bf08d14cf56c14c9",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -896,7 +896,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "798d8977a400ccb1331b5fd758f2e642f96f36f2e371f5bd228e855586e7fad7",
+        "sha256": "0d830471566858cc067919269c6f123729bae76c5a0ce0c8de02ec10584607c7",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -940,7 +940,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "7d1df8ac87892df72968ea96be7e172090352f8ac8868475d634f1a2456baceb",
+        "sha256": "3f2ded66f87c2fa081cf79b3964dcf9e974cad6de5606e21e0dd539d07f0f070",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

@@ -421,23 +421,13 @@ class _Reader:
     def read_bodies(self, key: str, scope, scope_t) -> tuple[Body, ...]:
         """``[[rotors]]`` (inertia, angle; optional mass, default 0, and center, default
         [0, 0]) or ``[[bodies]]`` (mass, inertia, position, angle; all required)."""
-        if key not in self.data:
-            return ()
-        raw = self.data[key]
-        if not isinstance(raw, list) or not all(isinstance(b, dict) for b in raw):
-            raise self.err(f"[[{key}]]", f"expected an array of tables ([[{key}]] ...)")
         rotor = key == "rotors"
         where_pos = "center" if rotor else "position"
         keys = ({"inertia", "angle", "mass", "center", "name"} if rotor
                 else {"mass", "inertia", "position", "angle", "name"})
         required = ("inertia", "angle") if rotor else ("mass", "inertia", "position", "angle")
         out = []
-        for i, b in enumerate(raw):
-            where = f"[[{key}]][{i}]"
-            unknown = set(b) - keys
-            if unknown:
-                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))} "
-                               f"(expected: {', '.join(sorted(keys))})")
+        for i, where, b in self.tables(key, keys):
             for r in required:
                 if r not in b:
                     raise self.err(where, f"missing key {r!r}")
@@ -451,12 +441,7 @@ class _Reader:
                 self.check_positive(inertia, f"{where} inertia", "a rotor's moment of inertia")
             else:
                 self.check_nonnegative(inertia, f"{where} inertia", "a moment of inertia")
-            pos = b.get(where_pos, ["0", "0"])
-            if not isinstance(pos, list) or len(pos) != 2:
-                raise self.err(f"{where} {where_pos}",
-                               "expected a list of two expressions [e1, e2]")
-            r = tuple(self.expr(e, scope_t, f"{where} {where_pos}[{j}]")
-                      for j, e in enumerate(pos))
+            r = self.pair(b, where_pos, where, scope_t)
             angle = self.expr(b["angle"], scope_t, f"{where} angle")
             name = b.get("name", f"{'r' if rotor else 'b'}{i + 1}")
             if not isinstance(name, str):
@@ -464,28 +449,40 @@ class _Reader:
             out.append(Body(mass, inertia, r, angle, name, "rotor" if rotor else "body"))
         return tuple(out)
 
+    def tables(self, key: str, keys: set) -> list[tuple[int, str, dict]]:
+        """The entries of the array of tables ``[[key]]`` (none where it is absent) as
+        ``(index, where, table)``, each refused in one line for a key not in ``keys``."""
+        if key not in self.data:
+            return []
+        raw = self.data[key]
+        if not isinstance(raw, list) or not all(isinstance(b, dict) for b in raw):
+            raise self.err(f"[[{key}]]", f"expected an array of tables ([[{key}]] ...)")
+        out = []
+        for i, b in enumerate(raw):
+            where = f"[[{key}]][{i}]"
+            unknown = set(b) - keys
+            if unknown:
+                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))} "
+                               f"(expected: {', '.join(sorted(keys))})")
+            out.append((i, where, b))
+        return out
+
+    def pair(self, table: dict, name: str, where: str, scope_t) -> tuple[sp.Expr, sp.Expr]:
+        """``table[name]``, a point ``[e1, e2]`` of the platform frame (default the origin),
+        each a function of t."""
+        pos = table.get(name, ["0", "0"])
+        if not isinstance(pos, list) or len(pos) != 2:
+            raise self.err(f"{where} {name}", "expected a list of two expressions [e1, e2]")
+        return tuple(self.expr(e, scope_t, f"{where} {name}[{j}]") for j, e in enumerate(pos))
+
     def read_edges(self, scope_t) -> tuple[Edge, ...]:
         """``[[edges]]``: ``point`` (default [0, 0], the contact point R), ``angle`` (default
         0, along e1), ``slip`` (default 0), ``name`` (default e1, e2, ...); each a function
         of t. At most two (three leave no motion; derive.mechanics.constraints refuses
         them, and dependent ones, in one line)."""
-        if "edges" not in self.data:
-            return ()
-        raw = self.data["edges"]
-        if not isinstance(raw, list) or not all(isinstance(e, dict) for e in raw) or not raw:
-            raise self.err("[[edges]]", "expected an array of tables ([[edges]] ...)")
-        keys = {"point", "angle", "slip", "name"}
         out = []
-        for i, e in enumerate(raw):
-            where = f"[[edges]][{i}]"
-            unknown = set(e) - keys
-            if unknown:
-                raise self.err(where, f"unknown key(s) {', '.join(sorted(unknown))} "
-                               f"(expected: {', '.join(sorted(keys))})")
-            pos = e.get("point", ["0", "0"])
-            if not isinstance(pos, list) or len(pos) != 2:
-                raise self.err(f"{where} point", "expected a list of two expressions [e1, e2]")
-            r = tuple(self.expr(c, scope_t, f"{where} point[{j}]") for j, c in enumerate(pos))
+        for i, where, e in self.tables("edges", {"point", "angle", "slip", "name"}):
+            r = self.pair(e, "point", where, scope_t)
             angle = self.expr(e.get("angle", "0"), scope_t, f"{where} angle")
             slip = self.expr(e.get("slip", "0"), scope_t, f"{where} slip")
             name = e.get("name", f"e{i + 1}")

@@ -288,3 +288,74 @@ def test_slip_law_without_slip_is_the_transverse_law():
     for a, b in zip(slip.dimensional.rhs, plain.dimensional.rhs, strict=True):
         assert is_zero(a.xreplace(zero) - b)
     assert not is_zero(slip.dimensional.rhs[0] - plain.dimensional.rhs[0])
+
+
+# ------------------------------------------------------------------ random mechanisms
+def _mechanism_values(name, draw):
+    """Random geometry and masses of a mechanism of the Kane reference (positive masses
+    and inertias, lengths that keep the reduction regular: the front wheels ahead of the
+    hinge, the steering below pi/2)."""
+    u = draw
+    if name == "roller_racer":
+        return {"m1": u(0.3, 3), "I1": u(0.02, 0.5), "d1": u(-0.5, 0.8), "l1": u(0.4, 1.5),
+                "m2": u(0.2, 2), "I2": u(0.02, 0.4), "d2": u(-0.3, 0.6), "l2": u(0.2, 1.0),
+                "A": u(0.05, 0.9), "Omega": u(0.5, 2.5)}
+    return {"m": u(0.3, 3), "I": u(0.05, 0.8), "l": u(0.2, 1.2), "Jr": u(0.01, 0.5),
+            "A": u(0.05, 1.2), "B": u(-1.5, 1.5), "Omega": u(0.5, 2.5), "theta": u(-3, 3)}
+
+
+def _against_kane(tmp_path, lawname, name, values, p0):
+    """The law ``name`` with ``values`` fixed, generated and loaded, two periods from the
+    momentum ``p0``; Kane's equations two periods from the same velocities (its independent
+    speed v1 integrated, the others from its constraints): the largest difference of the
+    velocities at the end, relative to max(1, |w|)."""
+    import subprocess
+    import sys
+
+    from scipy.integrate import solve_ivp
+
+    import sleigh
+
+    rename = {v: k for k, v in RENAMED.get(name, {}).items()}
+    body = LAWS[name]
+    for k, v in values.items():
+        for kind in ("positive", "real"):
+            body = body.replace(f"\n{rename.get(k, k)} = {{ {kind} = true }}",
+                                f"\n{rename.get(k, k)} = {{ value = {v!r} }}")
+    path = tmp_path / f"{lawname}.toml"
+    path.write_text(HEAD.format(name=lawname) + body)
+    out = tmp_path / f"gen_{lawname}"
+    run = subprocess.run([sys.executable, "-m", "sleigh.cli", "generate", str(path), "--out",
+                          str(out)], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    s = sleigh.load(lawname, path=out)
+    assert s.dimension == 1 and not s.parameters
+    T = 2 * np.pi / values["Omega"]
+    mine = solve_ivp(lambda tt, y: np.asarray(s.rhs(tt, y), dtype=float), (0, 2 * T), [p0],
+                     method="DOP853", rtol=1e-12, atol=1e-13)
+    red = reduce_law(load_law(path))
+    w_of = sp.lambdify((t, *red.state), [red.velocities[k] for k in ("v1", "v2", "omega")])
+
+    def on_kane(tt, v):
+        A, b = kane.constraint_rows(name, values, tt)
+        return np.array([v, *np.linalg.solve(A[:, 1:], b - A[:, 0] * v)])
+
+    w0 = np.array(w_of(0.0, p0), dtype=float)
+    theirs = solve_ivp(lambda tt, v: kane.accelerations(name, values, tt, on_kane(tt, v[0]))[:1],
+                       (0, 2 * T), w0[:1], method="DOP853", rtol=1e-12, atol=1e-13)
+    w_end = np.array(w_of(2 * T, mine.y[0, -1]), dtype=float)
+    return np.abs(w_end - on_kane(2 * T, theirs.y[0, -1])).max() / max(1.0, np.abs(w_end).max())
+
+
+def test_random_two_body_mechanisms_run_as_kane_says(tmp_path):
+    """Random roller racers and snakeboards (geometry, masses, inertias, gait amplitudes and
+    frequency drawn; the law files of this module with those values fixed) through the
+    whole chain: derive -> generate -> sleigh.load -> two periods of the generated system,
+    against two periods of Kane's equations (tests/derive/kane_mechanisms.py) from the same
+    velocities: the velocities at the end agree to 1e-8."""
+    rng = np.random.default_rng(11)
+    for trial, name in enumerate(["roller_racer", "snakeboard", "roller_racer", "snakeboard"]):
+        values = _mechanism_values(name, lambda lo, hi: round(float(rng.uniform(lo, hi)), 3))
+        p0 = float(rng.uniform(-1.5, 1.5))
+        err = _against_kane(tmp_path, f"{name}_{trial}", name, values, p0)
+        assert err <= 1e-8, (name, values, p0, err)
