@@ -10,7 +10,7 @@ import sympy as sp
 
 from derive.algebra import signs
 from derive.errors import LawError
-from derive.law.symbols import I, M, P, c1, c2, k, m, omega, t, v1, v2
+from derive.law.symbols import I, c1, c2, k, m, omega, t, v1, v2
 from derive.verify.context import NOT_CHECKABLE, PROVED, Context, Result, _status, _takes_q, show
 from derive.verify.flow import _solve_on
 from derive.verify.lyapunov import _region_functions, _regions
@@ -120,9 +120,10 @@ def _examples(ctx, expr, name) -> str:
 
 def _velocity_truth(ctx: Context, name: str, printed) -> str | None:
     """The velocity from its definition at a random physical point: random dimensional
-    parameters, time and velocities v1, omega; P, M from the kinetic energy (dT/dv1,
-    dT/domega on v2 = 0); the law's dimensionless variables; then the true scaled velocity
-    against the derived and the printed expression."""
+    parameters, time and the free velocities among v1, omega (the others from the
+    constraints); the momenta from the kinetic energy on the constraints (P, M: dT/dv1,
+    dT/domega; P alone on two edges); the law's dimensionless variables; then the true
+    scaled velocity against the derived and the printed expression."""
     fr = ctx.frame
     if fr.sub:
         return None
@@ -144,19 +145,24 @@ def _velocity_truth(ctx: Context, name: str, printed) -> str | None:
         return None
     t0 = sp.Rational(rng.randint(1, 30), 7)
     v10, om0 = sp.Rational(rng.randint(-20, 20), 9), sp.Rational(rng.randint(-20, 20), 11)
-    at = {v1: v10, omega: om0, t: t0}
-    # the momenta on the constraints (dT/dv1, dT/domega at the constraint's v2)
-    P0 = model.momenta["P"].xreplace(at).xreplace(vals)
-    M0 = model.momenta["M"].xreplace(at).xreplace(vals)
+    # the velocities the edges leave free get the random values, the others their
+    # constraint's (model.constraint: omega as well on two edges); the momenta on the
+    # constraints (dT/dv1, dT/domega at the constraint's v2; P alone on two edges)
+    at = {t: t0, **{s: v for s, v in ((v1, v10), (omega, om0))
+                    if s.name not in model.constraint}}
+    v10, om0 = (model.constraint[s.name].xreplace(at).xreplace(vals)
+                if s.name in model.constraint else at[s] for s in (v1, omega))
+    momenta = {sym: model.momenta[str(sym)].xreplace(at).xreplace(vals)
+               for sym in model.dimensional.state}
     if fr.form == "dimensional":
-        pt = {P: P0, M: M0, t: t0, **vals}
+        pt = {**momenta, t: t0, **vals}
         truth = v10 if name == "v1" else om0
     else:
         dl = law.dimensionless
         res = {m: model.m, c1: model.c1, c2: model.c2, I: model.I, k: model.k}
         pt = {}
         for z, e in dl.state:
-            pt[z] = e.xreplace(res).xreplace({P: P0, M: M0, t: t0}).xreplace(vals)
+            pt[z] = e.xreplace(res).xreplace({**momenta, t: t0}).xreplace(vals)
         tau_expr = dl.time[1]
         pt[dl.time[0]] = tau_expr.xreplace({t: t0}).xreplace(vals)
         for s, e in dl.parameters:
