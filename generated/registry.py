@@ -60,7 +60,7 @@ LAWS = {
         },
         "law_file": "derive/laws/balanced.toml",
         "report": "balanced/REPORT.md",
-        "sha256": "92f11ff108d4a853ed538f3358b2836e60f3bc75d6430418693a6e856e020dfc",
+        "sha256": "998c1d05c8c60e9a22e3ab63ce74ecf8859ea904e7cec46b066fa138fec0238d",
         "summary": "Centre of mass of the whole system on the normal through R, c1(t) = 0 (paper 2.1)"
     },
     "classic": {
@@ -96,7 +96,7 @@ LAWS = {
         },
         "law_file": "derive/laws/classic.toml",
         "report": "classic/REPORT.md",
-        "sha256": "22560bb8942ec8294d2e657bb1b7a993765e9bc92a6d81b8b1c055ad932bdae8",
+        "sha256": "116b1c8ace302c3d6bd7d533d5a9d77efbb5ec0e9585e0c2750353b4a88e307f",
         "summary": "Chaplygin's free sleigh: no moving points (Caratheodory's problem)"
     },
     "deforming_rod": {
@@ -162,7 +162,7 @@ LAWS = {
         },
         "law_file": "derive/laws/deforming_rod.toml",
         "report": "deforming_rod/REPORT.md",
-        "sha256": "0cbc46b191c50f8c4b295bdf8b30a28fd84c4163bbdf08be5ce420a80aef8e3a",
+        "sha256": "eec6c34e518e617c308c5e1e3423e457c2b468d597a3b304dc9c667d587085e2",
         "summary": "A rigid rod swinging about a pin on the platform (the paper's Remark 1)"
     },
     "longitudinal": {
@@ -234,7 +234,7 @@ LAWS = {
         },
         "law_file": "derive/laws/longitudinal.toml",
         "report": "longitudinal/REPORT.md",
-        "sha256": "405c0345e1375f0008a9a492423d6c25689491298eceb562dbd13f8b617eda1f",
+        "sha256": "08f850dd8b49e0c227bba94822b6a5d942666d16330a471eb018c712a0ef67d6",
         "summary": "One point mass oscillating along the knife edge at a fixed offset h (paper 2.2)"
     },
     "reaction_wheel": {
@@ -305,7 +305,7 @@ LAWS = {
         },
         "law_file": "derive/laws/reaction_wheel.toml",
         "report": "reaction_wheel/REPORT.md",
-        "sha256": "d50fad6250335a23d4ca939b6ff992369f780ab31381a610f5498bb8a8487535",
+        "sha256": "01064bf32ebf4c013a10fcea9b4dd713e4c05666d8e0811c2c96bdc344fd1003",
         "summary": "Dissipative sleigh driven by a reaction wheel: torque A*sin(Omega*t), viscous resistance along and turning"
     },
     "roller_racer": {
@@ -369,7 +369,7 @@ LAWS = {
         },
         "law_file": "derive/laws/roller_racer.toml",
         "report": "roller_racer/REPORT.md",
-        "sha256": "18fae95f579518073c58f6e571d52099500ddef5b09760ae4bf5ce040474332e",
+        "sha256": "0b295ba115795d2b0732220e0d29cf666f23e2b5406f81451ae3319a0d2d5fec",
         "summary": "The roller racer: two platforms on wheel pairs joined at a hinge, driven by swinging the front one (Krishnaprasad-Tsakiris)"
     },
     "rotor": {
@@ -432,7 +432,7 @@ LAWS = {
         },
         "law_file": "derive/laws/rotor.toml",
         "report": "rotor/REPORT.md",
-        "sha256": "0062c4d78d1f92534fb7211c7ef2e7ec74670cad0287c09e631bffe49d0c33f2",
+        "sha256": "fcb350afecf6f1f9ffe7acefc1ec424f8dca73045dd9d0e2b8f6d2262f399aeb",
         "summary": "One point running round a circle of radius r centred at (e1, e2) on the platform"
     },
     "sleigh_slip": {
@@ -506,7 +506,7 @@ LAWS = {
         },
         "law_file": "derive/laws/sleigh_slip.toml",
         "report": "sleigh_slip/REPORT.md",
-        "sha256": "0370b425a60bb4f1c76ad32fbdd146f746f1a7a6f615277ff64504f9e6e376f7",
+        "sha256": "33b50287fd423542b0aa9c39c43dc52781694714218571542cff93a8fa308de3",
         "summary": "The transverse law of section 3 on a knife edge whose sideways speed is prescribed (an inhomogeneous constraint)"
     },
     "slider": {
@@ -546,7 +546,7 @@ LAWS = {
         },
         "law_file": "derive/laws/slider.toml",
         "report": "slider/REPORT.md",
-        "sha256": "70734446afdb717dbeba8ab7de37a2ebbfb69c33cef07ee91d471eda3c27e10f",
+        "sha256": "1f2b7f8da8c73085020e117adce317214e42298d8b42b3293ae9235a806068a1",
         "summary": "A point on a slider across the knife edge, stroke (1 - cos(Omega*t))*(h + b*sin(Omega*t)): a sleigh steered by its gait (manoeuvres)"
     },
     "snakeboard": {
@@ -609,7 +609,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard.toml",
         "report": "snakeboard/REPORT.md",
-        "sha256": "07078902c5952a59a0937863c534525d2c8f31e545fc1cd573d7e16d55ab7c3d",
+        "sha256": "d9f1f3abb8b375d738294ca7e687ce9c2d324a6daeacb49d80fee99de7a20b60",
         "summary": "The snakeboard: a board on two steered wheel pairs, the axes turned in opposition, the rider a balanced rotor (Ostrowski)"
     },
     "snakeboard_rotor": {
@@ -675,7 +675,7 @@ LAWS = {
         },
         "law_file": "derive/laws/snakeboard_rotor.toml",
         "report": "snakeboard_rotor/REPORT.md",
-        "sha256": "20a52935b11cb63bee0f1edd61948578e4cae7f0968f2e54b37db05a58d730b8",
+        "sha256": "483ab3569dda14a01906ac53c9f079f23b522f2a3f3daf555483b505bd94546a",
         "summary": "The transverse law of section 3 plus a balanced rotor swung at the same frequency"
     },
     "swinging_rotor": {
@@ -741,7 +741,7 @@ LAWS = {
         },
         "law_file": "derive/laws/swinging_rotor.toml",
         "report": "swinging_rotor/REPORT.md",
-        "sha256": "07b4fbfe23f905f2153555dc4c6db07992873b92c283917516c91c034bc57f0d",
+        "sha256": "597122eda8254e1f3f476da3757171536742432449ecc7a517b6e3212a63f244",
         "summary": "Two equal points on a diameter of a circle about the platform's centre of mass, swinging at the angle A*sin(Omega*t)"
     },
     "three_points": {
@@ -788,7 +788,7 @@ LAWS = {
         },
         "law_file": "derive/laws/three_points.toml",
         "report": "three_points/REPORT.md",
-        "sha256": "426ea2abe08aaa08689df989678b6cc63ce3e707e2f70308bf08d14cf56c14c9",
+        "sha256": "39fe23f3b3d41a3502e7caef3a8fedb1c0a580d0bcfb0e830be6f1dfe7f137de",
         "summary": "Three points: one across the knife edge at Omega, one along it at 2*Omega, one on a circle at 3*Omega"
     },
     "transverse": {
@@ -896,7 +896,7 @@ LAWS = {
         },
         "law_file": "derive/laws/transverse.toml",
         "report": "transverse/REPORT.md",
-        "sha256": "0d830471566858cc067919269c6f123729bae76c5a0ce0c8de02ec10584607c7",
+        "sha256": "ca625c3fec20187f8b6633de2aca077a82da7d2921e7aa87ce6b5ffc60558ea6",
         "summary": "One point mass oscillating across the knife edge (paper section 3)"
     },
     "two_masses": {
@@ -940,7 +940,7 @@ LAWS = {
         },
         "law_file": "derive/laws/two_masses.toml",
         "report": "two_masses/REPORT.md",
-        "sha256": "3f2ded66f87c2fa081cf79b3964dcf9e974cad6de5606e21e0dd539d07f0f070",
+        "sha256": "5b05ba42a27c826cf73857c1192f05ec7a167b12b1af7be711e88e28e202688b",
         "summary": "Two points: one across the knife edge at Omega, one along it at 2*Omega"
     }
 }

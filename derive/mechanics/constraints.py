@@ -36,7 +36,7 @@ import sympy as sp
 
 from derive.algebra.zero import is_zero
 from derive.errors import DerivationError
-from derive.law.symbols import omega, t, v1, v2
+from derive.law.symbols import M, P, omega, t, v1, v2
 from derive.mechanics.equations import W, frame_fields, generalised_forces, structure_constants
 
 
@@ -69,12 +69,11 @@ class Constrained:
     """The velocities on the constraints, ``w = wp + N s``: ``independent`` the velocities
     ``s`` kept (symbols of W), ``N`` (3 x n) and ``wp`` (3 x 1) functions of t, ``minor`` the
     determinant of the constraints' block in the dependent velocities (the reduction holds
-    where it is nonzero), ``edges`` the edges' names."""
+    where it is nonzero)."""
     independent: tuple[sp.Symbol, ...]
     N: sp.Matrix
     wp: sp.Matrix
     minor: sp.Expr
-    edges: tuple[str, ...]
 
 
 def solve_constraints(rows: list[EdgeRow], where: str = "[[edges]]") -> Constrained:
@@ -112,7 +111,7 @@ def solve_constraints(rows: list[EdgeRow], where: str = "[[edges]]") -> Constrai
     sol = adj * b
     for i, d in enumerate(dep):
         wp[d] = sp.cancel(sol[i] / minor)
-    return Constrained(tuple(W[f] for f in free), N, wp, minor, names)
+    return Constrained(tuple(W[f] for f in free), N, wp, minor)
 
 
 #: the name of the momentum of each independent velocity (the paper's P of v1, M of omega)
@@ -137,8 +136,6 @@ class ReducedN:
 
 def momentum_symbols(independent) -> tuple[sp.Symbol, ...]:
     """The state's symbols: P, M (the paper's, derive.law.symbols) and P2, real."""
-    from derive.law.symbols import M, P
-
     known = {"P": P, "M": M}
     return tuple(known.get(MOMENTUM_NAMES[s], sp.Symbol(MOMENTUM_NAMES[s], real=True))
                  for s in independent)

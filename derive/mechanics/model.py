@@ -341,11 +341,8 @@ def _dimensionless(law: Law, geo: mechanics.MassGeometry, dim: System) -> System
     # chain rule: dZ/dtau = (dZ/dP P' + dZ/dM M' + dZ/dt) / kappa
     new_rhs = []
     for e in phi_map:
-        if dim.state == (P, M):
-            d = sp.diff(e, P) * dim.rhs[0] + sp.diff(e, M) * dim.rhs[1] + sp.diff(e, t)
-        else:
-            d = sum((sp.diff(e, s) * f for s, f in zip(dim.state, dim.rhs, strict=True)),
-                    sp.Integer(0)) + sp.diff(e, t)
+        d = sum((sp.diff(e, s) * f for s, f in zip(dim.state, dim.rhs, strict=True)),
+                sp.Integer(0)) + sp.diff(e, t)
         new_rhs.append(d / kappa)
     t_of_tau = tau / kappa
     to_new = {**inverse}

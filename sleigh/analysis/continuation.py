@@ -816,7 +816,7 @@ def _start_guess(mp, system, a0, point, y0, transient, k):
         raise SleighError(f"y0: expected {n} components ({', '.join(system.state)}), got {len(y)}")
     for _ in range(int(transient)):
         y = mp(y, [a0], k)[0]
-        if not np.all(np.isfinite(y)) or np.linalg.norm(y) > 1e6:
+        if not np.all(np.isfinite(y)) or np.linalg.norm(y) > NEWTON_BOUND:
             raise SleighError(f"y0: the orbit from it leaves every bound within {transient} "
                               "periods; give a guess of the periodic point with point= "
                               "(CLI: --point)")

@@ -14,7 +14,7 @@ from derive.errors import DerivationError, LawError
 from derive.law.format import load_law
 from derive.law.symbols import t
 from derive.mechanics import equations as mechanics
-from derive.mechanics.constraints import edge_row, reduce_law, solve_constraints
+from derive.mechanics.constraints import edge_row, law_rows, reduce_law, solve_constraints
 
 kane = pytest.importorskip("tests.derive.kane_mechanisms")
 
@@ -181,8 +181,7 @@ def test_momenta_are_the_energy_on_the_constraints(tmp_path, name):
     tt, h = 1.7, 1e-6
     s_of = sp.lambdify((t, *red.independent), [red.momenta[n].xreplace(sub)
                                                for n in red.momenta], "mpmath")
-    con = solve_constraints([edge_row(e.name, e.point, e.angle, e.slip)
-                             for e in law.edges])
+    con = solve_constraints(law_rows(law))
     w_of = sp.lambdify((t, *red.independent),
                        list((con.wp + con.N * sp.Matrix(red.independent)).xreplace(sub)),
                        "mpmath")
@@ -359,3 +358,26 @@ def test_random_two_body_mechanisms_run_as_kane_says(tmp_path):
         p0 = float(rng.uniform(-1.5, 1.5))
         err = _against_kane(tmp_path, f"{name}_{trial}", name, values, p0)
         assert err <= 1e-8, (name, values, p0, err)
+
+
+def test_a_wrong_velocity_claim_of_one_momentum_is_refuted_with_its_numbers(tmp_path):
+    """The snakeboard's momentum claim with a wrong v1: refuted, and the numeric check from
+    the definitions takes omega from the constraints and the one momentum P (it read M and
+    v2 = 0 of the paper's edge, and a one-momentum law raised a KeyError)."""
+    from derive.law.format import LAWS_DIR
+    from derive.mechanics.model import derive
+    from derive.verify import decide
+
+    text = (LAWS_DIR / "snakeboard.toml").read_text()
+    right = 'rhs = "(Z - j*B*cos(tau + theta)*tan(A*sin(tau)))/(1 + K*tan(A*sin(tau))**2)"'
+    assert right in text
+    path = tmp_path / "snakeboard.toml"
+    path.write_text(text.replace(right, 'rhs = "Z"'))
+    results = {r.id: r for r in decide.verify(derive(load_law(path)))}
+    r = results["momentum"]
+    assert r.status == "refuted" and "numeric check from the definitions" in r.detail
+    import re
+
+    found = re.search(r"true v1 = (\S+), derived (\S+), printed (\S+?)[;,]?\s", r.detail)
+    true, derived, printed = (float(x) for x in found.groups())
+    assert true == pytest.approx(derived, rel=1e-10) and printed != pytest.approx(true)
