@@ -18,7 +18,8 @@ Contenders (the peers are the optional extra ``peers``; a missing one is named):
   sleigh, 1 thread        the same on one thread
   sleigh kernel only      the compiled period map alone at the steps sleigh chose
                           (CompiledPeriodMap.advance, all cores): what the API's overhead is
-                          measured against
+                          measured against, in the table and in --pairs runs back to back
+                          (the median of their ratios, with quartiles and range)
   numba                   the same RK8 tableau on the hand-written system, @njit(parallel)
   numba, tabulated        the same with the time/parameter part tabulated once per call
   JAX                     vmap + lax.scan + fori_loop, RK8, float64, jit
@@ -249,6 +250,8 @@ def main(argv=None) -> int:
                     help="members followed by the reference (x --sample-periods states)")
     ap.add_argument("--sample-periods", type=int, default=20)
     ap.add_argument("--seed", type=int, default=2024)
+    ap.add_argument("--pairs", type=int, default=20,
+                    help="back-to-back pairs of the defaults and the kernel alone")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
 
@@ -395,9 +398,29 @@ def main(argv=None) -> int:
     rows = {r["contender"]: r for r in table}
     k_all = rows[f"sleigh kernel only ({auto.steps} steps)"]
     share = k_all["rate"] and rate_ref / k_all["rate"]
-    print(f"sleigh's defaults run at {100 * share:.0f}% of the kernel-only rate (the pilot that "
-          f"chooses the steps, the statistics and the messages are the rest); {auto.steps} "
-          f"steps, estimated error {auto.error:.1e}, {err_auto:.1e} on the {nS} states")
+    print(f"sleigh's defaults run at {100 * share:.0f}% of the kernel-only rate in the table "
+          f"(ratio of the medians); {auto.steps} steps, estimated error {auto.error:.1e}, "
+          f"{err_auto:.1e} on the {nS} states")
+    # the same share from pairs run back to back (the host's speed moves between the
+    # table's repeats): defaults then kernel, kernel then defaults, alternately
+    defaults = contenders[0][3]
+    pair_ratios = []
+    for i in range(args.pairs):
+        t = {}
+        for name, fn in ((("d", defaults), ("k", lambda: kernel_only(kernel))) if i % 2 == 0
+                         else (("k", lambda: kernel_only(kernel)), ("d", defaults))):
+            t0 = time.perf_counter()
+            fn()
+            t[name] = time.perf_counter() - t0
+        pair_ratios.append(t["k"] / t["d"])
+    pr = np.sort(pair_ratios)
+    q1, q3 = np.quantile(pr, [0.25, 0.75])
+    paired = {"pairs": len(pr), "median": float(np.median(pr)), "q1": float(q1),
+              "q3": float(q3), "min": float(pr[0]), "max": float(pr[-1])}
+    print(f"paired, {len(pr)} pairs back to back: the defaults' rate is "
+          f"{100 * paired['median']:.1f}% of the kernel-only rate (median; quartiles "
+          f"{100 * q1:.1f}-{100 * q3:.1f}%, range {100 * pr[0]:.1f}-{100 * pr[-1]:.1f}%); "
+          f"the rest is the pilot that chooses the steps, the statistics and the messages")
 
     # ---- floating-point work against the FMA peak of this CPU
     st = compiled.kernel_stats(system)
@@ -444,7 +467,8 @@ def main(argv=None) -> int:
             "steps_choice": auto.to_dict(), "map_error_defaults": err_auto,
             "cheapest_sleigh": cheapest_sleigh, "settings": settings, "errors": errors,
             "table": table, "peers_missing": missing, "compile_seconds": compile_s,
-            "defaults_share_of_kernel": share, "flops_per_trajectory_period": per_tp + table_tp,
+            "defaults_share_of_kernel": share, "defaults_share_paired": paired,
+            "flops_per_trajectory_period": per_tp + table_tp,
             "flops_of_the_steps": per_tp,
             "gflops_per_core_second": gflops_core, "cpu": vec, "peak_one_core": peak_one,
             "peak_all_cores": peak_all, "fraction_of_peak": fraction,

@@ -263,10 +263,12 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
             steps_per_period = again.steps
             h = per / steps_per_period
             pm = make_map(steps_per_period)
-    block_logs = np.zeros((N, blocks, m))
+    # the block sums in columns, the trajectories last: every statistic below then reduces
+    # over a leading axis of whole rows (docs/performance.md, "Overhead")
+    block_logs = np.zeros((blocks, m, N))
     block_states = np.full((N, blocks, n), np.nan) if record_states else None
     divint = np.zeros(N)
-    block_div = np.full((N, blocks), np.nan)  # per block where a call is one block
+    block_div = np.full((blocks, N), np.nan)  # per block where a call is one block
     b = 0
     while b < blocks:
         # consecutive blocks of equal length share one call, of at least MIN_CALL periods
@@ -279,12 +281,12 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         y, Q, logsum, dint, fail = pm.advance(y, Q, t0v, p, h, size * group, blowup,
                                               block=size)
         check(y, fail, done)
-        block_logs[:, b:b + group] = logsum
+        block_logs[b:b + group] = logsum.transpose(1, 2, 0)
         if record_states:
             block_states[:, b] = y
         divint += dint
         if group == 1:
-            block_div[:, b] = dint
+            block_div[b] = dint
         done += size * group
         b += group
         if progress is not None:
@@ -300,53 +302,48 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
             warnings.warn(f"steps_per_period: {choice.line()}; the promise is a one-period map "
                           f"error <= {choice.target:g}; the states of this run need about "
                           f"steps_per_period={more}", RuntimeWarning, stacklevel=2)
-    T_blocks = np.asarray(sizes, dtype=float)[None, :] * per[:, None]  # (N, K)
     T = periods * per
+    bad = status != OK
+    lam = block_logs.sum(axis=0) / T  # (m, N)
     floored = np.zeros(N, dtype=bool)
-    lam = block_logs.sum(axis=1) / T[:, None]
     if time_direction == "exact" and m >= 2:
         floored = _liouville_last(block_logs, block_div, divint, lam, per, T)
-    est = block_logs / T_blocks[..., None]  # (N, K, m)
+    est = block_logs  # the block estimates, (K, m, N), in place of the sums
+    est /= np.asarray(sizes, dtype=float)[:, None, None] * per
     state_only = None
     if time_direction == "exact":
-        so = np.argsort(-lam, axis=-1, kind="stable")
-        s_est = _by_rows(est, so)
-        s_err = block_stderr(s_est, axis=1)
-        state_only = (_by_rows(lam, so), s_err, s_est)
+        so = _descending(lam, bad)
+        s_lam, s_est = _permuted(lam, so), _permuted(est, so)
+        s_err = block_stderr(s_est, axis=0)
+        state_only = (s_lam, s_err, s_est)
         # the spectrum is the state exponents with the exact zero of the time direction
         # put in its place: the statistics of its columns are those of the state columns
-        # (and of a zero series), permuted, so they are not computed again
-        s_drift = drift_test(s_est, axis=1)
-        lam = np.concatenate([state_only[0], np.zeros((N, 1))], axis=-1)
-        est = np.concatenate([s_est, np.zeros((N, blocks, 1))], axis=-1)
-        err = np.concatenate([s_err, np.zeros((N, 1))], axis=-1)
-        order = np.argsort(-lam, axis=-1, kind="stable")
-        lam = _by_rows(lam, order)
-        est = _by_rows(est, order)
-        err = _by_rows(err, order)
+        # (and of a zero series), so they are not computed again
+        s_drift = drift_test(s_est, axis=0)
+        at = np.sum(s_lam >= 0, axis=0)  # where the zero goes, in each column
+        lam, est, err = (_with_zero(v, at) for v in (s_lam, s_est, s_err))
         drift = dict(s_drift)
         for key in ("slope", "t", "first", "last", "drifting"):
-            zero = np.zeros((N, 1), dtype=s_drift[key].dtype)
-            drift[key] = _by_rows(np.concatenate([s_drift[key], zero], axis=-1), order)
+            drift[key] = _with_zero(s_drift[key], at)
     else:
-        order = np.argsort(-lam, axis=-1, kind="stable")
-        lam = np.take_along_axis(lam, order, axis=-1)
-        est = np.take_along_axis(est, order[:, None, :], axis=-1)
-        err = block_stderr(est, axis=1)
+        order = _descending(lam, bad)
+        lam, est = _permuted(lam, order), _permuted(est, order)
+        err = block_stderr(est, axis=0)
         drift = None
     divm = divint / T
-    bad = status != OK
-    lam[bad], err[bad], divm[bad] = np.nan, np.nan, np.nan
-    est[bad] = np.nan
+    lam[:, bad], err[:, bad], divm[bad] = np.nan, np.nan, np.nan
+    est[..., bad] = np.nan
     if drift is None:
-        drift = drift_test(est, axis=1)
+        drift = drift_test(est, axis=0)
     else:  # what drift_test says of a NaN row
         for key in ("slope", "t", "first", "last"):
-            drift[key][bad] = np.nan
-        drift["drifting"][bad] = False
-    converged = (status == OK) & ~np.any(drift["drifting"], axis=-1)
+            drift[key][:, bad] = np.nan
+        drift["drifting"][:, bad] = False
+    converged = ~bad & ~np.any(drift["drifting"], axis=0)
+    rows = {k: (v.T if isinstance(v, np.ndarray) else v) for k, v in drift.items()}
+
     def msgs():
-        return _messages(status, converged, floored, drift, fail_period, blowup,
+        return _messages(status, converged, floored, rows, fail_period, blowup,
                          transient).reshape(shape)
 
     k1 = m + (1 if time_direction == "exact" else 0)
@@ -354,15 +351,16 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
              "liouville_last": floored.reshape(shape)}
     if state_only is not None:
         s_lam, s_err, s_est = state_only
-        s_lam[bad], s_err[bad], s_est[bad] = np.nan, np.nan, np.nan
-        extra.update(state_exponents=s_lam.reshape(shape + (m,)),
-                     state_stderr=s_err.reshape(shape + (m,)),
-                     state_blocks=s_est.reshape(shape + (blocks, m)))
+        s_lam[:, bad], s_err[:, bad], s_est[..., bad] = np.nan, np.nan, np.nan
+        extra.update(state_exponents=s_lam.T.reshape(shape + (m,)),
+                     state_stderr=s_err.T.reshape(shape + (m,)),
+                     state_blocks=s_est.transpose(2, 0, 1).reshape(shape + (blocks, m)))
     if record_states:
         extra["block_states"] = block_states.reshape(shape + (blocks, n))
     return LyapunovResult(
-        exponents=lam.reshape(shape + (k1,)), stderr=err.reshape(shape + (k1,)),
-        divergence_mean=divm.reshape(shape), blocks=est.reshape(shape + (blocks, k1)),
+        exponents=lam.T.reshape(shape + (k1,)), stderr=err.T.reshape(shape + (k1,)),
+        divergence_mean=divm.reshape(shape),
+        blocks=est.transpose(2, 0, 1).reshape(shape + (blocks, k1)),
         status=status.reshape(shape), message=msgs,
         y_final=y.reshape(shape + (n,)), periods=periods, transient=transient,
         steps_per_period=int(steps_per_period),
@@ -370,7 +368,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
         time=float(T[0]) if np.all(T == T[0]) else T.reshape(shape),
         backend=pm.name, time_direction=time_direction,
         extra=extra,
-        converged=converged.reshape(shape), drift_t=drift["t"].reshape(shape + (k1,)),
+        converged=converged.reshape(shape), drift_t=rows["t"].reshape(shape + (k1,)),
         steps=choice)
 
 
@@ -408,42 +406,64 @@ def memory_estimate(N: int, n: int, periods: int, blocks: int, record_states: bo
 FLOOR_LOG = -25.0
 
 
-def _by_rows(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``np.take_along_axis`` along the last axis of ``a`` (rows, ..., m) with one permutation
-    ``idx`` (rows, m) per row: where every row has the same one (the exponents of an
-    ensemble mostly come out of the re-orthonormalisation in one order), a single index of
-    the last axis, some 20 times faster on 10^4 rows; the same values either way."""
-    if idx.shape[0] and bool((idx == idx[0]).all()):
-        return a[..., idx[0]]
-    return np.take_along_axis(a, idx.reshape(idx.shape[:1] + (1,) * (a.ndim - 2)
-                                             + idx.shape[-1:]), axis=-1)
+def _descending(lam: np.ndarray, bad: np.ndarray) -> np.ndarray:
+    """The order of the exponents ``lam`` (m, N) of each column, largest first (a stable
+    sort; NaN last); the failed columns ``bad`` (whose numbers are all replaced by NaN) take
+    the order of the first good one, so that one order for all, the usual case, stays one."""
+    order = np.argsort(-lam, axis=0, kind="stable")
+    good = np.flatnonzero(~bad)
+    if good.size and bad.any():
+        order[:, bad] = order[:, good[:1]]
+    return order
+
+
+def _permuted(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``a`` (..., m, N) with the exponents (axis -2) of column ``c`` in the order
+    ``idx[:, c]``. Where every column has the same order (the exponents of an ensemble mostly
+    come out of the re-orthonormalisation in one order), one index of that axis, or ``a``
+    itself where it is already in order; the same values either way."""
+    if idx.shape[1] and bool((idx == idx[:, :1]).all()):
+        first = idx[:, 0]
+        return a if bool((first == np.arange(first.size)).all()) else a[..., first, :]
+    return np.take_along_axis(a, idx.reshape((1,) * (a.ndim - 2) + idx.shape), axis=-2)
+
+
+def _with_zero(a: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """``a`` (..., m, N) with a zero (False) inserted on axis -2 at row ``at[c]`` of each
+    column ``c``: the exponent of the time direction in its place in a descending spectrum
+    (what a stable sort of the state exponents and the zero gives)."""
+    m = a.shape[-2]
+    out = np.zeros(a.shape[:-2] + (m + 1,) + a.shape[-1:], dtype=a.dtype)
+    for j in range(m + 1):  # row j: a's row j above the zero, its row j - 1 below it
+        if j < m:
+            np.copyto(out[..., j, :], a[..., j, :], where=j < at)
+        if j:
+            np.copyto(out[..., j, :], a[..., j - 1, :], where=j > at)
+    return out
 
 
 def _liouville_last(block_logs, block_div, divint, lam, per, T) -> np.ndarray:
     """Where the smallest state exponent is below the resolution of a once-a-period
     re-orthonormalisation (its contraction relative to the largest over one period below
-    ``exp(FLOOR_LOG)``), replace it, in ``lam`` and its block sums in ``block_logs`` (both in
-    place), by the divergence integral minus the others (Liouville: ``sum(log R_ii) = int
-    div``): block by block where each block had its own call, else the total only (its
-    block sums NaN, so it has no standard error). Vectorised over the rows replaced.
-    Returns the rows replaced."""
-    jmin = np.argmin(lam, axis=-1)
-    spread = (lam.min(axis=-1) - lam.max(axis=-1)) * per
+    ``exp(FLOOR_LOG)``), replace it, in ``lam`` (m, N) and its block sums in ``block_logs``
+    (K, m, N) (both in place), by the divergence integral minus the others (Liouville:
+    ``sum(log R_ii) = int div``): block by block where each block had its own call
+    (``block_div`` (K, N) finite), else the total only (its block sums NaN, so it has no
+    standard error). Vectorised over the columns replaced. Returns the columns replaced."""
+    spread = (lam.min(axis=0) - lam.max(axis=0)) * per
     floored = np.isfinite(spread) & (spread < FLOOR_LOG)
-    rows = np.flatnonzero(floored)
-    if not rows.size:
+    cols = np.flatnonzero(floored)
+    if not cols.size:
         return floored
-    j = jmin[rows]
-    bl = block_logs[rows]  # (R, K, m)
-    mask = np.arange(bl.shape[-1])[None, None, :] == j[:, None, None]
-    others = np.where(mask, 0.0, bl).sum(axis=-1)  # (R, K): the sum without column j
-    bd = block_div[rows]
-    full = np.all(np.isfinite(bd), axis=-1)
-    K = bl.shape[1]
-    block_logs[rows[:, None], np.arange(K)[None, :], j[:, None]] = np.where(
-        full[:, None], bd - others, np.nan)
-    lam[rows, j] = np.where(full, block_logs[rows, :, :].sum(axis=1)[np.arange(rows.size), j],
-                            divint[rows] - others.sum(axis=-1)) / T[rows]
+    j = np.argmin(lam[:, cols], axis=0)
+    others = np.zeros((block_logs.shape[0], cols.size))  # (K, R): the sum without row j
+    for i in range(block_logs.shape[1]):
+        others += np.where(j == i, 0.0, block_logs[:, i, cols])
+    bd = block_div[:, cols]
+    full = np.all(np.isfinite(bd), axis=0)
+    new = np.where(full, bd - others, np.nan)
+    block_logs[:, j, cols] = new
+    lam[j, cols] = np.where(full, new.sum(axis=0), divint[cols] - others.sum(axis=0)) / T[cols]
     return floored
 
 

@@ -16,6 +16,7 @@ an existing dask cluster; the progress bar).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 
@@ -81,14 +82,21 @@ def chart(system_or_law, *, x=None, y=None, fixed=None, y0=None, periods: int = 
     return store.finish()
 
 
-def attributes(spec: ChartSpec, backend: str) -> dict:
-    """The Dataset's attributes (NetCDF-safe: numbers and strings)."""
+@functools.lru_cache(maxsize=1)
+def _version() -> str:
+    """The installed sleigh's version, read once a process (reading the package metadata
+    cost a small chart some 5% of its time)."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        ver = version("sleigh")
+        return version("sleigh")
     except PackageNotFoundError:
-        ver = "unknown"
+        return "unknown"
+
+
+def attributes(spec: ChartSpec, backend: str) -> dict:
+    """The Dataset's attributes (NetCDF-safe: numbers and strings)."""
+    ver = _version()
     return {"law": spec.law, "form": spec.form, "inputs_digest": spec.digest,
             "fixed": json.dumps(dict(spec.fixed)), "y0": list(spec.y0),
             "periods": spec.periods, "transient": spec.transient, "steps": spec.steps,

@@ -223,11 +223,14 @@ class CompiledPeriodMap:
         in_threads(run, nb, self.threads, nper)
         yo = self._rows(outs[0], N)
         Qo = self._rows(outs[1], N).reshape(N, m, m)
-        lg = self._rows(outs[2], N).reshape(N, KMAX, m)[:, :nblk]
+        # only the rows written are copied out (of the KMAX the kernel has room for)
+        lg = self._rows(outs[2].reshape(nb, KMAX, m, W)[:, :nblk].reshape(nb, nblk * m, W),
+                        N).reshape(N, nblk, m)
         dI = self._rows(outs[3], N)[:, 0]
         fail = self._rows(outs[4], N)[:, 0].astype(int)
         if trace:
-            return yo, Qo, lg, dI, fail, self._rows(outs[5], N).reshape(N, KMAX, n)[:, :nper]
+            tr = outs[5].reshape(nb, KMAX, n, W)[:, :nper].reshape(nb, nper * n, W)
+            return yo, Qo, lg, dI, fail, self._rows(tr, N).reshape(N, nper, n)
         return yo, Qo, lg, dI, fail
 
 

@@ -195,9 +195,12 @@ def message_loop(status, converged, floored, drift, fail_period, blowup, transie
 
 
 @pytest.mark.parametrize("full", [True, False])
-def test_vectorised_liouville_matches_the_loop(full):
+@pytest.mark.parametrize("K", [6, 12])
+def test_vectorised_liouville_matches_the_loop(full, K):
+    """The replacement on the column layout (blocks, exponents, trajectories) of
+    lyapunov_spectrum gives the numbers of the per-trajectory loop on rows."""
     rng = np.random.default_rng(4 + full)
-    N, K, m = 300, 6, 3
+    N, m = 300, 3
     block_logs = rng.normal(size=(N, K, m))
     block_logs[::3, :, 1] -= 200.0  # a third of the rows contract below the floor
     block_div = rng.normal(size=(N, K)) if full else np.full((N, K), np.nan)
@@ -205,13 +208,49 @@ def test_vectorised_liouville_matches_the_loop(full):
     per = np.full(N, 2 * np.pi)
     T = per * 10
     lam = block_logs.sum(axis=1) / T[:, None]
-    a = (block_logs.copy(), lam.copy())
-    b = (block_logs.copy(), lam.copy())
-    fa = ly._liouville_last(a[0], block_div, divint, a[1], per, T)
-    fb = liouville_loop(b[0], block_div, divint, b[1], per, T)
+    cols = (np.ascontiguousarray(block_logs.transpose(1, 2, 0)), np.ascontiguousarray(lam.T))
+    rows = (block_logs.copy(), lam.copy())
+    fa = ly._liouville_last(cols[0], np.ascontiguousarray(block_div.T), divint, cols[1], per, T)
+    fb = liouville_loop(rows[0], block_div, divint, rows[1], per, T)
     assert fa.sum() == 100 and np.array_equal(fa, fb)
-    np.testing.assert_array_equal(a[0], b[0])
-    np.testing.assert_array_equal(a[1], b[1])
+    # the same sums in another order: equal to rounding (the block sums are of order 1 to 200)
+    np.testing.assert_allclose(cols[0].transpose(2, 0, 1), rows[0], rtol=1e-14, atol=1e-13)
+    np.testing.assert_allclose(cols[1].T, rows[1], rtol=1e-14, atol=1e-15)
+    changed = ~np.isclose(block_logs, rows[0], equal_nan=False)
+    assert changed[::3, :, 1].all() and not changed[1::3].any()
+
+
+def test_column_sorts_match_a_sort_of_each_trajectory():
+    """The spectrum's order on the column layout (one order for all where it can, the zero
+    of the time direction inserted where a stable sort puts it) equals a stable descending
+    sort of each trajectory's state exponents and the zero, with mixed signs, exact zeros,
+    ties and failed columns."""
+    rng = np.random.default_rng(12)
+    m, K, N = 3, 5, 400
+    lam = rng.normal(size=(m, N))
+    lam[:, ::7] = np.abs(lam[:, ::7])  # all positive: the zero goes last
+    lam[:, 1::7] = -np.abs(lam[:, 1::7])  # all negative: first
+    lam[1, 2::9] = 0.0  # an exact zero ties with the inserted one
+    lam[0, 3::11] = lam[2, 3::11]  # a tie between two state exponents
+    bad = np.zeros(N, dtype=bool)
+    bad[5::13] = True
+    lam[:, 5::13] = np.nan
+    est = rng.normal(size=(K, m, N))
+    order = ly._descending(lam, bad)
+    s_lam, s_est = ly._permuted(lam, order), ly._permuted(est, order)
+    at = np.sum(s_lam >= 0, axis=0)
+    got, got_est = ly._with_zero(s_lam, at), ly._with_zero(s_est, at)
+    for c in np.flatnonzero(~bad):
+        own = np.argsort(-lam[:, c], kind="stable")
+        full = np.append(lam[own, c], 0.0)
+        where = np.argsort(-full, kind="stable")
+        np.testing.assert_array_equal(got[:, c], full[where])
+        np.testing.assert_array_equal(got_est[:, :, c], np.append(est[:, own, c], np.zeros((K, 1)),
+                                                                  axis=1)[:, where])
+    # one order for every column, the usual case: the fast index, the same numbers
+    same = np.sort(rng.normal(size=(m, N)), axis=0)[::-1]
+    o = ly._descending(same, np.zeros(N, dtype=bool))
+    assert (o == np.arange(m)[:, None]).all() and ly._permuted(est, o) is est
 
 
 def test_vectorised_messages_match_the_loop():
