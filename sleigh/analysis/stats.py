@@ -41,14 +41,28 @@ def block_stderr(estimates, axis: int = -1) -> np.ndarray:
     deviation (ddof 1) over ``sqrt(blocks)`` (blocks much longer than the correlation time
     are nearly independent)."""
     est = _blocks_first(estimates, axis)
-    return est.std(axis=0, ddof=1) / np.sqrt(est.shape[0])
+    K = est.shape[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = _over_blocks(est, lambda e, k: e) / K
+        ss = _over_blocks(est, lambda e, k: np.square(e - mean))
+        return np.sqrt(ss / (K - 1)) / np.sqrt(K)
 
 
 def _blocks_first(estimates, axis: int) -> np.ndarray:
-    """The block estimates with the blocks as the leading axis, contiguous: the reductions
-    over the blocks are then whole-row adds (a batch of 10**4 series of 10 blocks: some 10
-    times faster than reducing a short last axis row by row, docs/performance.md)."""
+    """The block estimates with the blocks as the leading axis, contiguous: the sums over
+    the blocks are then whole-row adds (a batch of 10**4 series of 10 blocks: some 10 times
+    faster than reducing a short last axis row by row, docs/performance.md)."""
     return np.ascontiguousarray(np.moveaxis(np.asarray(estimates, dtype=float), axis, 0))
+
+
+def _over_blocks(est: np.ndarray, term) -> np.ndarray:
+    """``sum_k term(est[k], k)`` over the leading axis, one block after another: a series
+    alone and a row of a batch get the same bits (numpy would sum a lone series pairwise,
+    a batch's rows in order), and no temporary is larger than one block of the batch."""
+    total = np.zeros(est.shape[1:])
+    for k in range(est.shape[0]):
+        total += term(est[k], k)
+    return total[()]  # a lone series: a scalar, as numpy's reductions give
 
 
 @lru_cache(maxsize=1024)
@@ -216,29 +230,27 @@ def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENC
     nothing is flagged). A constant (zero-scatter) series has ``t = 0`` and is not drifting
     unless its slope is nonzero; NaN rows are not drifting.
     """
-    est = _blocks_first(estimates, axis)  # (K, ...): the reductions run over the blocks
+    est = _blocks_first(estimates, axis)  # (K, ...): the sums run over the blocks
     K = est.shape[0]
-    x = (np.arange(K, dtype=float) - (K - 1) / 2).reshape((K,) + (1,) * (est.ndim - 1))
+    x = np.arange(K, dtype=float) - (K - 1) / 2
     sxx = float(np.sum(x ** 2)) if K > 1 else 1.0
-    mean = est.mean(axis=0)
-    # one scratch array for the products below (each temporary of a batch's size is fresh
-    # memory to fault in: the drift test of 10**4 series took 4x as long with them)
-    work = np.multiply(est, x)
-    slope = np.sum(work, axis=0) / sxx  # sum(x * (est - mean)) with centred x
-    x0, x1 = (float(x.flat[0]), float(x.flat[-1])) if K else (0.0, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = _over_blocks(est, lambda e, k: e) / K
+    slope = _over_blocks(est, lambda e, k: e * x[k]) / sxx  # sum(x (est - mean)), x centred
+    x0, x1 = (float(x[0]), float(x[-1])) if K else (0.0, 0.0)
     out = {"slope": slope, "first": mean + slope * x0, "last": mean + slope * x1,
            "blocks": int(K), "tested": K >= 4, "confidence": confidence}
     if K < 4:
         out.update(t=np.full(slope.shape, np.nan), drifting=np.zeros(slope.shape, dtype=bool),
                    threshold=math.inf)
         return out
-    resid = np.subtract(est, mean, out=work)
-    for k in range(K):  # minus the line, block by block (slope * x would be another array)
-        resid[k] -= slope * x.flat[k]
-    np.square(resid, out=resid)
-    se = np.sqrt(np.sum(resid, axis=0) / ((K - 2) * sxx))
+    resid2 = _over_blocks(est, lambda e, k: np.square(e - mean - slope * x[k]))
+    se = np.sqrt(resid2 / ((K - 2) * sxx))
     # a slope below the rounding level of the estimates is no slope
-    tiny = np.abs(slope) <= 1e-12 * np.maximum(np.max(np.abs(est, out=work), axis=0), 1e-300)
+    top = np.zeros(est.shape[1:])
+    for k in range(K):
+        np.maximum(top, np.abs(est[k]), out=top)
+    tiny = np.abs(slope) <= 1e-12 * np.maximum(top, 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(tiny, 0.0, slope / se)
     thr = t_quantile(0.5 + confidence / 2, K - 2)

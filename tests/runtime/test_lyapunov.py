@@ -273,6 +273,29 @@ def test_drift_test_on_synthetic_block_means():
     assert not short["tested"] and not short["drifting"]
 
 
+@pytest.mark.parametrize("K", [4, 10, 17])
+def test_block_statistics_of_a_series_are_those_of_its_row(K):
+    """The drift test and the standard error of one series give the bits of its row in a
+    batch, whichever axis holds the blocks (a chart's cell or a trajectory of an ensemble
+    judged alone or with the others), NaN rows included; the standard error is numpy's."""
+    from sleigh.analysis.stats import block_stderr, drift_row, drift_test
+
+    rng = np.random.default_rng(K)
+    B = rng.normal(size=(6, K)) + np.linspace(0, 1, K) * rng.normal(size=(6, 1))
+    B[2] = np.nan
+    rows, cols = drift_test(B, axis=1), drift_test(np.ascontiguousarray(B.T), axis=0)
+    se_rows, se_cols = block_stderr(B, axis=1), block_stderr(B.T, axis=0)
+    for i in range(6):
+        one = drift_test(B[i])
+        for d in (rows, cols):
+            got = drift_row(d, i)
+            for key in ("slope", "t", "first", "last", "drifting"):
+                np.testing.assert_array_equal(got[key], one[key], err_msg=key)
+        se = block_stderr(B[i])
+        np.testing.assert_array_equal([se_rows[i], se_cols[i]], [se, se])
+        np.testing.assert_allclose(se, np.std(B[i], ddof=1) / np.sqrt(K), rtol=1e-13)
+
+
 def test_stiff_fixed_point_of_fig55_is_not_converged():
     """fig55 from (0, 1): the orbit creeps onto the stable fixed point (0.768, 0.0377),
     multipliers 0.9936 and 0.0071, so lambda3 moves from -1.7 to -0.8 over the run. The
