@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_sizes, block_stderr, drift_test
+from sleigh.analysis.stats import block_sizes, block_stderr, drift_test, sum_over_blocks
 from sleigh.core.errors import SleighError
 from sleigh.core.limits import check_memory
 from sleigh.integrate.base import BLOWUP, DEFAULT_BLOWUP, NAN, OK, batch_of, period_of
@@ -304,7 +304,7 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
                           f"steps_per_period={more}", RuntimeWarning, stacklevel=2)
     T = periods * per
     bad = status != OK
-    lam = block_logs.sum(axis=0) / T  # (m, N)
+    lam = sum_over_blocks(block_logs) / T  # (m, N); a trajectory alone: its row's bits
     floored = np.zeros(N, dtype=bool)
     if time_direction == "exact" and m >= 2:
         floored = _liouville_last(block_logs, block_div, divint, lam, per, T)
@@ -463,7 +463,8 @@ def _liouville_last(block_logs, block_div, divint, lam, per, T) -> np.ndarray:
     full = np.all(np.isfinite(bd), axis=0)
     new = np.where(full, bd - others, np.nan)
     block_logs[:, j, cols] = new
-    lam[j, cols] = np.where(full, new.sum(axis=0), divint[cols] - others.sum(axis=0)) / T[cols]
+    lam[j, cols] = np.where(full, sum_over_blocks(new),
+                            divint[cols] - sum_over_blocks(others)) / T[cols]
     return floored
 
 

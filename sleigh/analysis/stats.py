@@ -43,8 +43,8 @@ def block_stderr(estimates, axis: int = -1) -> np.ndarray:
     est = _blocks_first(estimates, axis)
     K = est.shape[0]
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = _over_blocks(est, lambda e, k: e) / K
-        ss = _over_blocks(est, lambda e, k: np.square(e - mean))
+        mean = sum_over_blocks(est) / K
+        ss = sum_over_blocks(est, lambda e, k: np.square(e - mean))
         return np.sqrt(ss / (K - 1)) / np.sqrt(K)
 
 
@@ -55,13 +55,14 @@ def _blocks_first(estimates, axis: int) -> np.ndarray:
     return np.ascontiguousarray(np.moveaxis(np.asarray(estimates, dtype=float), axis, 0))
 
 
-def _over_blocks(est: np.ndarray, term) -> np.ndarray:
-    """``sum_k term(est[k], k)`` over the leading axis, one block after another: a series
-    alone and a row of a batch get the same bits (numpy would sum a lone series pairwise,
-    a batch's rows in order), and no temporary is larger than one block of the batch."""
+def sum_over_blocks(est: np.ndarray, term=None) -> np.ndarray:
+    """``sum_k term(est[k], k)`` (default ``est[k]``) over the leading axis, one block after
+    another: a series alone and a row of a batch get the same bits (numpy would sum a lone
+    series pairwise, a batch's rows in order), and no temporary is larger than one block of
+    the batch."""
     total = np.zeros(est.shape[1:])
     for k in range(est.shape[0]):
-        total += term(est[k], k)
+        total += est[k] if term is None else term(est[k], k)
     return total[()]  # a lone series: a scalar, as numpy's reductions give
 
 
@@ -235,8 +236,8 @@ def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENC
     x = np.arange(K, dtype=float) - (K - 1) / 2
     sxx = float(np.sum(x ** 2)) if K > 1 else 1.0
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = _over_blocks(est, lambda e, k: e) / K
-    slope = _over_blocks(est, lambda e, k: e * x[k]) / sxx  # sum(x (est - mean)), x centred
+        mean = sum_over_blocks(est) / K
+    slope = sum_over_blocks(est, lambda e, k: e * x[k]) / sxx  # sum(x (est - mean)), x centred
     x0, x1 = (float(x[0]), float(x[-1])) if K else (0.0, 0.0)
     out = {"slope": slope, "first": mean + slope * x0, "last": mean + slope * x1,
            "blocks": int(K), "tested": K >= 4, "confidence": confidence}
@@ -244,7 +245,7 @@ def drift_test(estimates, axis: int = -1, *, confidence: float = DRIFT_CONFIDENC
         out.update(t=np.full(slope.shape, np.nan), drifting=np.zeros(slope.shape, dtype=bool),
                    threshold=math.inf)
         return out
-    resid2 = _over_blocks(est, lambda e, k: np.square(e - mean - slope * x[k]))
+    resid2 = sum_over_blocks(est, lambda e, k: np.square(e - mean - slope * x[k]))
     se = np.sqrt(resid2 / ((K - 2) * sxx))
     # a slope below the rounding level of the estimates is no slope
     top = np.zeros(est.shape[1:])

@@ -296,6 +296,23 @@ def test_block_statistics_of_a_series_are_those_of_its_row(K):
         np.testing.assert_allclose(se, np.std(B[i], ddof=1) / np.sqrt(K), rtol=1e-13)
 
 
+@pytest.mark.parametrize("law,params,y0", [
+    ("transverse", dict(alpha=0.5, delta=0.3, mu=0.64, J=0.25), [[0.0, 0.3], [0.1, 0.5]]),
+    ("snakeboard", dict(J=1.0, j=0.2, A=0.5, B=0.7, theta=0.3), [[0.3], [1.0]])])
+def test_a_trajectory_alone_gets_the_bits_of_its_row(law, params, y0):
+    """Exponents, errors, block estimates and drift statistics of one trajectory equal its
+    row of a batch bit for bit (the kernel's lanes are independent and every sum over the
+    blocks runs in the same order), on two states and on one (the snakeboard's momentum)."""
+    s = sleigh.load(law, **params)
+    kw = dict(periods=40, transient=5, steps_per_period=48, check_steps=False)
+    both = lyapunov_spectrum(s, np.array(y0), **kw)
+    for i, y in enumerate(y0):
+        one = lyapunov_spectrum(s, np.array(y), **kw)
+        for key in ("exponents", "stderr", "blocks", "drift_t", "divergence_mean"):
+            np.testing.assert_array_equal(getattr(one, key), getattr(both, key)[i], err_msg=key)
+        assert one.message == both.message[i]
+
+
 def test_stiff_fixed_point_of_fig55_is_not_converged():
     """fig55 from (0, 1): the orbit creeps onto the stable fixed point (0.768, 0.0377),
     multipliers 0.9936 and 0.0071, so lambda3 moves from -1.7 to -0.8 over the run. The
