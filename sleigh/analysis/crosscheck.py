@@ -407,16 +407,15 @@ def _growth_law(cid, mod, entry, rng, bind=None) -> Check:
     p = np.array([float(point[n]) for n in names])
     y0 = np.array([float(point[n]) for n in state])
     periods = int(point.get("periods", 200))
-    values = np.atleast_1d(np.asarray(getattr(mod, entry["functions"]["value"])(0.0, y0, p),
-                                      dtype=float))
     from sleigh.analysis.growth import fit_growth
 
     res = fit_growth(bind(dict(zip(names, p, strict=True))), y0, periods=periods,
                      method="rk8", steps_per_period=GROWTH_STEPS)
     tau = res.tau - res.tau[0]
     x = res.y[:, 0] * (1 if g.get("side", 1) > 0 else -1)
-    if g.get("regime") == "translation":
+    if g.get("regime") == "translation":  # its derived values are the exponent alone
         return _translation(cid, state[0], x, res, periods, y0)
+    values = np.asarray(getattr(mod, entry["functions"]["value"])(0.0, y0, p), dtype=float)
     k, pre, c = values[:3]
     x0 = abs(y0[0])
     tol = GROWTH_TOL / x0
