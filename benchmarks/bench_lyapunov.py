@@ -254,6 +254,9 @@ def main(argv=None) -> int:
                     help="back-to-back pairs of the defaults and the kernel alone")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
+    for name, least in (("trajectories", 1), ("periods", 2), ("repeats", 1), ("pairs", 1)):
+        if getattr(args, name) < least:  # 2 periods: the spectrum's 2 blocks
+            ap.error(f"--{name}: expected a whole number >= {least}, got {getattr(args, name)}")
 
     reason = compiled.unavailable_reason()
     if reason is not None:
