@@ -22,7 +22,9 @@ Workloads (transverse law):
                 again with transient 0) on 10**4 trajectories with mu ~ U[0.05, 0.95],
                 alpha ~ U[0, 0.8], delta = 0.3, J = 0.25 (allow_unphysical: part of that box
                 is outside the physical region); the rate counts the periods each trajectory
-                is advanced
+                is advanced; and at transient 0 on 10**4 members of the benchmark law
+                benchmarks/laws/five_points.toml (not shipped: generated into a temporary
+                folder; m_1, b_1 and r drawn at random)
 
 Each workload's share of wall time in the compiled kernels is measured too (the period map's
 advance and the flow kernel's run, timed around the calls: the ctypes call and its array
@@ -124,6 +126,28 @@ def shared(fn, clock, repeats):
     out = timed(fn, repeats)
     wall = sum(out[1])
     return out + (clock.kernel / wall, clock.pilot / wall)
+
+
+FIVE_POINTS = dict(m_s=1.0, I_s=0.5, d1=0.2, m_2=0.1, m_3=0.1, m_4=0.1, m_5=0.1, a_1=0.1,
+                   a_2=0.2, b_2=0.2, e1=0.1, e2=0.1, a_4=-0.1, b_4=0.2, a_5=0.0, b_5=0.2,
+                   s_5=0.5, Omega=1.0)
+
+
+def five_points_ensemble(n, rng):
+    """benchmarks/laws/five_points.toml generated into a temporary folder (kept for the
+    process), ``n`` members with m_1 ~ U[0.05, 0.3], b_1 ~ U[0.1, 0.5], r ~ U[0.1, 0.4]."""
+    import tempfile
+    from pathlib import Path
+
+    from sleigh.cli import main as cli
+
+    out = tempfile.mkdtemp(prefix="sleigh-bench-")
+    law = Path(__file__).resolve().parent / "laws" / "five_points.toml"
+    if cli(["generate", str(law), "--out", out]) not in (0, None):
+        raise SystemExit(f"sleigh generate {law} failed")
+    return sleigh.load("bench_five_points", path=out, allow_unphysical=True,
+                       m_1=rng.uniform(0.05, 0.3, n), b_1=rng.uniform(0.1, 0.5, n),
+                       r=rng.uniform(0.1, 0.4, n), **FIVE_POINTS)
 
 
 def orbit_points(params, y0, count=10):
@@ -283,6 +307,21 @@ def main(argv=None) -> int:
               f"trajectory-periods/s of wall time, {per / c_l:.3g} per CPU second; "
               f"{100 * share:.1f}% of the time in the compiled map ({100 * pilot:.1f}% the "
               f"steps pilot, {100 * (share - pilot):.1f}% the run); {res.steps.line()}")
+    # the same at transient 0 on a law written for the benchmark, not shipped: five points
+    # (benchmarks/laws/five_points.toml, 21 parameters, a time/parameter table 4x the step's
+    # work), generated into a temporary folder, m_1, b_1 and r drawn for N members
+    fp = five_points_ensemble(N, rng)
+    lyapunov_spectrum(fp, np.array([0.5, 0.1]), periods=2)
+    t_f, all_f, c_f, res, share, pilot = shared(
+        lambda: lyapunov_spectrum(fp, np.array([0.5, 0.1]), periods=20, transient=0), clock,
+        args.repeats)
+    lyap["five_points"] = {"seconds": t_f, "runs": all_f, "cpu_seconds": c_f,
+                           "kernel_share": share, "pilot_share": pilot,
+                           "steps": res.steps.to_dict()}
+    print(f"the same, transient=0, on the benchmark law five_points ({N} members): median "
+          f"{t_f:.3f} s (runs {', '.join(f'{v:.2f}' for v in all_f)}); {100 * share:.1f}% in "
+          f"the compiled map ({100 * pilot:.1f}% the steps pilot, {100 * (share - pilot):.1f}% "
+          f"the run); {res.steps.line()}")
     t_l, all_l, c_l = (lyap[100][k] for k in ("seconds", "runs", "cpu_seconds"))
     per = N * 120
     print(f"load average at the end {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
