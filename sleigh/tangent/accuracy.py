@@ -10,8 +10,10 @@ The promise: the one-period map of the state, ``y(t0) -> y(t0 + T)``, is within
 without bound). It is checked on the states the user's ensemble visits, not on one
 attractor: a pilot sample of at most :data:`PILOT_TRAJECTORIES` trajectories of the ensemble
 (drawn with the run's seed, parameters and periods with them) is followed for the first
-:data:`PILOT_PERIODS` periods (at :data:`PILOT_STEPS` steps: the states need only be
-representative), and every :data:`PILOT_EVERY`-th state (the start included) is a pilot
+:data:`PILOT_PERIODS` periods (at :data:`PILOT_STEPS` steps, those of the first estimate:
+the trace's next state is that map of each pilot state, so the first estimate makes only
+its reference; a period of the trace costs a fraction of a one-period call, which pays a
+whole time/parameter table), and every :data:`PILOT_EVERY`-th state (the start included) is a pilot
 state (every state where the sample is smaller, so that it has about as many states). At
 each pilot state the map with ``N`` steps is compared with ``2 N`` steps (step
 doubling): for a method of order 8 the error of ``N`` steps is ``|y_N - y_2N| * 256/255``
@@ -34,6 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sleigh.tangent.base import KMAX
+
 #: the promised bound on the one-period map error (relative norm max(1, |y|))
 MAP_ERROR = 1e-9
 #: the estimate times this must meet MAP_ERROR (what the pilot sample can miss)
@@ -44,7 +48,7 @@ LADDER = (32, 40, 48, 56, 64, 72, 80, 96, 112, 128, 160, 192, 256, 384, 512)
 PILOT_TRAJECTORIES = 64
 PILOT_PERIODS = 32
 PILOT_EVERY = 4
-PILOT_STEPS = 32
+PILOT_STEPS = 48
 #: the order of the method: err(N) = |y_N - y_r| / (1 - (N/r)^8) against r steps
 ORDER = 8
 #: a finer map already made serves as the reference where it has at least this many times
@@ -103,11 +107,7 @@ def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) 
     shared between calls on the same states."""
     def mapped(k):
         if k not in cache:
-            pm = make_map(k)
-            M = y.shape[0]
-            Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
-            out = pm.advance(y, Q, t0, p, per / k, 1, blowup, block=-1)
-            cache[k] = np.where((out[4] < 0)[:, None], out[0], np.nan)
+            cache[k] = one_period(make_map, k, y, p, per, t0, blowup)
         return cache[k]
 
     finer = sorted(k for k in cache if k >= REFERENCE * steps)
@@ -115,6 +115,16 @@ def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) 
     a, b = mapped(steps), mapped(r)
     scale = np.maximum(1.0, np.max(np.abs(b), axis=-1))
     return np.max(np.abs(a - b), axis=-1) / scale / (1.0 - (steps / r) ** ORDER)
+
+
+def one_period(make_map, k: int, y, p, per, t0, blowup: float) -> np.ndarray:
+    """The state after one period of ``k`` steps from each row of ``y`` (NaN where that
+    period fails: not finite, or beyond ``blowup``)."""
+    pm = make_map(k)
+    M = y.shape[0]
+    Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
+    out = pm.advance(y, Q, t0, p, per / k, 1, blowup, block=-1)
+    return np.where((out[4] < 0)[:, None], out[0], np.nan)
 
 
 def _worst(e: np.ndarray) -> float:
@@ -164,18 +174,29 @@ def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: in
     ok = np.all(np.isfinite(ys), axis=-1)
     ys, ps, pers, t0s = ys[ok], ps[ok], pers[ok], t0s[ok]
     states = [ys]
+    images = None  # the map of PILOT_STEPS steps from each pilot state, where traced
     if len(ys) and follow > 0:
         pm = make_map(PILOT_STEPS)
         M = ys.shape[0]
         Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
-        out = pm.advance(ys, Q, t0s, ps, pers / PILOT_STEPS, follow, blowup, block=1,
+        traced = min(follow + 1, KMAX)  # a period more: the image of the last state
+        out = pm.advance(ys, Q, t0s, ps, pers / PILOT_STEPS, traced, blowup, block=1,
                          trace=True)
         tr, fail = out[5], out[4]
+
+        def after(k):  # the state after period k + 1 of the trace, NaN where it failed
+            return np.where(((fail < 0) | (fail > k))[:, None], tr[:, k], np.nan)
+
         # a small ensemble gives a state every period, so that the pilot has as many states
         every = int(np.clip(PILOT_EVERY * M // PILOT_TRAJECTORIES, 1, PILOT_EVERY))
-        for k in range(every - 1, follow, every):
-            good = (fail < 0) | (fail > k)
-            states.append(np.where(good[:, None], tr[:, k], np.nan))
+        picks = list(range(every - 1, follow, every))
+        states += [after(k) for k in picks]
+        # the trace's next state is that map (the same steps, phase and parameters: the
+        # same bits as a call of one period from the state), so the first estimate, at
+        # PILOT_STEPS, makes only its reference; the image of a state at the trace's end
+        # is made by a call of one period
+        images = [(after(k + 1), True) if k + 1 < traced else (np.zeros_like(ys), False)
+                  for k in [-1] + picks]
     reps = len(states)
     Y = np.concatenate(states)
     P = np.concatenate([ps] * reps)
@@ -184,6 +205,14 @@ def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: in
     keep = np.all(np.isfinite(Y), axis=-1) & np.all(np.abs(Y) <= blowup, axis=-1)
     Y, P, PER, T0 = Y[keep], P[keep], PER[keep], T0[keep]
     cache: dict = {}
+    if images is not None:
+        img = np.concatenate([v for v, _ in images])[keep]
+        todo = np.flatnonzero(~np.concatenate([np.full(len(ys), made)
+                                               for _, made in images])[keep])
+        if todo.size:
+            img[todo] = one_period(make_map, PILOT_STEPS, Y[todo], P[todo], PER[todo],
+                                   T0[todo], blowup)
+        cache[PILOT_STEPS] = img
     tried: dict = {}
 
     def estimate(k):
@@ -204,8 +233,9 @@ def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: in
     if not len(Y):
         k = max(48, ladder[0])
         return StepsChoice(k, math.nan, "auto", False, 0, target, safety, tried)
-    # predict from one estimate (error ~ N^-8), then confirm and walk the ladder
-    k0 = max(48, ladder[0])
+    # predict from one estimate (error ~ N^-8), then confirm and walk the ladder; the first
+    # at the pilot's own steps, whose maps the trace made
+    k0 = max(PILOT_STEPS, ladder[0])
     e0 = estimate(k0)
     if math.isfinite(e0) and e0 > 0:
         want = k0 * (e0 * safety / target) ** (1 / ORDER)

@@ -97,6 +97,38 @@ def test_auto_steps_meet_the_promise_on_the_paper_sets(name):
     assert e.max() <= accuracy.MAP_ERROR, (name, e.max(), r.steps.line())
 
 
+@pytest.mark.parametrize("follow", [20, 32])
+def test_pilot_takes_the_traced_states_as_its_first_maps(follow, monkeypatch):
+    """The maps of PILOT_STEPS steps the pilot reads off its trace (the next traced state)
+    are the bits a call of one period from each pilot state gives; at follow = KMAX the last
+    states' images, past the trace, are made by that call."""
+    N = 100
+    s = random_ensemble(N)
+    maps = {}
+
+    def make_map(k):
+        if k not in maps:
+            maps[k] = period_map(s, steps=k, backend=BACKEND)
+        return maps[k]
+
+    seen = {}
+    real = accuracy.map_errors
+
+    def spy(make_map_, Y, P, PER, T0, steps, blowup, cache):
+        if accuracy.PILOT_STEPS in cache and not seen:
+            seen.update(img=cache[accuracy.PILOT_STEPS].copy(), at=(Y, P, PER, T0))
+        return real(make_map_, Y, P, PER, T0, steps, blowup, cache)
+
+    monkeypatch.setattr(accuracy, "map_errors", spy)
+    y = np.tile([5.0, 0.0], (N, 1))
+    accuracy.choose_steps(make_map, y, np.ascontiguousarray(s.p.reshape(N, -1)),
+                          np.full(N, 2 * np.pi), np.zeros(N), blowup=1e8, follow=follow)
+    Y, P, PER, T0 = seen["at"]
+    fresh = accuracy.one_period(make_map, accuracy.PILOT_STEPS, Y, P, PER, T0, 1e8)
+    assert len(Y) > N and np.isfinite(fresh).all()
+    np.testing.assert_array_equal(seen["img"], fresh)
+
+
 def test_estimator_follows_the_error():
     """The step-doubling estimate at k steps tracks the error against 4x the steps (order
     8: both fall by about 2**8 from k to 2k), and a setting it flags truly misses."""
