@@ -12,9 +12,12 @@ attractor: a pilot sample of at most :data:`PILOT_TRAJECTORIES` trajectories of 
 (drawn with the run's seed, parameters and periods with them) is followed for the first
 :data:`PILOT_PERIODS` periods (at :data:`PILOT_STEPS` steps, those of the first estimate:
 the trace's next state is that map of each pilot state, so the first estimate makes only
-its reference; a period of the trace costs a fraction of a one-period call, which pays a
-whole time/parameter table), and every :data:`PILOT_EVERY`-th state (the start included) is a pilot
-state (every state where the sample is smaller, so that it has about as many states). At
+its reference), and every :data:`PILOT_EVERY`-th state (the start included) is a pilot
+state (every state where the sample is smaller, so that it has about as many states). The
+other maps start again from each pilot state (:func:`period_maps`): the states of one
+trajectory share its time/parameter table, built once for all of them rather than once per
+state (on a law whose table is several times the work of a step, that table was most of
+the pilot's cost; docs/performance.md, "Where the time goes"). At
 each pilot state the map with ``N`` steps is compared with ``2 N`` steps (step
 doubling): for a method of order 8 the error of ``N`` steps is ``|y_N - y_2N| * 256/255``
 (Richardson); where a map of at least ``1.5 N`` steps was already made on the same states,
@@ -97,17 +100,20 @@ def pilot_sample(N: int, seed: int, size: int = PILOT_TRAJECTORIES) -> np.ndarra
     return np.sort(np.random.default_rng(seed).choice(N, size=size, replace=False))
 
 
-def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict) -> np.ndarray:
+def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict,
+               period=None) -> np.ndarray:
     """The one-period map error estimate of ``steps`` steps at each state (relative norm
     max(1, |y|)): against a finer map with ``r`` steps, ``|y_N - y_r| / (1 - (N/r)^8)``
     (Richardson for order 8). ``r`` is a finer map already made on these states, where one
     has at least 1.5 N steps (the estimate at 48 steps makes 96, which then serves 64),
     else 2 N (step doubling: the factor 256/255); the factor corrects for the error of the
     finer map, at most (1/1.5)^8 = 4 % of the estimate. ``cache``: steps -> mapped states,
-    shared between calls on the same states."""
+    shared between calls on the same states. ``period(k)``, if given, makes the map of
+    ``k`` steps of the states instead of :func:`one_period` (the same bits)."""
     def mapped(k):
         if k not in cache:
-            cache[k] = one_period(make_map, k, y, p, per, t0, blowup)
+            cache[k] = period(k) if period is not None else \
+                one_period(make_map, k, y, p, per, t0, blowup)
         return cache[k]
 
     finer = sorted(k for k in cache if k >= REFERENCE * steps)
@@ -125,6 +131,24 @@ def one_period(make_map, k: int, y, p, per, t0, blowup: float) -> np.ndarray:
     Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
     out = pm.advance(y, Q, t0, p, per / k, 1, blowup, block=-1)
     return np.where((out[4] < 0)[:, None], out[0], np.nan)
+
+
+def period_maps(make_map, k: int, starts, p, per, t0, blowup: float) -> np.ndarray:
+    """The one-period maps of ``k`` steps from ``R`` states of each trajectory, ``starts``
+    (M, R, n), row ``i``'s with its parameters ``p[i]``, period ``per[i]`` and phase
+    ``t0[i]``: (M, R, n), NaN where a period failed. A map that restarts (the compiled
+    one: :meth:`sleigh.tangent.compiled.CompiledPeriodMap.restarts`) builds one
+    time/parameter table per block of trajectories for all ``R`` states; the others make
+    one call of one period on all the states. The same bits as :func:`one_period`."""
+    pm = make_map(k)
+    M, R, n = starts.shape
+    if hasattr(pm, "restarts"):
+        return np.concatenate([pm.restarts(np.ascontiguousarray(starts[:, a:a + KMAX]), t0, p,
+                                           per / k, blowup) for a in range(0, R, KMAX)],
+                              axis=1)
+    flat = one_period(make_map, k, starts.reshape(M * R, n), np.repeat(p, R, axis=0),
+                      np.repeat(per, R), np.repeat(t0, R), blowup)
+    return flat.reshape(M, R, n)
 
 
 def _worst(e: np.ndarray) -> float:
@@ -173,7 +197,7 @@ def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: in
     ys, ps, pers, t0s = y[idx], p[idx], per[idx], t0[idx]
     ok = np.all(np.isfinite(ys), axis=-1)
     ys, ps, pers, t0s = ys[ok], ps[ok], pers[ok], t0s[ok]
-    states = [ys]
+    S = ys[:, None]  # the pilot states, (trajectories, states, n)
     images = None  # the map of PILOT_STEPS steps from each pilot state, where traced
     if len(ys) and follow > 0:
         pm = make_map(PILOT_STEPS)
@@ -187,37 +211,38 @@ def choose_steps(make_map, y, p, per, t0, *, steps=None, blowup: float, seed: in
         def after(k):  # the state after period k + 1 of the trace, NaN where it failed
             return np.where(((fail < 0) | (fail > k))[:, None], tr[:, k], np.nan)
 
-        # a small ensemble gives a state every period, so that the pilot has as many states
+        # a small ensemble gives a state every period, so that the pilot has as many states;
+        # a state no later than the trace's last but one, so that its image is traced too
         every = int(np.clip(PILOT_EVERY * M // PILOT_TRAJECTORIES, 1, PILOT_EVERY))
-        picks = list(range(every - 1, follow, every))
-        states += [after(k) for k in picks]
+        picks = sorted({min(k, traced - 2) for k in range(every - 1, follow, every)})
+        S = np.stack([ys] + [after(k) for k in picks], axis=1)
         # the trace's next state is that map (the same steps, phase and parameters: the
         # same bits as a call of one period from the state), so the first estimate, at
-        # PILOT_STEPS, makes only its reference; the image of a state at the trace's end
-        # is made by a call of one period
-        images = [(after(k + 1), True) if k + 1 < traced else (np.zeros_like(ys), False)
-                  for k in [-1] + picks]
-    reps = len(states)
-    Y = np.concatenate(states)
-    P = np.concatenate([ps] * reps)
-    PER = np.concatenate([pers] * reps)
-    T0 = np.concatenate([t0s] * reps)
-    keep = np.all(np.isfinite(Y), axis=-1) & np.all(np.abs(Y) <= blowup, axis=-1)
-    Y, P, PER, T0 = Y[keep], P[keep], PER[keep], T0[keep]
+        # PILOT_STEPS, makes only its reference
+        images = np.stack([after(k + 1) for k in [-1] + picks], axis=1)
+    keep = np.all(np.isfinite(S), axis=-1) & np.all(np.abs(S) <= blowup, axis=-1)
+    rows = keep.T  # the states in order of their period, then of their trajectory
+
+    def flat(a):  # (trajectories, states, ...) -> the kept states, (kept, ...)
+        return np.swapaxes(a, 0, 1)[rows]
+
+    R = S.shape[1]
+    Y = flat(S)
+    P, PER, T0 = (flat(np.repeat(a[:, None], R, axis=1)) for a in (ps, pers, t0s))
+    safe = np.where(keep[..., None], S, ys[:, None])  # a state left out runs as the first
+
+    def period(k):  # all the states of a trajectory share its time/parameter table
+        return flat(period_maps(make_map, k, safe, ps, pers, t0s, blowup))
+
     cache: dict = {}
     if images is not None:
-        img = np.concatenate([v for v, _ in images])[keep]
-        todo = np.flatnonzero(~np.concatenate([np.full(len(ys), made)
-                                               for _, made in images])[keep])
-        if todo.size:
-            img[todo] = one_period(make_map, PILOT_STEPS, Y[todo], P[todo], PER[todo],
-                                   T0[todo], blowup)
-        cache[PILOT_STEPS] = img
+        cache[PILOT_STEPS] = flat(images)
     tried: dict = {}
 
     def estimate(k):
         if k not in tried:
-            tried[k] = _worst(map_errors(make_map, Y, P, PER, T0, k, blowup, cache)) \
+            tried[k] = _worst(map_errors(make_map, Y, P, PER, T0, k, blowup, cache,
+                                         period)) \
                 if len(Y) else math.nan
         return tried[k]
 

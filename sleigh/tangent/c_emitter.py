@@ -369,6 +369,10 @@ DRIVER = r"""
    out: y, Q, logsum (BL x M*KMAX): the sums of log |R_ii| of each block of the call,
         dI (BL x 1), fail (BL x 1): first failing period or -1, trace (BL x N*KMAX): the
         state after each of the first KMAX periods.
+   With restart states (the _restarts entry), period k starts again from the k-th of them
+   and from the Q given, so that nper <= KMAX one-period maps of states that share a
+   trajectory's phase, parameters and step share one table; the trace then holds each map,
+   NaN where its period failed (not finite or beyond blowup).
    The G groups are independent; their steps are interleaved so that the processor can
    overlap one group's chain of stages with the other's. */
 #define N @N@
@@ -379,7 +383,7 @@ DRIVER = r"""
 #define KMAX @KMAX@
 #define G @G@
 #define BL (G * W)
-static int advance_block(const double** arg, double** res, vd* tab) {
+static int advance_block(const double** arg, double** res, vd* tab, const double* starts) {
   const int nper = (int)arg[5][0], nsteps = (int)arg[5][1];
   const double blow = arg[5][2];
   /* periods per block < 0: no re-orthonormalisation, Q_out is the product of the
@@ -387,12 +391,13 @@ static int advance_block(const double** arg, double** res, vd* tab) {
   const int ortho = (int)arg[5][3] >= 0;
   const int blen = (int)arg[5][3] > 0 ? (int)arg[5][3] : 1;
   if (ortho && nper > KMAX * blen) return 1;
-  vd y[G][N], Q[G][M * M], P[G][NP > 0 ? NP : 1], yn[G][N], Qn[G][M * M], dI[G][1];
+  if (starts && nper > KMAX) return 1;
+  vd Q0[G][M * M], y[G][N], Q[G][M * M], P[G][NP > 0 ? NP : 1], yn[G][N], Qn[G][M * M], dI[G][1];
   vd lg[G][M * KMAX], t0[G], h[G], acc[G], fail[G], tc[G][TABC > 0 ? TABC : 1];
   for (int g = 0; g < G; ++g) {
     for (int i = 0; i < N; ++i) y[g][i] = vload(arg[0] + i * BL + g * W);
     t0[g] = vload(arg[1] + g * W);
-    for (int i = 0; i < M * M; ++i) Q[g][i] = vload(arg[2] + i * BL + g * W);
+    for (int i = 0; i < M * M; ++i) Q0[g][i] = Q[g][i] = vload(arg[2] + i * BL + g * W);
     for (int i = 0; i < NP; ++i) P[g][i] = vload(arg[3] + i * BL + g * W);
     h[g] = vload(arg[4] + g * W);
     acc[g] = vbc(0.0);
@@ -411,6 +416,10 @@ static int advance_block(const double** arg, double** res, vd* tab) {
     }
   }
   for (int k = 0; k < nper; ++k) {
+    for (int g = 0; starts && g < G; ++g) {
+      for (int i = 0; i < N; ++i) y[g][i] = vload(starts + (k * N + i) * BL + g * W);
+      for (int i = 0; i < M * M; ++i) Q[g][i] = Q0[g][i];
+    }
     for (int j = 0; j < nsteps; ++j) {
       for (int g = 0; g < G; ++g) {
         const vd tv[1] = {t0[g] + (double)j * h[g]}, hv[1] = {h[g]};
@@ -443,9 +452,12 @@ static int advance_block(const double** arg, double** res, vd* tab) {
       }
       for (int i = 0; i < N; ++i) bad |= ~(vabs(y[g][i]) <= blow);
       fail[g] = vsel((fail[g] < 0) & bad, vbc((double)k), fail[g]);
-      /* the state after each of the first KMAX periods, where asked */
+      /* the state after each of the first KMAX periods, where asked (after a restart:
+         NaN where this period failed) */
       if (res[5] && k < KMAX)
-        for (int i = 0; i < N; ++i) vstore(res[5] + (k * N + i) * BL + g * W, y[g][i]);
+        for (int i = 0; i < N; ++i)
+          vstore(res[5] + (k * N + i) * BL + g * W,
+                 starts ? vsel(bad, vbc(NAN), y[g][i]) : y[g][i]);
     }
   }
   for (int g = 0; g < G; ++g) {
@@ -465,17 +477,19 @@ int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem)
   (void)iw; (void)wk; (void)mem;
   vd* tab = table_for(arg);
   if (TAB > 0 && !tab) return 1;
-  const int r = advance_block(arg, res, tab);
+  const int r = advance_block(arg, res, tab, 0);
   free(tab);
   return r;
 }
 /* nb consecutive blocks in one call (one table for all): block b's inputs and outputs start
    b block sizes after the pointers given (ctrl, arg[5], is shared); a NULL output stays NULL.
-   Returns 0, or 1 + the first block that was refused. */
-int @NAME@_blocks(long long nb, const double** arg, double** res) {
+   starts: NULL, or the restart states of each block (nper x N x BL after those of the block
+   before). Returns 0, or 1 + the first block that was refused. */
+static int run_blocks(long long nb, const double** arg, double** res, const double* starts) {
   static const long long in_size[5] = {BL * N, BL, BL * M * M, BL * (NP > 0 ? NP : 1), BL};
   static const long long out_size[6] = {BL * N, BL * M * M, BL * M * KMAX, BL, BL,
                                         BL * N * KMAX};
+  const long long start_size = BL * N * (long long)arg[5][0];
   vd* tab = table_for(arg);
   if (TAB > 0 && !tab) return 1;
   for (long long b = 0; b < nb; ++b) {
@@ -484,10 +498,20 @@ int @NAME@_blocks(long long nb, const double** arg, double** res) {
     for (int i = 0; i < 5; ++i) a[i] = arg[i] + b * in_size[i];
     a[5] = arg[5];
     for (int i = 0; i < 6; ++i) o[i] = res[i] ? res[i] + b * out_size[i] : 0;
-    if (advance_block(a, o, tab)) { free(tab); return (int)(1 + b); }
+    if (advance_block(a, o, tab, starts ? starts + b * start_size : 0)) {
+      free(tab);
+      return (int)(1 + b);
+    }
   }
   free(tab);
   return 0;
+}
+int @NAME@_blocks(long long nb, const double** arg, double** res) {
+  return run_blocks(nb, arg, res, 0);
+}
+/* the same, each period k of block b from its k-th restart state and the Q given */
+int @NAME@_restarts(long long nb, const double** arg, double** res, const double* starts) {
+  return starts ? run_blocks(nb, arg, res, starts) : 1;
 }
 static const long long s_y[3] = {BL, N, 1}, s_1[3] = {BL, 1, 1}, s_q[3] = {BL, M * M, 1},
   s_p[3] = {BL, NP, 1}, s_c[3] = {1, 4, 1}, s_m[3] = {BL, M * KMAX, 1},

@@ -150,19 +150,21 @@ class CompiledPeriodMap:
             _LOADED[key] = (fn, lib, {})
         self.fn, self.library, self._maps = _LOADED[key]
 
-    def _ctypes(self):
+    def _ctypes(self, entry: str = "blocks"):
         """The library's entry point for consecutive blocks through ctypes (shared by every map
         of this law): one call per Python thread for its range of blocks, with the GIL
-        released during the call (one table allocation, no Python work per block)."""
-        if "ctypes" not in self._maps:
+        released during the call (one table allocation, no Python work per block).
+        ``entry``: ``"blocks"`` or ``"restarts"`` (the same with restart states)."""
+        if entry not in self._maps:
             import ctypes
 
-            fn = ctypes.CDLL(str(self.library)).sleigh_period_map_blocks
-            dpp = ctypes.POINTER(ctypes.POINTER(ctypes.c_double))
-            fn.argtypes = [ctypes.c_longlong, dpp, dpp]
+            fn = getattr(ctypes.CDLL(str(self.library)), f"sleigh_period_map_{entry}")
+            dp = ctypes.POINTER(ctypes.c_double)
+            dpp = ctypes.POINTER(dp)
+            fn.argtypes = [ctypes.c_longlong, dpp, dpp] + ([dp] if entry == "restarts" else [])
             fn.restype = ctypes.c_int
-            self._maps["ctypes"] = fn
-        return self._maps["ctypes"]
+            self._maps[entry] = fn
+        return self._maps[entry]
 
     def _blocks(self, a, N, nb):
         """(N, d) rows -> (nb, d, W) contiguous: per block the external's layout (lanes
@@ -180,33 +182,31 @@ class CompiledPeriodMap:
         nb, d, W = a.shape
         return a.transpose(0, 2, 1).reshape(nb * W, d)[:N]
 
-    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None,
-                trace: bool = False):
-        """See :class:`sleigh.tangent.base.PeriodMap`; ``trace=True`` also returns the
-        state after each period (N, nper, n), ``nper <= KMAX``."""
+    def _call(self, y, Q, t0, p, h, ctrl, trace: bool, starts=None):
+        """Run the library on the blocks of ``N`` rows (threads over ranges of blocks):
+        returns the outputs in the blocks' layout, ``(nb, d, W)`` each, and ``nb``.
+        ``starts`` (N, nper, n): restart states (the ``_restarts`` entry)."""
         import ctypes
 
         N = y.shape[0]
         W, n, m = self.width, self.n, self.m
-        block = nper if block is None else int(block)
-        nblk = -(-nper // block) if block > 0 else 1  # block < 0: no re-orthonormalisation
-        if nblk > KMAX:
-            raise SleighError(f"compiled backend: at most {KMAX} blocks per call")
         nb = -(-N // W)
         ins = [self._blocks(y, N, nb), self._blocks(np.broadcast_to(t0, (N,)), N, nb),
                self._blocks(Q.reshape(N, m * m), N, nb),
                self._blocks(p if self.npar else np.zeros((N, 1)), N, nb),
                self._blocks(np.broadcast_to(h, (N,)), N, nb)]
-        ctrl = np.array([float(nper), float(self.steps), float(blowup), float(block)])
-        if trace and nper > KMAX:
-            raise SleighError(f"compiled backend: a trace of at most {KMAX} periods per call")
         outs = [np.zeros((nb, n, W)), np.zeros((nb, m * m, W)), np.zeros((nb, m * KMAX, W)),
                 np.zeros((nb, 1, W)), np.zeros((nb, 1, W))]
         if trace:
             outs.append(np.zeros((nb, n * KMAX, W)))
-        fn = self._ctypes()
+        fn = self._ctypes("blocks" if starts is None else "restarts")
         dp = ctypes.POINTER(ctypes.c_double)
         cp = ctypes.cast(ctrl.ctypes.data, dp)
+        extra = []
+        if starts is not None:  # (nb, nper, n, W): period k of block b from [b, k]
+            R = starts.shape[1]
+            sb = self._blocks(starts.reshape(N, R * n), N, nb).reshape(nb, R * n, W)
+            extra = [sb]
 
         def run(bounds):
             arg = (dp * 6)()
@@ -217,21 +217,57 @@ class CompiledPeriodMap:
                 arg[i] = ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp)
             for i, a in enumerate(outs):
                 res[i] = ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp)
-            if fn(b1 - b0, arg, res):
+            more = [ctypes.cast(a.ctypes.data + b0 * a[0].nbytes, dp) for a in extra]
+            if fn(b1 - b0, arg, res, *more):
                 raise SleighError("compiled backend: the period map refused its input")
 
-        in_threads(run, nb, self.threads, nper)
+        in_threads(run, nb, self.threads, int(ctrl[0]))
+        return outs, nb
+
+    def advance(self, y, Q, t0, p, h, nper: int, blowup: float, block: int | None = None,
+                trace: bool = False):
+        """See :class:`sleigh.tangent.base.PeriodMap`; ``trace=True`` also returns the
+        state after each period (N, nper, n), ``nper <= KMAX``."""
+        N = y.shape[0]
+        m = self.m
+        block = nper if block is None else int(block)
+        nblk = -(-nper // block) if block > 0 else 1  # block < 0: no re-orthonormalisation
+        if nblk > KMAX:
+            raise SleighError(f"compiled backend: at most {KMAX} blocks per call")
+        if trace and nper > KMAX:
+            raise SleighError(f"compiled backend: a trace of at most {KMAX} periods per call")
+        ctrl = np.array([float(nper), float(self.steps), float(blowup), float(block)])
+        outs, nb = self._call(y, Q, t0, p, h, ctrl, trace)
         yo = self._rows(outs[0], N)
         Qo = self._rows(outs[1], N).reshape(N, m, m)
         # only the rows written are copied out (of the KMAX the kernel has room for)
-        lg = self._rows(outs[2].reshape(nb, KMAX, m, W)[:, :nblk].reshape(nb, nblk * m, W),
-                        N).reshape(N, nblk, m)
+        lg = self._rows(outs[2].reshape(nb, KMAX, m, self.width)[:, :nblk]
+                        .reshape(nb, nblk * m, self.width), N).reshape(N, nblk, m)
         dI = self._rows(outs[3], N)[:, 0]
         fail = self._rows(outs[4], N)[:, 0].astype(int)
         if trace:
-            tr = outs[5].reshape(nb, KMAX, n, W)[:, :nper].reshape(nb, nper * n, W)
-            return yo, Qo, lg, dI, fail, self._rows(tr, N).reshape(N, nper, n)
+            return yo, Qo, lg, dI, fail, self._trace(outs[5], nb, nper, N)
         return yo, Qo, lg, dI, fail
+
+    def _trace(self, tr, nb, nper, N):
+        """The trace output's first ``nper`` periods as (N, nper, n)."""
+        tr = tr.reshape(nb, KMAX, self.n, self.width)[:, :nper]
+        return self._rows(tr.reshape(nb, nper * self.n, self.width), N).reshape(N, nper, self.n)
+
+    def restarts(self, starts, t0, p, h, blowup: float):
+        """The one-period map of each of ``R`` states per trajectory, ``starts`` (N, R, n)
+        with ``R <= KMAX``: row ``i``'s states share its phase ``t0``, parameters ``p`` and
+        step ``h``, so the ``R`` maps share one time/parameter table (built once per block
+        of lanes, not once per state). Returns (N, R, n), NaN where a period failed (not
+        finite, or beyond ``blowup``): the bits of ``advance(starts[:, r], I, t0, p, h, 1,
+        blowup, block=-1)`` where that did not fail."""
+        N, R, n = starts.shape
+        if R > KMAX:
+            raise SleighError(f"compiled backend: at most {KMAX} restarts per call")
+        Q = np.broadcast_to(np.eye(self.m), (N, self.m, self.m))
+        ctrl = np.array([float(R), float(self.steps), float(blowup), -1.0])
+        outs, nb = self._call(starts[:, 0], Q, t0, p, h, ctrl, True, starts=starts)
+        return self._trace(outs[5], nb, R, N)
 
 
 _FLOWS: dict = {}

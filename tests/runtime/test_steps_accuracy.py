@@ -98,10 +98,11 @@ def test_auto_steps_meet_the_promise_on_the_paper_sets(name):
 
 
 @pytest.mark.parametrize("follow", [20, 32])
-def test_pilot_takes_the_traced_states_as_its_first_maps(follow, monkeypatch):
-    """The maps of PILOT_STEPS steps the pilot reads off its trace (the next traced state)
-    are the bits a call of one period from each pilot state gives; at follow = KMAX the last
-    states' images, past the trace, are made by that call."""
+def test_pilot_maps_are_those_of_a_call_of_one_period(follow, monkeypatch):
+    """Every map the pilot makes has the bits a call of one period from each pilot state
+    gives: those of PILOT_STEPS steps it reads off its trace (the next traced state; at
+    follow = KMAX too, its last state being the trace's last but one), and the others, made
+    by restarts that share one time/parameter table for all the states of a trajectory."""
     N = 100
     s = random_ensemble(N)
     maps = {}
@@ -114,19 +115,48 @@ def test_pilot_takes_the_traced_states_as_its_first_maps(follow, monkeypatch):
     seen = {}
     real = accuracy.map_errors
 
-    def spy(make_map_, Y, P, PER, T0, steps, blowup, cache):
-        if accuracy.PILOT_STEPS in cache and not seen:
-            seen.update(img=cache[accuracy.PILOT_STEPS].copy(), at=(Y, P, PER, T0))
-        return real(make_map_, Y, P, PER, T0, steps, blowup, cache)
+    def spy(make_map_, Y, P, PER, T0, steps, blowup, cache, *rest):
+        if accuracy.PILOT_STEPS in cache and "img" not in seen:
+            seen.update(img=cache[accuracy.PILOT_STEPS].copy())
+        seen.update(at=(Y, P, PER, T0), cache=cache)
+        return real(make_map_, Y, P, PER, T0, steps, blowup, cache, *rest)
 
     monkeypatch.setattr(accuracy, "map_errors", spy)
     y = np.tile([5.0, 0.0], (N, 1))
     accuracy.choose_steps(make_map, y, np.ascontiguousarray(s.p.reshape(N, -1)),
                           np.full(N, 2 * np.pi), np.zeros(N), blowup=1e8, follow=follow)
     Y, P, PER, T0 = seen["at"]
-    fresh = accuracy.one_period(make_map, accuracy.PILOT_STEPS, Y, P, PER, T0, 1e8)
-    assert len(Y) > N and np.isfinite(fresh).all()
-    np.testing.assert_array_equal(seen["img"], fresh)
+    assert len(Y) > 4 * accuracy.PILOT_TRAJECTORIES and len(seen["cache"]) >= 2
+    for k, mapped in seen["cache"].items():
+        fresh = accuracy.one_period(make_map, k, Y, P, PER, T0, 1e8)
+        assert np.isfinite(fresh).all()
+        np.testing.assert_array_equal(mapped, fresh, err_msg=f"{k} steps")
+    np.testing.assert_array_equal(seen["img"], seen["cache"][accuracy.PILOT_STEPS])
+
+
+def test_restarts_are_calls_of_one_period():
+    """The compiled map's restarts give, state by state, the bits of a call of one period
+    (NaN where it fails: not finite, or beyond the blow-up bound), on an ensemble whose
+    size is no multiple of a block of lanes."""
+    N, R = 37, 9
+    s = random_ensemble(N, seed=3)
+    pm = period_map(s, steps=40, backend=BACKEND)
+    rng = np.random.default_rng(2)
+    starts = np.c_[rng.uniform(-2, 5, N * R), rng.uniform(-1, 1, N * R)].reshape(N, R, 2)
+    starts[3, 4] = np.nan
+    starts[5, 2, 0] = 1e9
+    p = np.ascontiguousarray(s.p.reshape(N, -1))
+    t0, h = rng.uniform(0, 1, N), np.full(N, 2 * np.pi / 40)
+    got = pm.restarts(starts, t0, p, h, 1e8)
+    assert np.isnan(got[3, 4]).all() and np.isnan(got[5, 2]).all()
+    assert np.isfinite(np.delete(got.reshape(N * R, 2), [3 * R + 4, 5 * R + 2], 0)).all()
+    for r in range(R):
+        out = pm.advance(starts[:, r].copy(), np.broadcast_to(np.eye(2), (N, 2, 2)).copy(),
+                         t0, p, h, 1, 1e8, block=-1)
+        want = np.where((out[4] < 0)[:, None], out[0], np.nan)
+        np.testing.assert_array_equal(got[:, r], want)
+    with pytest.raises(sleigh.SleighError, match="restarts per call"):
+        pm.restarts(np.zeros((2, 33, 2)), t0[:2], p[:2], h[:2], 1e8)
 
 
 def test_estimator_follows_the_error():
