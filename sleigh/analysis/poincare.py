@@ -64,7 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sleigh.analysis.stats import block_stderr, drift_row, drift_test, late_exceeds_early, power_law_fit, t_quantile
+from sleigh.analysis.stats import block_stderr, drift_test, late_exceeds_early, power_law_fit, t_quantile
 from sleigh.core.errors import SleighError
 from sleigh.integrate import flow
 from sleigh.integrate.base import ATOL, RTOL, period_of, whole_number
@@ -467,6 +467,8 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
     norms = np.ascontiguousarray(np.linalg.norm(pts[late], axis=-1).T)  # (m, samples)
     may_grow = ((~np.all(np.isfinite(norms), axis=1) | late_exceeds_early(norms))
                 & (times[late][0] > 0))
+    verdicts = exponent_verdicts(lam, lse, drifts, tq=tq, t0q=t0q, min_exponent=min_exponent,
+                                 max_period=max_period)
     for i in range(m):
         if failed[i]:
             kind[i], reason[i] = "escape", f"integration failed: {messages.get(i, '')}"
@@ -479,7 +481,6 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
             kind[i], per[i] = "periodic", q
             reason[i] = f"returns within {tol:g} after {q} period(s)"
             continue
-        drift = drift_row(drifts, i)
         if may_grow[i]:
             fit = power_law_fit(times[late], norms[i], confidence=0.99, time_name=tname)
             if fit["accelerating"]:
@@ -488,9 +489,7 @@ def classify(system, y0, *, periods: int = 400, transient: int = 100, t0: float 
                              f"(interval {fit['interval'][0]:.3g}..{fit['interval'][1]:.3g} "
                              "over the windows)")
                 continue
-        kind[i], reason[i] = exponent_verdict(lam[i], lse[i], drift, tq=tq, t0q=t0q,
-                                              min_exponent=min_exponent,
-                                              max_period=max_period)
+        kind[i], reason[i] = verdicts[0][i], verdicts[1][i]
 
     found = {}
     # a slow approach to a weakly stable periodic point (multiplier close to 1) looks like an
@@ -555,28 +554,70 @@ def exponent_verdict(lam: float, se: float, drift: dict, *, tq: float, t0q: floa
     most ``resolution`` is ``"quasi-periodic"`` even where the drift test fires; a larger
     drift (an orbit creeping onto a weakly attracting point) stays ``"unresolved"``.
     """
-    est = f"largest exponent {lam:.3g} +- {se:.2g}"
-    ratio = lam / se if se > 0 else (0.0 if lam == 0 else np.inf * lam)
-    small = abs(lam) <= resolution
-    if drift["drifting"]:
-        if small and abs(drift["last"] - drift["first"]) <= resolution:
-            return "quasi-periodic", (f"bounded, not periodic, {est}: within the resolution "
-                                      f"{resolution:.2g} of the run (log T / T)")
-        return "unresolved", (f"{est}, but its block means drift from {drift['first']:.3g} "
-                              f"to {drift['last']:.3g} (t = {drift['t']:.3g}, |t| > "
-                              f"{drift['threshold']:.3g}): not converged, run longer")
-    if ratio > tq and lam > min_exponent:
-        return "chaotic", f"{est} > {tq:.3g} standard errors"
-    if ratio < -tq:
-        return "periodic", (f"{est} < -{tq:.3g} standard errors: attracted to a periodic "
-                            f"orbit of period > {max_period} or not yet reached")
-    if abs(ratio) <= t0q or small:
-        within = (f"within {t0q:.3g} standard errors" if abs(ratio) <= t0q
-                  else f"within the resolution {resolution:.2g} of the run (log T / T)")
-        return "quasi-periodic", f"bounded, not periodic, {est}: compatible with 0 ({within})"
-    return "unresolved", (f"{est} ({ratio:.3g} standard errors): neither compatible with 0 "
-                          f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, "
-                          "run longer")
+    kinds, reasons = exponent_verdicts(
+        np.array([lam], dtype=float), np.array([se], dtype=float),
+        {k: np.array([v]) for k, v in drift.items()}, tq=tq, t0q=t0q,
+        min_exponent=min_exponent, max_period=max_period, resolution=resolution)
+    return str(kinds[0]), reasons[0]
+
+
+_VERDICTS = ("quasi-periodic", "unresolved", "chaotic", "periodic", "quasi-periodic",
+             "unresolved")
+
+
+def exponent_verdicts(lam, se, drift: dict, *, tq: float, t0q: float, min_exponent=0.0,
+                      max_period: int = 16, resolution=0.0) -> tuple[np.ndarray, list]:
+    """:func:`exponent_verdict` of many orbits at once: ``lam``, ``se`` arrays (m,), ``drift``
+    the batched :func:`sleigh.analysis.stats.drift_test` (arrays (m,)), ``min_exponent`` and
+    ``resolution`` numbers or arrays (m,). Returns the kinds (an array of m strings) and the
+    m reasons; the rules are decided on the arrays, only the reasons are written per orbit."""
+    lam = np.asarray(lam, dtype=float)
+    se = np.asarray(se, dtype=float)
+    m = lam.shape[0]
+    res = np.broadcast_to(np.asarray(resolution, dtype=float), (m,))
+    low = np.broadcast_to(np.asarray(min_exponent, dtype=float), (m,))
+    first = np.asarray(drift["first"], dtype=float)
+    last = np.asarray(drift["last"], dtype=float)
+    drifting = np.asarray(drift["drifting"], dtype=bool)
+    t = np.asarray(drift["t"], dtype=float)
+    thr = np.broadcast_to(np.asarray(drift["threshold"], dtype=float), (m,))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(se > 0, lam / np.where(se > 0, se, 1.0),
+                         np.where(lam == 0, 0.0, np.inf * lam))
+        small = np.abs(lam) <= res
+        still = np.abs(last - first) <= res
+        steady = ~drifting
+        chaotic = steady & (ratio > tq) & (lam > low)
+        periodic = steady & ~chaotic & (ratio < -tq)
+        zero = np.abs(ratio) <= t0q
+        rule = np.select([drifting & small & still, drifting, chaotic, periodic,
+                          zero | small], [0, 1, 2, 3, 4], 5)
+    kinds = np.array(_VERDICTS, dtype=object)[rule]
+    reasons = []
+    for i in range(m):
+        r = int(rule[i])
+        est = f"largest exponent {float(lam[i]):.3g} +- {float(se[i]):.2g}"
+        if r == 0:
+            why = (f"bounded, not periodic, {est}: within the resolution {float(res[i]):.2g} "
+                   "of the run (log T / T)")
+        elif r == 1:
+            why = (f"{est}, but its block means drift from {float(first[i]):.3g} to "
+                   f"{float(last[i]):.3g} (t = {float(t[i]):.3g}, |t| > {float(thr[i]):.3g}): "
+                   "not converged, run longer")
+        elif r == 2:
+            why = f"{est} > {tq:.3g} standard errors"
+        elif r == 3:
+            why = (f"{est} < -{tq:.3g} standard errors: attracted to a periodic orbit of "
+                   f"period > {max_period} or not yet reached")
+        elif r == 4:
+            within = (f"within {t0q:.3g} standard errors" if zero[i]
+                      else f"within the resolution {float(res[i]):.2g} of the run (log T / T)")
+            why = f"bounded, not periodic, {est}: compatible with 0 ({within})"
+        else:
+            why = (f"{est} ({float(ratio[i]):.3g} standard errors): neither compatible with 0 "
+                   f"(<= {t0q:.3g}) nor significant (> {tq:.3g}); not converged, run longer")
+        reasons.append(why)
+    return kinds, reasons
 
 
 def return_periods(orbits: np.ndarray, tol: float, max_period: int) -> np.ndarray:

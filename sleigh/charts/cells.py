@@ -53,8 +53,8 @@ import math
 import numpy as np
 
 from sleigh.analysis.lyapunov import lyapunov_spectrum
-from sleigh.analysis.poincare import exponent_verdict, return_periods
-from sleigh.analysis.stats import block_sizes, drift_row, drift_test, late_exceeds_early, power_law_fit, t_quantile
+from sleigh.analysis.poincare import exponent_verdicts, return_periods
+from sleigh.analysis.stats import block_sizes, drift_test, late_exceeds_early, power_law_fit, t_quantile
 from sleigh.integrate.base import DEFAULT_BLOWUP, OK
 from sleigh.tangent import period_map
 from sleigh.tangent.base import KMAX
@@ -148,13 +148,22 @@ def _chunk(spec, a, b, threads, backend):
     drifts = drift_test(r.extra["state_blocks"][:, :, 0], axis=1)
     norms = np.linalg.norm(r.extra["block_states"], axis=-1)  # (cells, blocks)
     grows = _may_grow(norms)
-    for i in range(b - a):  # the padding's cells are computed, not judged
-        drift = drift_row(drifts, i)
+    judged = b - a  # the padding's cells are computed, not judged
+    times = ends[None, :] * np.broadcast_to(np.ravel(per), (cells,))[:judged, None]
+    finite = np.all(np.isfinite(trace[:judged]), axis=(1, 2))
+    # the verdicts from the exponent of every judged cell at once (the rules of
+    # poincare.exponent_verdict); a cell that failed, returns or grows is judged below
+    L = times.shape[1]
+    T = [float(d) * L / max(L - 1, 1) for d in times[:, -1] - times[:, 0]]
+    floor = np.array([math.log(v) / v for v in T])
+    kinds, whys = exponent_verdicts(
+        out["lambda1"][:judged], out["lambda1_stderr"][:judged],
+        {k: (v[:judged] if isinstance(v, np.ndarray) else v) for k, v in drifts.items()},
+        tq=tq, t0q=t0q, max_period=MAX_PERIOD, resolution=floor, min_exponent=floor)
+    for i in range(judged):
         regime, period, k, why = _regime(
-            status[i], r.message[i] if status[i] != OK else "", trace[i], norms[i],
-            grows[i], ends * float(np.ravel(per)[min(i, per.size - 1)]),
-            out["lambda1"][i], out["lambda1_stderr"][i], int(qs[i]), drift, tq, t0q,
-            spec.time)
+            status[i], r.message[i] if status[i] != OK else "", finite[i], norms[i],
+            grows[i], times[i], int(qs[i]), (kinds[i], whys[i]), spec.time)
         out["regime"][i], out["period"][i], out["growth_exponent"][i] = CODE[regime], period, k
         err = out["sum_error"][i]
         if np.isfinite(err) and abs(err) > SUM_TOL * max(1.0, abs(out["divergence_mean"][i])):
@@ -180,15 +189,15 @@ def _trace(system, r, spec, threads, backend) -> np.ndarray:
     return orbit
 
 
-def _regime(status, message, orbit, norms, grows, times, lam, se, q, drift, tq, t0q,
-            tname):
+def _regime(status, message, finite, norms, grows, times, q, verdict, tname):
     """``(regime, period, growth exponent, reason)`` of one cell (the module's rules), given
-    its return period ``q`` (:func:`sleigh.analysis.poincare.return_periods` of ``orbit``),
-    ``|y|`` at its block ends (``norms``) with :func:`_may_grow`'s verdicts ``grows``, and
-    the drift test of its block estimates of lambda1."""
+    whether its iterates after the run are finite, its return period ``q``
+    (:func:`sleigh.analysis.poincare.return_periods` of its orbit), ``|y|`` at its block ends
+    (``norms``, at ``times``) with :func:`_may_grow`'s verdicts ``grows``, and the verdict
+    from its exponent (:func:`sleigh.analysis.poincare.exponent_verdicts`)."""
     if status != OK:
         return "failed", 0, np.nan, str(message)
-    if not np.all(np.isfinite(orbit)):
+    if not finite:
         return "failed", 0, np.nan, "the iterates after the run failed (NaN or blow-up)"
     if q:
         return "periodic", q, np.nan, f"returns within {RETURN_TOL:g} after {q} period(s)"
@@ -207,11 +216,8 @@ def _regime(status, message, orbit, norms, grows, times, lam, se, q, drift, tq, 
         return "accelerating", 0, float(fit["exponent"]), (
             f"|y| grows like {tname}^{fit['exponent']:.3g} (interval {lo:.3g}..{hi:.3g} "
             "over the windows of the second half, and over the whole run)")
-    T = float(times[-1] - times[0]) * len(times) / max(len(times) - 1, 1)
-    kind, why = exponent_verdict(float(lam), float(se), drift, tq=tq, t0q=t0q,
-                                 max_period=MAX_PERIOD, resolution=math.log(T) / T,
-                                 min_exponent=math.log(T) / T)
-    return kind, 0, np.nan, why
+    kind, why = verdict
+    return str(kind), 0, np.nan, why
 
 
 def _may_grow(norms) -> np.ndarray:

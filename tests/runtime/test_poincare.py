@@ -233,3 +233,55 @@ def test_exponents_of_periodic_points_are_log_multipliers_per_time():
     np.testing.assert_allclose(pp.exponents[:, 1], expected, rtol=1e-7)
     np.testing.assert_allclose(pp.exponents[:, 0], 0.0, atol=1e-8)
     np.testing.assert_allclose(pp.as_dicts()[1]["exponents"], pp.exponents[1])
+
+
+def _verdict_by_rules(lam, se, drift, tq, t0q, low, res):
+    """The rules of poincare.exponent_verdict written as one chain of tests per orbit (the
+    kind only), the reference for the batched verdicts."""
+    ratio = lam / se if se > 0 else (0.0 if lam == 0 else np.inf * lam)
+    small = abs(lam) <= res
+    if drift["drifting"]:
+        return "quasi-periodic" if small and abs(drift["last"] - drift["first"]) <= res \
+            else "unresolved"
+    if ratio > tq and lam > low:
+        return "chaotic"
+    if ratio < -tq:
+        return "periodic"
+    if abs(ratio) <= t0q or small:
+        return "quasi-periodic"
+    return "unresolved"
+
+
+def test_batched_verdicts_follow_the_rules_orbit_by_orbit():
+    """exponent_verdicts over 4000 orbits (exponents near the thresholds, zero and NaN
+    errors, drifting and not) gives each orbit the kind of the rules applied to it alone,
+    and the reason exponent_verdict gives that orbit alone."""
+    rng = np.random.default_rng(7)
+    m = 4000
+    se = np.abs(rng.normal(0.01, 0.01, m))
+    se[rng.random(m) < 0.05] = 0.0
+    se[rng.random(m) < 0.02] = np.nan
+    lam = se * rng.uniform(-4, 4, m)
+    lam[rng.random(m) < 0.05] = 0.0
+    lam[rng.random(m) < 0.02] = np.nan
+    res = rng.uniform(0, 0.02, m)
+    low = rng.uniform(0, 0.01, m)
+    first = lam + rng.normal(0, 0.02, m)
+    drift = {"drifting": rng.random(m) < 0.3, "first": first,
+             "last": first + rng.normal(0, 0.02, m), "t": rng.normal(0, 3, m),
+             "threshold": 2.5}
+    tq, t0q = 2.9, 2.3
+    kinds, reasons = poincare.exponent_verdicts(lam, se, drift, tq=tq, t0q=t0q,
+                                                min_exponent=low, resolution=res)
+    want = [_verdict_by_rules(lam[i], se[i], {k: (v[i] if np.ndim(v) else v)
+                                              for k, v in drift.items()}, tq, t0q, low[i],
+                              res[i]) for i in range(m)]
+    assert list(kinds) == want
+    assert len(set(want)) == 4 and len(reasons) == m
+    for i in rng.choice(m, 200, replace=False):
+        one = poincare.exponent_verdict(float(lam[i]), float(se[i]),
+                                        {k: (v[i].item() if np.ndim(v) else v)
+                                         for k, v in drift.items()},
+                                        tq=tq, t0q=t0q, min_exponent=float(low[i]),
+                                        resolution=float(res[i]))
+        assert one == (kinds[i], reasons[i])
