@@ -27,9 +27,10 @@ Workloads (transverse law):
                 folder; m_1, b_1 and r drawn at random)
 
 Each workload's share of wall time in the compiled kernels is measured too (the period map's
-advance and the flow kernel's run, timed around the calls: the ctypes call and its array
-layout); the rest is Python and numpy around them. For the Lyapunov spectrum the steps pilot
-(the error estimate that chooses the steps per period) is shown apart.
+advance and restarts and the flow kernel's run, timed around the calls: the ctypes call and
+its array layout); the rest is Python and numpy around them. For the Lyapunov spectrum the
+steps pilot (the error estimate that chooses the steps per period, all of it) is shown
+apart, and the run is the kernel calls outside the pilot, timed on their own.
 
 The scipy path is slow, so by default it runs a fraction of each workload's periods
 (``--scipy-fraction``, default 0.1: its cost is linear in the periods) and its time is
@@ -88,16 +89,17 @@ def timed(fn, repeats):
 
 
 class KernelClock:
-    """Wall time spent inside the compiled kernels (the period map's ``advance`` and the flow
-    kernel's ``run``: the ctypes calls and their array layout), the Lyapunov steps pilot
-    (``choose_steps``, itself mostly kernel calls) apart; installed around the classes'
-    methods for the whole benchmark."""
+    """Wall time spent inside the compiled kernels (the period map's ``advance`` and
+    ``restarts``, the flow kernel's ``run``: the ctypes calls and their array layout), the
+    Lyapunov steps pilot (``choose_steps``, itself mostly kernel calls) apart, and the
+    kernel calls outside the pilot (``run``: for the spectrum, its measured run); installed
+    around the classes' methods for the whole benchmark."""
 
     def __init__(self):
         from sleigh.analysis import lyapunov as ly
 
-        self.kernel = 0.0
-        self.pilot = 0.0
+        self.kernel = self.pilot = self.run = 0.0
+        self.depth = 0  # > 0 inside the pilot
         clock = self
 
         def wrap(owner, name, attr):
@@ -105,27 +107,34 @@ class KernelClock:
 
             def timed_call(*a, **k):
                 t0 = time.perf_counter()
+                clock.depth += attr == "pilot"
                 try:
                     return fn(*a, **k)
                 finally:
-                    setattr(clock, attr, getattr(clock, attr) + time.perf_counter() - t0)
+                    dt = time.perf_counter() - t0
+                    clock.depth -= attr == "pilot"
+                    setattr(clock, attr, getattr(clock, attr) + dt)
+                    if attr == "kernel" and not clock.depth:
+                        clock.run += dt
 
             setattr(owner, name, timed_call)
 
         wrap(compiled.CompiledPeriodMap, "advance", "kernel")
+        wrap(compiled.CompiledPeriodMap, "restarts", "kernel")
         wrap(compiled.CompiledFlow, "run", "kernel")
         wrap(ly, "choose_steps", "pilot")
 
     def reset(self):
-        self.kernel = self.pilot = 0.0
+        self.kernel = self.pilot = self.run = 0.0
 
 
 def shared(fn, clock, repeats):
-    """``timed`` and the share of the wall time spent in the kernels (and in the pilot)."""
+    """``timed`` and the shares of the wall time spent in the kernels, in the pilot and in
+    the kernels outside the pilot."""
     clock.reset()
     out = timed(fn, repeats)
     wall = sum(out[1])
-    return out + (clock.kernel / wall, clock.pilot / wall)
+    return out + (clock.kernel / wall, clock.pilot / wall, clock.run / wall)
 
 
 FIVE_POINTS = dict(m_s=1.0, I_s=0.5, d1=0.2, m_2=0.1, m_3=0.1, m_4=0.1, m_5=0.1, a_1=0.1,
@@ -271,7 +280,7 @@ def main(argv=None) -> int:
     print(f"{'workload':<28}{'default s':>10}{'(CPU s)':>9}{'kernel':>8}{'scipy s':>10}"
           f"{'(scaled from)':>14}{'ratio':>8}")
     for name, (ours, theirs, scale) in work.items():
-        t_o, all_o, c_o, _, share, _ = shared(ours, clock, args.repeats)
+        t_o, all_o, c_o, _, share, _, _ = shared(ours, clock, args.repeats)
         row = {"workload": name, "default_s": t_o, "default_runs": all_o,
                "default_cpu_s": c_o, "kernel_share": share}
         if theirs is None or args.no_scipy:
@@ -294,33 +303,34 @@ def main(argv=None) -> int:
     print()
     lyap = {}
     for transient in (100, 0):
-        t_l, all_l, c_l, res, share, pilot = shared(
+        t_l, all_l, c_l, res, share, pilot, run = shared(
             lambda tr=transient: lyapunov_spectrum(sl, y0, periods=20, transient=tr), clock,
             args.repeats)
         per = N * (res.transient + res.periods)
         lyap[transient] = {"seconds": t_l, "runs": all_l, "cpu_seconds": c_l,
                            "rate": per / t_l, "rate_cpu": per / c_l, "kernel_share": share,
-                           "pilot_share": pilot, "steps": res.steps.to_dict()}
+                           "pilot_share": pilot, "run_share": run,
+                           "steps": res.steps.to_dict()}
         print(f"lyapunov_spectrum(periods=20, transient={transient}), {N} random-parameter "
               f"trajectories ({res.backend}): median {t_l:.3f} s "
               f"(runs {', '.join(f'{v:.2f}' for v in all_l)}) -> {per / t_l:.3g} "
               f"trajectory-periods/s of wall time, {per / c_l:.3g} per CPU second; "
               f"{100 * share:.1f}% of the time in the compiled map ({100 * pilot:.1f}% the "
-              f"steps pilot, {100 * (share - pilot):.1f}% the run); {res.steps.line()}")
+              f"steps pilot, {100 * run:.1f}% the run); {res.steps.line()}")
     # the same at transient 0 on a law written for the benchmark, not shipped: five points
     # (benchmarks/laws/five_points.toml, 21 parameters, a time/parameter table 4x the step's
     # work), generated into a temporary folder, m_1, b_1 and r drawn for N members
     fp = five_points_ensemble(N, rng)
     lyapunov_spectrum(fp, np.array([0.5, 0.1]), periods=2)
-    t_f, all_f, c_f, res, share, pilot = shared(
+    t_f, all_f, c_f, res, share, pilot, run = shared(
         lambda: lyapunov_spectrum(fp, np.array([0.5, 0.1]), periods=20, transient=0), clock,
         args.repeats)
     lyap["five_points"] = {"seconds": t_f, "runs": all_f, "cpu_seconds": c_f,
-                           "kernel_share": share, "pilot_share": pilot,
+                           "kernel_share": share, "pilot_share": pilot, "run_share": run,
                            "steps": res.steps.to_dict()}
     print(f"the same, transient=0, on the benchmark law five_points ({N} members): median "
           f"{t_f:.3f} s (runs {', '.join(f'{v:.2f}' for v in all_f)}); {100 * share:.1f}% in "
-          f"the compiled map ({100 * pilot:.1f}% the steps pilot, {100 * (share - pilot):.1f}% "
+          f"the compiled map ({100 * pilot:.1f}% the steps pilot, {100 * run:.1f}% "
           f"the run); {res.steps.line()}")
     t_l, all_l, c_l = (lyap[100][k] for k in ("seconds", "runs", "cpu_seconds"))
     per = N * 120

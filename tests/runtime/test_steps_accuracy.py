@@ -351,3 +351,26 @@ def test_spectrum_statistics_match_a_per_trajectory_computation():
         np.testing.assert_allclose(one.exponents, r.exponents[i], rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(one.stderr, r.stderr[i], rtol=1e-10, atol=1e-14)
         assert one.message == r.message[i] and one.converged == r.converged[i]
+
+
+@pytest.mark.parametrize("periods, transient, checked", [(20, 0, False), (20, 10, False),
+                                                         (40, 0, True), (40, 100, True)])
+def test_the_end_is_checked_where_the_pilot_did_not_reach_it(periods, transient, checked,
+                                                              monkeypatch):
+    """The steps are checked again on the final states (a pilot of follow=0) only where the
+    last pilot did not follow its sample to within its sampling of the run's end."""
+    N = 16
+    s = random_ensemble(N)
+    calls = []
+    real = ly.choose_steps
+
+    def spy(*a, **k):
+        calls.append(k.get("follow"))
+        return real(*a, **k)
+
+    monkeypatch.setattr(ly, "choose_steps", spy)
+    r = lyapunov_spectrum(s, np.array([5.0, 0.0]), periods=periods, transient=transient,
+                          backend=BACKEND)
+    assert (0 in calls) == checked, calls
+    assert len(calls) == 1 + (transient > 0) + checked
+    assert r.steps.meets and r.steps.states > 0
