@@ -36,7 +36,10 @@ over the call's periods; the fraction without the table is printed too. The peak
 multiply-add loop sized from the CPU's
 flags (width and accumulators, see ``cpu_vector``), compiled with the same flags; the
 kernel's fraction of it is per second of CPU time of one core, from the best of the one-thread
-runs (the peak is the best of its runs too).
+runs (the peak is the best of its runs too), and from ``--pairs`` pairs of a one-thread
+kernel run and a one-thread run of the loop back to back on the same core (the process
+pinned to it for the pair; the median of their ratios, with quartiles and range: the
+kernel's speed moves between the table's runs on a shared host where the loop's does not).
 
     python benchmarks/bench_lyapunov.py [--trajectories 10000] [--periods 20] [--repeats 5]
 """
@@ -44,6 +47,7 @@ runs (the peak is the best of its runs too).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -170,29 +174,65 @@ def cpu_vector() -> dict:
     return {"isa": "SSE2", "width": 2, "registers": 16, "accumulators": 12, "fma": False}
 
 
-def measured_peak(threads: int, vec: dict, repeats: int = 5) -> tuple[float, float] | None:
-    """GFLOP/s of independent fused multiply-adds on ``threads`` threads (best of a few),
-    ``vec['accumulators']`` chains of ``vec['width']`` doubles (:func:`cpu_vector`): per
-    second of wall time, and per second of CPU time of one core."""
-    if compiled.unavailable_reason() is not None:
-        return None
-    with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp) / "peak.c"
-        exe = Path(tmp) / "peak"
+class PeakLoop:
+    """The FMA loop of :data:`PEAK_C`, ``vec['accumulators']`` chains of ``vec['width']``
+    doubles (:func:`cpu_vector`), compiled once with the kernel's flags (a context manager;
+    ``None`` where it does not build): ``run(threads, iters) -> (wall s, CPU s, flops)``."""
+
+    def __init__(self, vec: dict):
+        self.vec = vec
+        self._tmp = tempfile.TemporaryDirectory()
+        self.exe = None
+        if compiled.unavailable_reason() is not None:
+            return
+        src = Path(self._tmp.name) / "peak.c"
+        exe = Path(self._tmp.name) / "peak"
         src.write_text(PEAK_C.replace("@WIDTH@", str(vec["width"]))
                        .replace("@ACC@", str(vec["accumulators"])))
         r = subprocess.run([compiled.compiler(), "-O3", "-march=native", "-pthread", "-o",
                             str(exe), str(src)], capture_output=True, text=True)
-        if r.returncode:
+        if not r.returncode:
+            self.exe = exe
+
+    def run(self, threads: int, iters: int = 20_000_000) -> tuple[float, float, float]:
+        out = subprocess.run([str(self.exe), str(threads), str(iters)], capture_output=True,
+                             text=True).stdout.split()
+        flops = threads * iters * self.vec["accumulators"] * self.vec["width"] * 2
+        return float(out[0]), float(out[1]), float(flops)
+
+    def __enter__(self):
+        return self if self.exe is not None else None
+
+    def __exit__(self, *exc):
+        self._tmp.cleanup()
+
+
+@contextlib.contextmanager
+def pinned(i: int):
+    """The process on the ``i``-th of its allowed cores (modulo their number) for the block,
+    where the platform can pin (Linux), else unchanged."""
+    get = getattr(os, "sched_getaffinity", None)
+    if get is None:
+        yield
+        return
+    allowed = sorted(get(0))
+    os.sched_setaffinity(0, {allowed[i % len(allowed)]})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, allowed)
+
+
+def measured_peak(threads: int, vec: dict, repeats: int = 5) -> tuple[float, float] | None:
+    """GFLOP/s of independent fused multiply-adds on ``threads`` threads (best of a few)
+    (:class:`PeakLoop`): per second of wall time, and per second of CPU time of one core."""
+    with PeakLoop(vec) as loop:
+        if loop is None:
             return None
-        iters = 20_000_000
-        best, best_cpu = math.inf, math.inf
-        for _ in range(repeats):
-            out = subprocess.run([str(exe), str(threads), str(iters)], capture_output=True,
-                                 text=True).stdout.split()
-            best, best_cpu = min(best, float(out[0])), min(best_cpu, float(out[1]))
-    flops = threads * iters * vec["accumulators"] * vec["width"] * 2
-    return flops / best / 1e9, flops / best_cpu / 1e9 / threads
+        runs = [loop.run(threads) for _ in range(repeats)]
+    flops = runs[0][2]
+    return (flops / min(r[0] for r in runs) / 1e9,
+            flops / min(r[1] for r in runs) / 1e9 / threads)
 
 
 def nominal_ghz() -> float | None:
@@ -251,7 +291,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sample-periods", type=int, default=20)
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--pairs", type=int, default=20,
-                    help="back-to-back pairs of the defaults and the kernel alone")
+                    help="back-to-back pairs of the defaults and the kernel alone (and of "
+                         "the one-thread kernel and the FMA loop)")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
     for name, least in (("trajectories", 1), ("periods", 2), ("repeats", 1), ("pairs", 1)):
@@ -405,17 +446,37 @@ def main(argv=None) -> int:
           f"(ratio of the medians); {auto.steps} steps, estimated error {auto.error:.1e}, "
           f"{err_auto:.1e} on the {nS} states")
     # the same share from pairs run back to back (the host's speed moves between the
-    # table's repeats): defaults then kernel, kernel then defaults, alternately
+    # table's repeats): defaults then kernel, kernel then defaults, alternately; and the
+    # kernel on one thread beside the FMA loop on one thread (CPU seconds), for its share
+    # of the peak
     defaults = contenders[0][3]
     pair_ratios = []
-    for i in range(args.pairs):
-        t = {}
-        for name, fn in ((("d", defaults), ("k", lambda: kernel_only(kernel))) if i % 2 == 0
-                         else (("k", lambda: kernel_only(kernel)), ("d", defaults))):
-            t0 = time.perf_counter()
-            fn()
-            t[name] = time.perf_counter() - t0
-        pair_ratios.append(t["k"] / t["d"])
+    peak_pairs = []  # (CPU s of the one-thread kernel, the FMA loop's (wall, CPU, flops))
+    vec = cpu_vector()
+    with PeakLoop(vec) as loop:
+        for i in range(args.pairs):
+            t = {}
+            for name, fn in ((("d", defaults), ("k", lambda: kernel_only(kernel)))
+                             if i % 2 == 0 else
+                             (("k", lambda: kernel_only(kernel)), ("d", defaults))):
+                t0 = time.perf_counter()
+                fn()
+                t[name] = time.perf_counter() - t0
+            pair_ratios.append(t["k"] / t["d"])
+            if loop is not None:
+                # both on the same core (the process pinned to it for the pair, the loop's
+                # process inheriting it), the cores taken in turn
+                order = (0, 1) if i % 2 == 0 else (1, 0)
+                got = {}
+                with pinned(i):
+                    for which in order:
+                        if which == 0:
+                            c0 = _cpu()
+                            kernel_only(kernel1)
+                            got[0] = _cpu() - c0
+                        else:
+                            got[1] = loop.run(1, 100_000_000)
+                peak_pairs.append((got[0], got[1]))
     pr = np.sort(pair_ratios)
     q1, q3 = np.quantile(pr, [0.25, 0.75])
     paired = {"pairs": len(pr), "median": float(np.median(pr)), "q1": float(q1),
@@ -440,7 +501,6 @@ def main(argv=None) -> int:
     best_one = N * per / min(cpus["sleigh kernel only, 1 thread"])
     gflops_core = best_one * (per_tp + table_tp) / 1e9
     gflops_step = best_one * per_tp / 1e9
-    vec = cpu_vector()
     peak_one = measured_peak(1, vec)
     peak_all = measured_peak(cores, vec)
     print()
@@ -459,6 +519,18 @@ def main(argv=None) -> int:
               f"): {gflops_core:.1f} GFLOP/s per CPU second = "
               f"{100 * fraction:.0f}% of the measured peak of one core ({gflops_step:.1f}, "
               f"{100 * gflops_step / peak_one[1]:.0f}%, counting the steps' flops only)")
+    paired_peak = None
+    if peak_pairs:
+        # each pair: the kernel's GFLOP/s per CPU second over the loop's, run back to back
+        fr = np.sort([(N * per * (per_tp + table_tp) / kc) / (fl / lc)
+                      for kc, (_lw, lc, fl) in peak_pairs])
+        q1, q3 = np.quantile(fr, [0.25, 0.75])
+        paired_peak = {"pairs": len(fr), "median": float(np.median(fr)), "q1": float(q1),
+                       "q3": float(q3), "min": float(fr[0]), "max": float(fr[-1])}
+        print(f"paired, {len(fr)} pairs back to back: the one-thread kernel at "
+              f"{100 * paired_peak['median']:.0f}% of the FMA loop on one thread, both on "
+              f"the same core (median; quartiles {100 * q1:.0f}-{100 * q3:.0f}%, range "
+              f"{100 * fr[0]:.0f}-{100 * fr[-1]:.0f}%; per CPU second)")
     ghz = nominal_ghz()
     if ghz:
         units = 2 if vec["fma"] else 1
@@ -475,6 +547,7 @@ def main(argv=None) -> int:
             "flops_of_the_steps": per_tp,
             "gflops_per_core_second": gflops_core, "cpu": vec, "peak_one_core": peak_one,
             "peak_all_cores": peak_all, "fraction_of_peak": fraction,
+            "fraction_of_peak_paired": paired_peak,
             "load_start": load0, "load_end": load1}, indent=2, default=float))
     return 0
 
