@@ -207,6 +207,14 @@ class PeakLoop:
         self._tmp.cleanup()
 
 
+def spread(values) -> dict:
+    """The median, quartiles and range of paired ratios, with their count."""
+    v = np.sort(np.asarray(values, dtype=float))
+    q1, q3 = np.quantile(v, [0.25, 0.75])
+    return {"pairs": len(v), "median": float(np.median(v)), "q1": float(q1), "q3": float(q3),
+            "min": float(v[0]), "max": float(v[-1])}
+
+
 @contextlib.contextmanager
 def pinned(i: int):
     """The process on the ``i``-th of its allowed cores (modulo their number) for the block,
@@ -477,13 +485,11 @@ def main(argv=None) -> int:
                         else:
                             got[1] = loop.run(1, 100_000_000)
                 peak_pairs.append((got[0], got[1]))
-    pr = np.sort(pair_ratios)
-    q1, q3 = np.quantile(pr, [0.25, 0.75])
-    paired = {"pairs": len(pr), "median": float(np.median(pr)), "q1": float(q1),
-              "q3": float(q3), "min": float(pr[0]), "max": float(pr[-1])}
-    print(f"paired, {len(pr)} pairs back to back: the defaults' rate is "
+    paired = spread(pair_ratios)
+    print(f"paired, {paired['pairs']} pairs back to back: the defaults' rate is "
           f"{100 * paired['median']:.1f}% of the kernel-only rate (median; quartiles "
-          f"{100 * q1:.1f}-{100 * q3:.1f}%, range {100 * pr[0]:.1f}-{100 * pr[-1]:.1f}%); "
+          f"{100 * paired['q1']:.1f}-{100 * paired['q3']:.1f}%, range "
+          f"{100 * paired['min']:.1f}-{100 * paired['max']:.1f}%); "
           f"the rest is the pilot that chooses the steps, the statistics and the messages")
 
     # ---- floating-point work against the FMA peak of this CPU
@@ -522,15 +528,13 @@ def main(argv=None) -> int:
     paired_peak = None
     if peak_pairs:
         # each pair: the kernel's GFLOP/s per CPU second over the loop's, run back to back
-        fr = np.sort([(N * per * (per_tp + table_tp) / kc) / (fl / lc)
-                      for kc, (_lw, lc, fl) in peak_pairs])
-        q1, q3 = np.quantile(fr, [0.25, 0.75])
-        paired_peak = {"pairs": len(fr), "median": float(np.median(fr)), "q1": float(q1),
-                       "q3": float(q3), "min": float(fr[0]), "max": float(fr[-1])}
-        print(f"paired, {len(fr)} pairs back to back: the one-thread kernel at "
-              f"{100 * paired_peak['median']:.0f}% of the FMA loop on one thread, both on "
-              f"the same core (median; quartiles {100 * q1:.0f}-{100 * q3:.0f}%, range "
-              f"{100 * fr[0]:.0f}-{100 * fr[-1]:.0f}%; per CPU second)")
+        paired_peak = spread([(N * per * (per_tp + table_tp) / kc) / (fl / lc)
+                              for kc, (_lw, lc, fl) in peak_pairs])
+        pp = {k: 100 * v for k, v in paired_peak.items() if k != "pairs"}
+        print(f"paired, {paired_peak['pairs']} pairs back to back: the one-thread kernel at "
+              f"{pp['median']:.0f}% of the FMA loop on one thread, both on the same core "
+              f"(median; quartiles {pp['q1']:.0f}-{pp['q3']:.0f}%, range "
+              f"{pp['min']:.0f}-{pp['max']:.0f}%; per CPU second)")
     ghz = nominal_ghz()
     if ghz:
         units = 2 if vec["fma"] else 1
