@@ -207,6 +207,70 @@ class PeakLoop:
         self._tmp.cleanup()
 
 
+def flops_of(system, steps: int, per: int):
+    """The kernel's floating-point work from its own operation counts
+    (:func:`sleigh.tangent.compiled.kernel_stats`): ``(main_ops, gs, per_tp, pre_ops, trig,
+    table_tp)``, the adds, subtracts and multiplies of a step (an FMA two, sign changes
+    not counted), the Gram-Schmidt step, their sum per trajectory-period at ``steps``, the
+    table's operations and sines and cosines a step, and the table's flops per
+    trajectory-period (a vector sin or cos about 30 flops, for every step of a period, once
+    per call of ``per`` periods)."""
+    st = compiled.kernel_stats(system)
+    main_ops = sum(v for k, v in st["main"].items() if k != "neg")
+    m = system.dimension
+    gs = m * (m - 1) // 2 * 4 * m + m * (2 * m + 1)  # projections, norms, scalings
+    per_tp = steps * main_ops + gs
+    trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
+    pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos", "neg"))
+    return main_ops, gs, per_tp, pre_ops, trig, steps * (pre_ops + 30 * trig) / per
+
+
+def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | None:
+    """The same pinned pairs (the one-thread kernel against the FMA loop) on the benchmark
+    law ``five_points`` (benchmarks/laws/five_points.toml, not shipped; generated into a
+    temporary folder by ``bench_analyses.five_points_ensemble``), ``N`` members at the
+    steps its defaults choose, ``per`` periods a call; with the table alone (a call of no
+    period) as a share of a call."""
+    from bench_analyses import five_points_ensemble
+
+    fp = five_points_ensemble(N, rng)
+    y0 = np.array([0.5, 0.1])
+    steps = lyapunov_spectrum(fp, y0, periods=per, transient=0).steps_per_period
+    main_ops, _gs, per_tp, pre_ops, trig, table_tp = flops_of(fp, steps, per)
+    pm = compiled.CompiledPeriodMap(fp, steps=steps, threads=1)
+    p = np.ascontiguousarray(fp.p.reshape(N, -1))
+    y = np.broadcast_to(y0, (N, 2)).copy()
+    Q = np.broadcast_to(np.eye(pm.m), (N, pm.m, pm.m)).copy()
+    h = np.broadcast_to(np.asarray(fp.period, dtype=float), (N,)) / steps
+    t0 = np.zeros(N)
+    pm.advance(y, Q, t0, p, h, 1, 1e8, block=1)
+    out, tables, calls = [], [], []
+    with PeakLoop(vec) as loop:
+        for i in range(pairs):
+            with pinned(i):
+                c0 = _cpu()
+                pm.advance(y, Q, t0, p, h, 0, 1e8, block=1)  # the table alone
+                c1 = _cpu()
+                pm.advance(y, Q, t0, p, h, per, 1e8, block=max(1, per // 10))
+                kc = _cpu() - c1
+                _lw, lc, fl = loop.run(1, 100_000_000)
+            tables.append(c1 - c0)
+            calls.append(kc)
+            out.append((N * per * (per_tp + table_tp) / kc) / (fl / lc))
+    res = spread(out)
+    res.update(steps=steps, step_ops=main_ops, table_ops=pre_ops, table_trig=trig,
+               flops_per_trajectory_period=per_tp + table_tp,
+               table_share=float(np.median(tables) / np.median(calls)))
+    pp = {k: 100 * v for k, v in res.items() if k in ("median", "q1", "q3", "min", "max")}
+    print(f"the benchmark law five_points ({N} members, {steps} steps chosen, {per} periods a "
+          f"call): {main_ops} operations a step, the table {pre_ops} and {trig} sin/cos a "
+          f"step, {per_tp + table_tp:.0f} flops per trajectory-period; paired, {pairs} pairs "
+          f"on one core: the kernel at {pp['median']:.0f}% of the FMA loop (quartiles "
+          f"{pp['q1']:.0f}-{pp['q3']:.0f}%, range {pp['min']:.0f}-{pp['max']:.0f}%); the "
+          f"table alone {100 * res['table_share']:.0f}% of a call")
+    return res
+
+
 def spread(values) -> dict:
     """The median, quartiles and range of paired ratios, with their count."""
     v = np.sort(np.asarray(values, dtype=float))
@@ -493,15 +557,7 @@ def main(argv=None) -> int:
           f"the rest is the pilot that chooses the steps, the statistics and the messages")
 
     # ---- floating-point work against the FMA peak of this CPU
-    st = compiled.kernel_stats(system)
-    main_ops = sum(v for k, v in st["main"].items() if k != "neg")
-    gs = 2 * 2 * 2 + 2 * 2 + 2 * 3  # one projection, two norms, scaling (m = 2)
-    per_tp = auto.steps * main_ops + gs
-    # the table: its adds, multiplies and divisions, a vector sin or cos about 30 flops,
-    # for every step of a period, once per call (one call of `per` periods here)
-    trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
-    pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos", "neg"))
-    table_tp = auto.steps * (pre_ops + 30 * trig) / per
+    main_ops, gs, per_tp, pre_ops, trig, table_tp = flops_of(system, auto.steps, per)
     # the best of the one-thread kernel runs, as the peak is the best of its runs: the least
     # disturbed run of each, on a machine that other work may share
     best_one = N * per / min(cpus["sleigh kernel only, 1 thread"])
@@ -540,6 +596,9 @@ def main(argv=None) -> int:
         units = 2 if vec["fma"] else 1
         print(f"nominal: {ghz:.2f} GHz x {units} FMA units x {vec['width']} doubles x 2 = "
               f"{ghz * units * vec['width'] * 2:.0f} GFLOP/s per core")
+    law = None
+    if peak_pairs:
+        law = law_against_peak(vec, args.pairs, N, per, rng)
     print(f"load average at end {', '.join(f'{v:.2f}' for v in load1)}")
     if args.json:
         Path(args.json).write_text(json.dumps({
@@ -551,7 +610,7 @@ def main(argv=None) -> int:
             "flops_of_the_steps": per_tp,
             "gflops_per_core_second": gflops_core, "cpu": vec, "peak_one_core": peak_one,
             "peak_all_cores": peak_all, "fraction_of_peak": fraction,
-            "fraction_of_peak_paired": paired_peak,
+            "fraction_of_peak_paired": paired_peak, "benchmark_law": law,
             "load_start": load0, "load_end": load1}, indent=2, default=float))
     return 0
 
