@@ -136,19 +136,13 @@ def one_period(make_map, k: int, y, p, per, t0, blowup: float) -> np.ndarray:
 def period_maps(make_map, k: int, starts, p, per, t0, blowup: float) -> np.ndarray:
     """The one-period maps of ``k`` steps from ``R`` states of each trajectory, ``starts``
     (M, R, n), row ``i``'s with its parameters ``p[i]``, period ``per[i]`` and phase
-    ``t0[i]``: (M, R, n), NaN where a period failed. A map that restarts (the compiled
-    one: :meth:`sleigh.tangent.compiled.CompiledPeriodMap.restarts`) builds one
-    time/parameter table per block of trajectories for all ``R`` states; the others make
-    one call of one period on all the states. The same bits as :func:`one_period`."""
+    ``t0[i]``: (M, R, n), NaN where a period failed (the maps' ``restarts``: the compiled
+    one builds one time/parameter table per block of trajectories for all ``R`` states).
+    The same bits as :func:`one_period`."""
     pm = make_map(k)
-    M, R, n = starts.shape
-    if hasattr(pm, "restarts"):
-        return np.concatenate([pm.restarts(np.ascontiguousarray(starts[:, a:a + KMAX]), t0, p,
-                                           per / k, blowup) for a in range(0, R, KMAX)],
-                              axis=1)
-    flat = one_period(make_map, k, starts.reshape(M * R, n), np.repeat(p, R, axis=0),
-                      np.repeat(per, R), np.repeat(t0, R), blowup)
-    return flat.reshape(M, R, n)
+    R = starts.shape[1]
+    return np.concatenate([pm.restarts(np.ascontiguousarray(starts[:, a:a + KMAX]), t0, p,
+                                       per / k, blowup) for a in range(0, R, KMAX)], axis=1)
 
 
 def _worst(e: np.ndarray) -> float:

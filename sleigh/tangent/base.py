@@ -40,3 +40,10 @@ class PeriodMap(Protocol):
         ``trace=True``: a sixth value, the state after each period (N, nper, n), with
         ``nper <= KMAX``."""
         ...
+
+    def restarts(self, starts: np.ndarray, t0, p, h, blowup: float) -> np.ndarray:
+        """The one-period map (``Q = I``, no re-orthonormalisation) of each of ``R <= KMAX``
+        states per trajectory, ``starts`` (N, R, n), row ``i``'s with its phase, parameters
+        and step: (N, R, n), NaN where a period failed; the bits of ``advance(starts[:, r],
+        I, t0, p, h, 1, blowup, block=-1)`` where it did not."""
+        ...

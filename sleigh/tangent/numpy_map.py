@@ -87,3 +87,14 @@ class NumpyPeriodMap:
                 z[:, n:n + m * m] = q.reshape(N, m * m)
         out = (z[:, :n], z[:, n:n + m * m].reshape(N, m, m), logsum, divint, fail)
         return out + (states,) if trace else out
+
+    def restarts(self, starts, t0, p, h, blowup: float):
+        """See :class:`sleigh.tangent.base.PeriodMap`: one call of one period on all the
+        ``N x R`` states (numpy has no table to share)."""
+        N, R, n = starts.shape
+        M = N * R
+        Q = np.broadcast_to(np.eye(self.m), (M, self.m, self.m)).copy()
+        rep = [np.repeat(np.broadcast_to(np.asarray(a, dtype=float), (N,)), R) for a in (t0, h)]
+        out = self.advance(starts.reshape(M, n), Q, rep[0], np.repeat(p, R, axis=0), rep[1], 1,
+                           blowup, block=-1)
+        return np.where((out[4] < 0)[:, None], out[0], np.nan).reshape(N, R, n)

@@ -134,13 +134,14 @@ def test_pilot_maps_are_those_of_a_call_of_one_period(follow, monkeypatch):
     np.testing.assert_array_equal(seen["img"], seen["cache"][accuracy.PILOT_STEPS])
 
 
-def test_restarts_are_calls_of_one_period():
-    """The compiled map's restarts give, state by state, the bits of a call of one period
-    (NaN where it fails: not finite, or beyond the blow-up bound), on an ensemble whose
-    size is no multiple of a block of lanes."""
+@pytest.mark.parametrize("backend", sorted({"numpy", BACKEND}))
+def test_restarts_are_calls_of_one_period(backend):
+    """A map's restarts give, state by state, the bits of a call of one period (NaN where it
+    fails: not finite, or beyond the blow-up bound), on an ensemble whose size is no
+    multiple of a block of lanes (the compiled map: one table per block for all states)."""
     N, R = 37, 9
     s = random_ensemble(N, seed=3)
-    pm = period_map(s, steps=40, backend=BACKEND)
+    pm = period_map(s, steps=40, backend=backend)
     rng = np.random.default_rng(2)
     starts = np.c_[rng.uniform(-2, 5, N * R), rng.uniform(-1, 1, N * R)].reshape(N, R, 2)
     starts[3, 4] = np.nan
@@ -155,8 +156,9 @@ def test_restarts_are_calls_of_one_period():
                          t0, p, h, 1, 1e8, block=-1)
         want = np.where((out[4] < 0)[:, None], out[0], np.nan)
         np.testing.assert_array_equal(got[:, r], want)
-    with pytest.raises(sleigh.SleighError, match="restarts per call"):
-        pm.restarts(np.zeros((2, 33, 2)), t0[:2], p[:2], h[:2], 1e8)
+    if backend == "compiled":
+        with pytest.raises(sleigh.SleighError, match="restarts per call"):
+            pm.restarts(np.zeros((2, 33, 2)), t0[:2], p[:2], h[:2], 1e8)
 
 
 def test_estimator_follows_the_error():
