@@ -250,13 +250,11 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
             with pinned(i):
                 c0 = _cpu()
                 pm.advance(y, Q, t0, p, h, 0, 1e8, block=1)  # the table alone
-                c1 = _cpu()
-                pm.advance(y, Q, t0, p, h, per, 1e8, block=max(1, per // 10))
-                kc = _cpu() - c1
-                _lw, lc, fl = loop.run(1, 100_000_000)
-            tables.append(c1 - c0)
-            calls.append(kc)
-            out.append((N * per * (per_tp + table_tp) / kc) / (fl / lc))
+                tables.append(_cpu() - c0)
+            pair = pinned_pair(i, lambda: pm.advance(y, Q, t0, p, h, per, 1e8,
+                                                     block=max(1, per // 10)), loop)
+            calls.append(pair[0])
+            out.append(of_loop(N * per * (per_tp + table_tp), pair))
     res = spread(out)
     res.update(steps=steps, step_ops=main_ops, table_ops=pre_ops, table_trig=trig,
                flops_per_trajectory_period=per_tp + table_tp,
@@ -269,6 +267,28 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
           f"{pp['q1']:.0f}-{pp['q3']:.0f}%, range {pp['min']:.0f}-{pp['max']:.0f}%); the "
           f"table alone {100 * res['table_share']:.0f}% of a call")
     return res
+
+
+def pinned_pair(i: int, kernel, loop: PeakLoop, kernel_first: bool = True):
+    """``kernel()`` and the FMA loop on one thread (100 million iterations) back to back on
+    the same core (:func:`pinned`; the loop's process inherits it), in the order asked:
+    ``(CPU s of the kernel, (wall s, CPU s, flops) of the loop)``."""
+    got = {}
+    with pinned(i):
+        for which in ("kernel", "loop") if kernel_first else ("loop", "kernel"):
+            if which == "kernel":
+                c0 = _cpu()
+                kernel()
+                got[which] = _cpu() - c0
+            else:
+                got[which] = loop.run(1, 100_000_000)
+    return got["kernel"], got["loop"]
+
+
+def of_loop(flops: float, pair) -> float:
+    """The kernel's flops per CPU second over the loop's, for a :func:`pinned_pair`."""
+    kc, (_lw, lc, fl) = pair
+    return (flops / kc) / (fl / lc)
 
 
 def spread(values) -> dict:
@@ -536,19 +556,8 @@ def main(argv=None) -> int:
                 t[name] = time.perf_counter() - t0
             pair_ratios.append(t["k"] / t["d"])
             if loop is not None:
-                # both on the same core (the process pinned to it for the pair, the loop's
-                # process inheriting it), the cores taken in turn
-                order = (0, 1) if i % 2 == 0 else (1, 0)
-                got = {}
-                with pinned(i):
-                    for which in order:
-                        if which == 0:
-                            c0 = _cpu()
-                            kernel_only(kernel1)
-                            got[0] = _cpu() - c0
-                        else:
-                            got[1] = loop.run(1, 100_000_000)
-                peak_pairs.append((got[0], got[1]))
+                peak_pairs.append(pinned_pair(i, lambda: kernel_only(kernel1), loop,
+                                              kernel_first=i % 2 == 0))
     paired = spread(pair_ratios)
     print(f"paired, {paired['pairs']} pairs back to back: the defaults' rate is "
           f"{100 * paired['median']:.1f}% of the kernel-only rate (median; quartiles "
@@ -584,8 +593,8 @@ def main(argv=None) -> int:
     paired_peak = None
     if peak_pairs:
         # each pair: the kernel's GFLOP/s per CPU second over the loop's, run back to back
-        paired_peak = spread([(N * per * (per_tp + table_tp) / kc) / (fl / lc)
-                              for kc, (_lw, lc, fl) in peak_pairs])
+        paired_peak = spread([of_loop(N * per * (per_tp + table_tp), pair)
+                              for pair in peak_pairs])
         pp = {k: 100 * v for k, v in paired_peak.items() if k != "pairs"}
         print(f"paired, {paired_peak['pairs']} pairs back to back: the one-thread kernel at "
               f"{pp['median']:.0f}% of the FMA loop on one thread, both on the same core "
