@@ -11,7 +11,9 @@ from sleigh.tangent.base import KMAX
 from sleigh.tangent.casadi_step import field_function, step_function
 
 LANES = 4  # trajectories per GCC vector (one AVX2 register: measured in docs/performance.md)
-GROUPS = 2  # independent groups of lanes interleaved in one call
+#: independent groups of lanes interleaved in one call: one, since two gained nothing
+#: measurable and doubled the table a period reads (docs/performance.md, "The kernel")
+GROUPS = 1
 
 
 class UnsupportedOperation(SleighError):

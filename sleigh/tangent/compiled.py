@@ -11,13 +11,14 @@ a table computed once per call for the stage times of a period: the law is perio
 period, so these values repeat every period. The RK8 tableau around the field is written by
 :func:`emit_rk` as short loops over the state's components, each coefficient ``h a_ij`` (per
 lane, once per call) loaded once for all the components of a stage, so that each
-multiply-add of the stage sums reads one operand from memory; ``GROUPS`` independent groups
-of lanes are interleaved so that one group's chain of stages overlaps the other's (both
-choices measured in docs/performance.md, "The kernel"). sin and
-cos are evaluated branch-free on the vectors (fdlibm's kernels after a Cody–Waite reduction
-by pi/2; libm beyond 1e6). Around the step sits a driver with the casadi external calling
-convention that advances ``GROUPS x LANES`` trajectories by ``nper`` periods,
-re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
+multiply-add of the stage sums reads one operand from memory. ``GROUPS`` groups of lanes
+per call (default one) can be interleaved so that one group's chain of stages overlaps the
+other's; that gained nothing measurable and doubled the table a period reads, which then
+no longer fit a core's L2 on a law with a large table (both choices measured in
+docs/performance.md, "The kernel"). sin and cos are evaluated branch-free on the vectors
+(fdlibm's kernels after a Cody–Waite reduction by pi/2; libm beyond 1e6). Around the step
+sits a driver with the casadi external calling convention that advances ``GROUPS x LANES``
+trajectories by ``nper`` periods, re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
 the logarithms of the norms for each block of periods, the integral of the divergence and a
 per-trajectory failure flag (NaN or ``|y| > blowup``). ``hoist=False`` writes the whole
 CasADi RK8 step (:func:`sleigh.tangent.casadi_step.step_function`) instead, nothing hoisted:
