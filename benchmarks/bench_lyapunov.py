@@ -207,6 +207,11 @@ class PeakLoop:
         self._tmp.cleanup()
 
 
+#: the table's sines and cosines in the kernel's counts (a pair of one angle, ``sincos``, is
+#: one reduction and the two polynomials that a lone sine or cosine makes too)
+TRIG = ("sin", "cos", "sincos")
+
+
 def flops_of(system, steps: int, per: int):
     """The kernel's floating-point work from its own operation counts
     (:func:`sleigh.tangent.compiled.kernel_stats`): ``(main_ops, gs, per_tp, pre_ops, trig,
@@ -220,8 +225,8 @@ def flops_of(system, steps: int, per: int):
     m = system.dimension
     gs = m * (m - 1) // 2 * 4 * m + m * (2 * m + 1)  # projections, norms, scalings
     per_tp = steps * main_ops + gs
-    trig = st["pre"].get("sin", 0) + st["pre"].get("cos", 0)
-    pre_ops = sum(v for k, v in st["pre"].items() if k not in ("sin", "cos", "neg"))
+    trig = sum(st["pre"].get(k, 0) for k in TRIG)
+    pre_ops = sum(v for k, v in st["pre"].items() if k not in (*TRIG, "neg"))
     return main_ops, gs, per_tp, pre_ops, trig, steps * (pre_ops + 30 * trig) / per
 
 

@@ -49,15 +49,16 @@ ALWAYS vd vsign(vd x) { return vsel(x > 0, vbc(1.0), vsel(x < 0, vbc(-1.0), x));
 #define LIBM2(f, x, y) ({ vd r_, x_ = (x), y_ = (y); \
     for (int l = 0; l < W; ++l) r_[l] = f(x_[l], y_[l]); r_; })
 
-/* sin and cos on vectors: x = k pi/2 + r, |r| <= pi/4 (Cody-Waite, fdlibm constants), then
-   fdlibm's __kernel_sin / __kernel_cos polynomials; lanes with |x| > 1e6 use libm. */
-ALWAYS vd vsincos(vd x, long long shift) {
+/* sin x and cos x on vectors from one reduction: x = k pi/2 + r, |r| <= pi/4 (Cody-Waite,
+   fdlibm constants), then fdlibm's __kernel_sin / __kernel_cos polynomials, both of which a
+   lone sine or cosine needs too (the quadrant picks one); lanes with |x| > 1e6 use libm. */
+ALWAYS void vsincos_pair(vd x, vd* sn, vd* cs) {
     const double M = 6755399441055744.0; /* 1.5 * 2**52: rounds to the nearest integer */
     vd k = (x * 6.36619772367581382433e-01 + M) - M;
     vd r = x - k * 1.57079632673412561417e+00;
     r = r - k * 6.07710050630396597660e-11;
     r = r - k * 2.02226624871116645580e-21;
-    vl q = __builtin_convertvector(k, vl) + shift;
+    vl q = __builtin_convertvector(k, vl);
     vd z = r * r;
     vd s = r + (z * r) * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
         + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
@@ -67,17 +68,19 @@ ALWAYS vd vsincos(vd x, long long shift) {
         + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
         + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
         + z * -1.13596475577881948265e-11))))));
-    vd v = vsel((q & 1) != 0, c, s);
-    v = vsel((q & 2) != 0, -v, v);
+    vd u = vsel((q & 1) != 0, c, s), v = vsel((q & 1) != 0, s, c);
+    u = vsel((q & 2) != 0, -u, u);
+    v = vsel(((q + 1) & 2) != 0, -v, v);
     vl big = vabs(x) > 1e6, any = big;
     for (int l = 1; l < W; ++l) any[0] |= big[l];  /* branch-free: one test below */
     if (__builtin_expect(any[0] != 0, 0))
         for (int l = 0; l < W; ++l)
-            if (big[l]) v[l] = shift ? cos(x[l]) : sin(x[l]);
-    return v;
+            if (big[l]) { u[l] = sin(x[l]); v[l] = cos(x[l]); }
+    *sn = u;
+    *cs = v;
 }
-ALWAYS vd vsin(vd x) { return vsincos(x, 0); }
-ALWAYS vd vcos(vd x) { return vsincos(x, 1); }
+ALWAYS vd vsin(vd x) { vd s, c; vsincos_pair(x, &s, &c); return s; }
+ALWAYS vd vcos(vd x) { vd s, c; vsincos_pair(x, &s, &c); return c; }
 ALWAYS vd vload(const double* p) { vd v; memcpy(&v, p, sizeof v); return v; }
 ALWAYS void vstore(double* p, vd v) { memcpy(p, &v, sizeof v); }
 """
@@ -126,6 +129,69 @@ def _expression(op, a, ins, const):
         return f"vsel({a[0]} != 0, {a[1]}, vbc(0.0))"
     raise UnsupportedOperation(f"compiled backend: CasADi operation {op} is not supported; "
                                "use backend='numpy'")
+
+
+#: the largest integer multiple of an angle whose sine and cosine are made by rotation
+#: from those of the angle (see :func:`_angle_multiples`)
+MAX_MULTIPLE = 8
+
+
+def _angle_multiples(instr) -> dict:
+    """The sines and cosines of integer multiples of one angle, ``sin(k u)`` and ``cos(k u)``
+    with ``1 <= |k| <= MAX_MULTIPLE`` (``k u`` written as ``u + u``, ``2 * u``, ``3 * u``,
+    ``-u``, ...), where one angle ``u`` has at least two of them: ``{u: {slot: (func, k)}}``.
+    Such a family is made from one reduction of ``u`` (``vsincos_pair``) and the rotation
+    ``sin((k+1)u) = sin(ku) cos u + cos(ku) sin u``, ``cos((k+1)u) = cos(ku) cos u -
+    sin(ku) sin u``: a law whose points move at harmonics of one frequency (the benchmark
+    law's sin, cos of Omega t, 2 Omega t, 3 Omega t) pays one reduction and a few products a
+    stage time instead of a sine or cosine per harmonic, which were half of its table's
+    time (docs/performance.md, "The kernel"). The values differ from the direct ones by
+    rounding only."""
+    const = {outs[0]: c for op, _i, outs, c in instr if op == "OP_CONST"}
+    mult: dict[int, tuple[int, float]] = {}  # slot -> (angle, k): the slot is k * angle
+
+    def of(v):
+        return mult.get(v, (v, 1.0))
+
+    families: dict[int, dict[int, tuple[str, int]]] = {}
+    for op, ins, outs, _c in instr:
+        if op in ("OP_OUTPUT", "OP_CONST", "OP_INPUT"):
+            continue
+        o = outs[0]
+        if op == "OP_TWICE" or (op == "OP_ADD" and ins[0] == ins[1]):
+            b, k = of(ins[0])
+            mult[o] = (b, 2 * k)
+        elif op == "OP_NEG":
+            b, k = of(ins[0])
+            mult[o] = (b, -k)
+        elif op == "OP_MUL" and (ins[0] in const) != (ins[1] in const):
+            c, v = (ins[0], ins[1]) if ins[0] in const else (ins[1], ins[0])
+            b, k = of(v)
+            mult[o] = (b, const[c] * k)
+        elif op in ("OP_SIN", "OP_COS") and ins[0] not in const:
+            b, k = of(ins[0])
+            if b not in const and float(k).is_integer() and 1 <= abs(k) <= MAX_MULTIPLE:
+                families.setdefault(b, {})[o] = (op[3:].lower(), int(k))
+    return {b: f for b, f in families.items() if len(f) >= 2}
+
+
+def _family_lines(b: int, family: dict, arg: str) -> tuple[list[str], dict]:
+    """C of the sines and cosines of a family of :func:`_angle_multiples` (the angle's
+    expression ``arg``), and its operation counts."""
+    top = max(abs(k) for _f, k in family.values())
+    lines = [f"  vd s{b}_1, c{b}_1;", f"  vsincos_pair({arg}, &s{b}_1, &c{b}_1);"]
+    for k in range(2, top + 1):
+        lines.append(f"  const vd s{b}_{k} = s{b}_{k - 1} * c{b}_1 + c{b}_{k - 1} * s{b}_1;")
+        lines.append(f"  const vd c{b}_{k} = c{b}_{k - 1} * c{b}_1 - s{b}_{k - 1} * s{b}_1;")
+    # one reduction and both polynomials, the work of one vsin (which makes both and picks)
+    counts = {"sincos": 1, "mul": 4 * (top - 1), "add": top - 1, "sub": top - 1}
+    return lines, counts
+
+
+def _family_value(b: int, func: str, k: int) -> str:
+    if func == "cos":
+        return f"c{b}_{abs(k)}"
+    return f"s{b}_{k}" if k > 0 else f"-s{b}_{-k}"
 
 
 def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
@@ -199,9 +265,23 @@ def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
         return entry(f"inv{v}", v)
 
     counts: dict = {"pre": {}, "main": {}, "const": {}}
+    families = {b: f for b, f in _angle_multiples(instr).items() if kind[b] != "const"}
+    member = {o: (b, fk) for b, f in families.items() for o, fk in f.items()}
+    started: set[int] = set()
     for op, ins, outs, c in instr:
         if op == "OP_OUTPUT":
             main.append(f"  o{outs[0]}[{outs[1]}] = {ref(ins[0])};")
+            continue
+        if outs[0] in member:  # a sine or cosine of a multiple of an angle
+            b, (func, k) = member[outs[0]]
+            part, lines = (counts[kind[b]], pre if kind[b] == "pre" else main)
+            if b not in started:  # the family's first member: the whole family here
+                started.add(b)
+                fam, fam_counts = _family_lines(b, families[b], f"w{b}")
+                lines.extend(fam)
+                for key, v in fam_counts.items():
+                    part[key] = part.get(key, 0) + v
+            lines.append(f"  const vd w{outs[0]} = {_family_value(b, func, k)};")
             continue
         if op not in ("OP_CONST", "OP_INPUT"):
             part = counts[kind[outs[0]]]

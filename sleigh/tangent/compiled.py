@@ -16,9 +16,11 @@ per call (default one) can be interleaved so that one group's chain of stages ov
 other's; that gained nothing measurable and doubled the table a period reads, which then
 no longer fit a core's L2 on a law with a large table (both choices measured in
 docs/performance.md, "The kernel"). sin and cos are evaluated branch-free on the vectors
-(fdlibm's kernels after a Cody–Waite reduction by pi/2; libm beyond 1e6). Around the step
-sits a driver with the casadi external calling convention that advances ``GROUPS x LANES``
-trajectories by ``nper`` periods, re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
+(fdlibm's kernels after a Cody–Waite reduction by pi/2; libm beyond 1e6); the sines and
+cosines of integer multiples of one angle (the harmonics of one frequency) come from one
+reduction of the angle and rotations. Around the step sits a driver with the casadi external
+calling convention that advances ``GROUPS x LANES`` trajectories by ``nper`` periods,
+re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
 the logarithms of the norms for each block of periods, the integral of the divergence and a
 per-trajectory failure flag (NaN or ``|y| > blowup``). ``hoist=False`` writes the whole
 CasADi RK8 step (:func:`sleigh.tangent.casadi_step.step_function`) instead, nothing hoisted:

@@ -195,6 +195,59 @@ def test_compiled_interleaved_groups_agree():
         np.testing.assert_array_equal(u, v)
 
 
+def test_multiples_of_one_angle_are_found_as_one_family():
+    """sin(k u) and cos(k u) for integer k (written u + u, 3 * u, -u, ...) are one family of
+    the angle u; a non-integer multiple, a product of two variables and a lone sine of
+    another angle are not; nor is a family of one."""
+    import casadi as ca
+
+    from sleigh.tangent.c_emitter import _angle_multiples
+
+    t, q = ca.SX.sym("t"), ca.SX.sym("q")
+    outs = [ca.sin(t), ca.cos(t + t), ca.sin(3 * t), ca.cos(-t), ca.sin(2.5 * t),
+            ca.sin(t * q), ca.cos(q), ca.sin(-(2 * t + 2 * t))]
+    fn = ca.Function("f", [t, q], [ca.vertcat(*outs)], {"live_variables": False})
+    opname = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
+    instr = [(opname[fn.instruction_id(k)], list(fn.instruction_input(k)),
+              list(fn.instruction_output(k)),
+              float(fn.instruction_constant(k)) if opname[fn.instruction_id(k)] == "OP_CONST"
+              else None) for k in range(fn.n_instructions())]
+    families = _angle_multiples(instr)
+    assert len(families) == 1
+    (family,) = families.values()
+    assert sorted(family.values()) == [("cos", 1), ("cos", 2), ("sin", -4), ("sin", 1),
+                                       ("sin", 3)]
+
+
+@needs_compiled
+def test_harmonics_of_one_frequency_share_one_reduction():
+    """three_points moves its points at Omega, 2 Omega and 3 Omega: its table makes one sine
+    and cosine pair a stage time and the harmonics by rotation, and its period maps agree
+    with the numpy backend's (numpy's own sin and cos of each harmonic) to rounding; at
+    phases beyond 1e6 (libm for both of the pair) to the rounding of the angle there."""
+    from sleigh.tangent.numpy_map import NumpyPeriodMap
+
+    entry = registry.find("three_points")
+    names = entry.data["forms"]["dimensional"]["parameters"]
+    s = sleigh.load("three_points", form="dimensional",
+                    **_some_parameters(names, "dimensional"))
+    pre = compiled.kernel_stats(s)["pre"]
+    assert pre.get("sincos") == 12 and "sin" not in pre and "cos" not in pre
+    rng = np.random.default_rng(3)
+    N = 11
+    y0 = rng.normal(scale=0.5, size=(N, 2))
+    p = np.broadcast_to(s.p, (N, len(s.parameters))) * rng.uniform(0.9, 1.1, (N, 1))
+    h = np.full(N, s.period / 32)
+    Q = np.broadcast_to(np.eye(2), (N, 2, 2)).copy()
+    for t0, tol in ((rng.uniform(0, 50, N), 1e-11), (3e6 + rng.uniform(0, 1, N), 1e-6)):
+        args = (y0, Q, t0, p, h, 2, 1e8, -1)
+        got = compiled.CompiledPeriodMap(s, steps=32).advance(*args)
+        ref = NumpyPeriodMap(s, steps=32).advance(*args)
+        for k in (0, 1, 3):  # state, tangent product, divergence integral
+            err = np.max(np.abs(got[k] - ref[k]) / np.maximum(1.0, np.abs(ref[k])))
+            assert err < tol, (k, err)
+
+
 @needs_compiled
 @pytest.mark.parametrize("law,form,direction", [("transverse", "dimensionless", "exact"),
                                                 ("transverse", "dimensionless", "tangent"),
