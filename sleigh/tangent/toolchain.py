@@ -21,8 +21,9 @@ from sleigh.core.errors import SleighError
 #: -O3 without the two global common-subexpression passes: the emitted C is one long basic
 #: block whose common subexpressions CasADi has already shared, so GCSE and load-CSE after
 #: reload find nothing left to do and took half of gcc's time (``-ftime-report``). Without
-#: them a law compiles about twice as fast, with the same run time and bit-identical
-#: results (measured in docs/performance.md, "Compile flags").
+#: them a law compiled about twice as fast when its kernel was inlined twice (two groups of
+#: lanes); with one group the builds take the same time either way. The run time and the
+#: bits are the same (measured in docs/performance.md, "Compile flags").
 CFLAGS = ("-O3", "-fno-gcse", "-fno-gcse-after-reload", "-march=native", "-fno-math-errno",
           "-fPIC", "-shared", "-std=gnu11")
 
