@@ -249,7 +249,8 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
     h = np.broadcast_to(np.asarray(fp.period, dtype=float), (N,)) / steps
     t0 = np.zeros(N)
     pm.advance(y, Q, t0, p, h, 1, 1e8, block=1)
-    out, tables, calls = [], [], []
+    out, tables, calls, loops = [], [], [], []
+    flops = N * per * (per_tp + table_tp)
     with PeakLoop(vec) as loop:
         for i in range(pairs):
             with pinned(i):
@@ -259,18 +260,22 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
             pair = pinned_pair(i, lambda: pm.advance(y, Q, t0, p, h, per, 1e8,
                                                      block=max(1, per // 10)), loop)
             calls.append(pair[0])
-            out.append(of_loop(N * per * (per_tp + table_tp), pair))
+            loops.append(pair[1][2] / pair[1][1])
+            out.append(of_loop(flops, pair))
     res = spread(out)
+    # as for transverse's best run: the least CPU time of the kernel over the best loop rate
     res.update(steps=steps, step_ops=main_ops, table_ops=pre_ops, table_trig=trig,
                flops_per_trajectory_period=per_tp + table_tp,
+               best=float(flops / min(calls) / max(loops)),
                table_share=float(np.median(tables) / np.median(calls)))
     pp = {k: 100 * v for k, v in res.items() if k in ("median", "q1", "q3", "min", "max")}
     print(f"the benchmark law five_points ({N} members, {steps} steps chosen, {per} periods a "
           f"call): {main_ops} operations a step, the table {pre_ops} and {trig} sin/cos a "
           f"step, {per_tp + table_tp:.0f} flops per trajectory-period; paired, {pairs} pairs "
           f"on one core: the kernel at {pp['median']:.0f}% of the FMA loop (quartiles "
-          f"{pp['q1']:.0f}-{pp['q3']:.0f}%, range {pp['min']:.0f}-{pp['max']:.0f}%); the "
-          f"table alone {100 * res['table_share']:.0f}% of a call")
+          f"{pp['q1']:.0f}-{pp['q3']:.0f}%, range {pp['min']:.0f}-{pp['max']:.0f}%); its "
+          f"best run over the loop's best {100 * res['best']:.0f}%; the table alone "
+          f"{100 * res['table_share']:.0f}% of a call")
     return res
 
 
