@@ -131,6 +131,21 @@ def _expression(op, a, ins, const):
                                "use backend='numpy'")
 
 
+def instructions(fn) -> list[tuple]:
+    """A CasADi SX function's instruction list: ``(op, inputs, outputs, constant)`` with
+    ``op`` the name of the operation (``"OP_ADD"``, ...) and ``constant`` the value of an
+    ``OP_CONST``, else None."""
+    import casadi as ca
+
+    opname = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
+    out = []
+    for k in range(fn.n_instructions()):
+        op = opname.get(fn.instruction_id(k), str(fn.instruction_id(k)))
+        out.append((op, list(fn.instruction_input(k)), list(fn.instruction_output(k)),
+                    float(fn.instruction_constant(k)) if op == "OP_CONST" else None))
+    return out
+
+
 #: the largest integer multiple of an angle whose sine and cosine are made by rotation
 #: from those of the angle (see :func:`_angle_multiples`)
 MAX_MULTIPLE = 8
@@ -209,16 +224,9 @@ def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
     no hoisted inputs, ``{name}_pre`` is empty. ``stats``, if given, receives the operation
     counts of each part (``{"pre": {...}, "main": {...}}``) and the two table sizes.
     """
-    import casadi as ca
-
-    opname = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
     hoisted_inputs = set(hoisted_inputs)
     n_in, n_out = fn.n_in(), fn.n_out()
-    instr = []
-    for k in range(fn.n_instructions()):
-        op = opname.get(fn.instruction_id(k), str(fn.instruction_id(k)))
-        instr.append((op, list(fn.instruction_input(k)), list(fn.instruction_output(k)),
-                      float(fn.instruction_constant(k)) if op == "OP_CONST" else None))
+    instr = instructions(fn)
     written = [o[0] for op, _i, o, _c in instr if op != "OP_OUTPUT"]
     if len(set(written)) != len(written):
         raise SleighError("emit_split needs a CasADi function built with live_variables=False")

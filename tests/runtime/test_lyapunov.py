@@ -201,18 +201,13 @@ def test_multiples_of_one_angle_are_found_as_one_family():
     another angle are not; nor is a family of one."""
     import casadi as ca
 
-    from sleigh.tangent.c_emitter import _angle_multiples
+    from sleigh.tangent.c_emitter import _angle_multiples, instructions
 
     t, q = ca.SX.sym("t"), ca.SX.sym("q")
     outs = [ca.sin(t), ca.cos(t + t), ca.sin(3 * t), ca.cos(-t), ca.sin(2.5 * t),
             ca.sin(t * q), ca.cos(q), ca.sin(-(2 * t + 2 * t))]
     fn = ca.Function("f", [t, q], [ca.vertcat(*outs)], {"live_variables": False})
-    opname = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
-    instr = [(opname[fn.instruction_id(k)], list(fn.instruction_input(k)),
-              list(fn.instruction_output(k)),
-              float(fn.instruction_constant(k)) if opname[fn.instruction_id(k)] == "OP_CONST"
-              else None) for k in range(fn.n_instructions())]
-    families = _angle_multiples(instr)
+    families = _angle_multiples(instructions(fn))
     assert len(families) == 1
     (family,) = families.values()
     assert sorted(family.values()) == [("cos", 1), ("cos", 2), ("sin", -4), ("sin", 1),
