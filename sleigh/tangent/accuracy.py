@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sleigh.tangent import base
 from sleigh.tangent.base import KMAX
 
 #: the promised bound on the one-period map error (relative norm max(1, |y|))
@@ -126,11 +127,7 @@ def map_errors(make_map, y, p, per, t0, steps: int, blowup: float, cache: dict,
 def one_period(make_map, k: int, y, p, per, t0, blowup: float) -> np.ndarray:
     """The state after one period of ``k`` steps from each row of ``y`` (NaN where that
     period fails: not finite, or beyond ``blowup``)."""
-    pm = make_map(k)
-    M = y.shape[0]
-    Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
-    out = pm.advance(y, Q, t0, p, per / k, 1, blowup, block=-1)
-    return np.where((out[4] < 0)[:, None], out[0], np.nan)
+    return base.one_period(make_map(k), y, t0, p, per / k, blowup)
 
 
 def period_maps(make_map, k: int, starts, p, per, t0, blowup: float) -> np.ndarray:

@@ -47,3 +47,13 @@ class PeriodMap(Protocol):
         and step: (N, R, n), NaN where a period failed; the bits of ``advance(starts[:, r],
         I, t0, p, h, 1, blowup, block=-1)`` where it did not."""
         ...
+
+
+def one_period(pm, y, t0, p, h, blowup: float) -> np.ndarray:
+    """The state after one period of the map ``pm`` from each row of ``y`` (``Q = I``, no
+    re-orthonormalisation), NaN where that period failed (not finite, or beyond
+    ``blowup``)."""
+    M = y.shape[0]
+    Q = np.broadcast_to(np.eye(pm.m), (M, pm.m, pm.m)).copy()
+    out = pm.advance(y, Q, t0, p, h, 1, blowup, block=-1)
+    return np.where((out[4] < 0)[:, None], out[0], np.nan)

@@ -8,6 +8,7 @@ import numpy as np
 from sleigh.integrate.adaptive import time_derivative
 from sleigh.integrate.base import module_of
 from sleigh.integrate.ensemble import rk_step
+from sleigh.tangent.base import one_period
 
 
 class NumpyPeriodMap:
@@ -92,9 +93,6 @@ class NumpyPeriodMap:
         """See :class:`sleigh.tangent.base.PeriodMap`: one call of one period on all the
         ``N x R`` states (numpy has no table to share)."""
         N, R, n = starts.shape
-        M = N * R
-        Q = np.broadcast_to(np.eye(self.m), (M, self.m, self.m)).copy()
         rep = [np.repeat(np.broadcast_to(np.asarray(a, dtype=float), (N,)), R) for a in (t0, h)]
-        out = self.advance(starts.reshape(M, n), Q, rep[0], np.repeat(p, R, axis=0), rep[1], 1,
-                           blowup, block=-1)
-        return np.where((out[4] < 0)[:, None], out[0], np.nan).reshape(N, R, n)
+        return one_period(self, starts.reshape(N * R, n), rep[0], np.repeat(p, R, axis=0),
+                          rep[1], blowup).reshape(N, R, n)
