@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from bench_analyses import five_points_ensemble  # noqa: E402
-from bench_lyapunov import ensemble, full_params, peers, pinned  # noqa: E402
+from bench_lyapunov import ensemble, full_params, map_inputs, peers, pinned  # noqa: E402
 
 import sleigh  # noqa: E402
 from sleigh.tangent import compiled  # noqa: E402
@@ -29,13 +29,7 @@ from sleigh.tangent import compiled  # noqa: E402
 
 def paired(system, y0, steps: int, pairs: int, periods: int = 20) -> dict:
     """The pairs' ratios of CPU times, one group / two, and whether the outputs are equal."""
-    N = system.p.reshape(-1, len(system.parameters)).shape[0]
-    p = np.ascontiguousarray(system.p.reshape(N, -1))
-    n = system.dimension
-    y = np.broadcast_to(np.asarray(y0, dtype=float), (N, n)).copy()
-    Q = np.broadcast_to(np.eye(n), (N, n, n)).copy()
-    h = np.broadcast_to(np.asarray(system.period, dtype=float), (N,)) / steps
-    t0 = np.zeros(N)
+    y, Q, t0, p, h = map_inputs(system, y0, steps)
     maps = {g: compiled.CompiledPeriodMap(system, steps=steps, threads=1, groups=g)
             for g in (1, 2)}
     outs = {g: m.advance(y, Q, t0, p, h, periods, 1e8, block=2) for g, m in maps.items()}

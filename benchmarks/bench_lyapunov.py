@@ -243,11 +243,7 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
     steps = lyapunov_spectrum(fp, y0, periods=per, transient=0).steps_per_period
     main_ops, _gs, per_tp, pre_ops, trig, table_tp = flops_of(fp, steps, per)
     pm = compiled.CompiledPeriodMap(fp, steps=steps, threads=1)
-    p = np.ascontiguousarray(fp.p.reshape(N, -1))
-    y = np.broadcast_to(y0, (N, 2)).copy()
-    Q = np.broadcast_to(np.eye(pm.m), (N, pm.m, pm.m)).copy()
-    h = np.broadcast_to(np.asarray(fp.period, dtype=float), (N,)) / steps
-    t0 = np.zeros(N)
+    y, Q, t0, p, h = map_inputs(fp, y0, steps)
     pm.advance(y, Q, t0, p, h, 1, 1e8, block=1)
     out, tables, calls, loops = [], [], [], []
     flops = N * per * (per_tp + table_tp)
@@ -277,6 +273,17 @@ def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | Non
           f"best run over the loop's best {100 * res['best']:.0f}%; the table alone "
           f"{100 * res['table_share']:.0f}% of a call")
     return res
+
+
+def map_inputs(system, y0, steps: int):
+    """``(y, Q, t0, p, h)`` for a period map's ``advance`` on the members of ``system``'s
+    parameter batch: all from ``y0`` at phase 0 with ``Q = I``, ``steps`` steps a period."""
+    N = system.p.reshape(-1, len(system.parameters)).shape[0]
+    n = system.dimension
+    y = np.broadcast_to(np.asarray(y0, dtype=float), (N, n)).copy()
+    Q = np.broadcast_to(np.eye(n), (N, n, n)).copy()
+    h = np.broadcast_to(np.asarray(system.period, dtype=float), (N,)) / steps
+    return y, Q, np.zeros(N), np.ascontiguousarray(system.p.reshape(N, -1)), h
 
 
 def pinned_pair(i: int, kernel, loop: PeakLoop, kernel_first: bool = True):
