@@ -293,11 +293,11 @@ def lyapunov_spectrum(system, y0, *, periods: int, transient: int = 100,
             progress(done, total)
 
     if auto or check_steps:
-        # and at the end of the run, unless the last pilot followed its sample that far (its
-        # states then span the run, to within its sampling of PILOT_EVERY periods): the
-        # estimate reported is the largest at these steps
-        start = transient if transient > 0 else 0
-        if start + min(follow, KMAX - 1) < transient + periods:
+        # and at the end of the run, unless the last pilot (from the end of the transient)
+        # followed its sample that far (its states then span the run, to within its
+        # sampling of PILOT_EVERY periods): the estimate reported is the largest at these
+        # steps
+        if min(follow, KMAX - 1) < periods:
             choices.append(choose_steps(make_map, y, p, per, t0v, blowup=blowup, seed=seed,
                                         steps=steps_per_period, follow=0))
         choice = combine(choices, steps_per_period)
