@@ -218,8 +218,8 @@ def flops_of(system, steps: int, per: int):
     table_tp)``, the adds, subtracts and multiplies of a step (an FMA two, sign changes
     not counted), the Gram-Schmidt step, their sum per trajectory-period at ``steps``, the
     table's operations and sines and cosines a step, and the table's flops per
-    trajectory-period (a vector sin or cos about 30 flops, for every step of a period, once
-    per call of ``per`` periods)."""
+    trajectory-period (a vector sin or cos about 30 flops, for every step of a period, and
+    the per-call part once, once per call of ``per`` periods)."""
     st = compiled.kernel_stats(system)
     main_ops = sum(v for k, v in st["main"].items() if k != "neg")
     m = system.dimension
@@ -227,7 +227,9 @@ def flops_of(system, steps: int, per: int):
     per_tp = steps * main_ops + gs
     trig = sum(st["pre"].get(k, 0) for k in TRIG)
     pre_ops = sum(v for k, v in st["pre"].items() if k not in (*TRIG, "neg"))
-    return main_ops, gs, per_tp, pre_ops, trig, steps * (pre_ops + 30 * trig) / per
+    call_ops = sum(v for k, v in st["pre0"].items() if k not in (*TRIG, "neg")) \
+        + 30 * sum(st["pre0"].get(k, 0) for k in TRIG)
+    return main_ops, gs, per_tp, pre_ops, trig, (steps * (pre_ops + 30 * trig) + call_ops) / per
 
 
 def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | None:

@@ -209,20 +209,66 @@ def _family_value(b: int, func: str, k: int) -> str:
     return f"s{b}_{k}" if k > 0 else f"-s{b}_{-k}"
 
 
+def _aliases(instr, part_of) -> dict[int, int]:
+    """``{slot: earlier slot}`` for each value that an earlier one of the same part equals
+    by :func:`sleigh.tangent.canonical.equal_forms` (constants excluded)."""
+    from sleigh.tangent.canonical import equal_forms
+
+    forms = equal_forms(instr)
+    first: dict = {}
+    alias = {}
+    for op, _ins, outs, _c in instr:
+        if op in ("OP_OUTPUT", "OP_CONST"):
+            continue
+        o = outs[0]
+        key = (forms[o], part_of(o))
+        if key in first:
+            alias[o] = first[key]
+        else:
+            first[key] = o
+    return alias
+
+
+def _live(instr, kind, held, member) -> set[int]:
+    """The slots an output needs (through ``held``, the slot that holds each value); a sine
+    or cosine of a family (``member``) needs only the family's angle."""
+    deps = {outs[0]: ins for op, ins, outs, _c in instr
+            if op not in ("OP_OUTPUT", "OP_INPUT", "OP_CONST")}
+    stack = [held(ins[0]) for op, ins, _o, _c in instr if op == "OP_OUTPUT"]
+    live: set[int] = set()
+    while stack:
+        v = stack.pop()
+        if v in live or kind[v] == "const":
+            continue
+        live.add(v)
+        if v in member:
+            stack.append(held(member[v][0]))
+        else:
+            stack.extend(held(u) for u in deps.get(v, ()) if kind[u] != "const")
+    return live
+
+
 def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
-               stats: dict | None = None) -> tuple[str, int, int]:
+               stats: dict | None = None, merge: bool = True) -> tuple[str, int, int]:
     """C for a CasADi SX function (built with ``live_variables=False``) on vectors of lanes.
 
-    Instructions that depend only on the inputs in ``hoisted_inputs`` (and constants) go to
-    ``{name}_pre(i..., tab, tc)``, which stores the values the rest needs: in ``tab`` those
-    that depend on an input of ``per_step`` (the time, different at each step of a period),
-    in ``tc`` the others (the parameters and the step size: the same at every step, so kept
-    once per call rather than once per step, which keeps the table of a period small enough
-    for the core's cache). The other instructions form ``{name}(tab, tc, i..., o...)``. A
-    division of a non-hoisted value by a hoisted one becomes a product with a hoisted
-    reciprocal. Returns the C code and the number of entries of ``tab`` and of ``tc``. With
-    no hoisted inputs, ``{name}_pre`` is empty. ``stats``, if given, receives the operation
-    counts of each part (``{"pre": {...}, "main": {...}}``) and the two table sizes.
+    Instructions that depend only on the inputs in ``hoisted_inputs`` (and constants) are
+    taken out of the function into a table. Those that depend on an input of ``per_step``
+    (the time, different at each step of a period) go to ``{name}_pre(i..., tc, tab)``, which
+    stores in ``tab`` the values the rest needs; the others (the parameters and the step
+    size: the same at every step) go to ``{name}_pre0(i..., tc)``, made once per call, which
+    stores in ``tc`` what the rest and ``{name}_pre`` need. That keeps the table of a period
+    small enough for the core's cache, and nothing that depends on the parameters alone is
+    made again at every step. The other instructions form ``{name}(tab, tc, i..., o...)``.
+    A division of a non-hoisted value by a hoisted one becomes a product with a hoisted
+    reciprocal. With ``merge``, values that are equal by the ring's laws
+    (:func:`sleigh.tangent.canonical.equal_forms`; the law's determinant as the rhs, the
+    Jacobian and the divergence each write it) are computed once, in the same part, and
+    what no output needs then is not emitted. Returns the C code and the number of entries
+    of ``tab`` and of ``tc``. With no hoisted inputs, both ``_pre`` functions are empty.
+    ``stats``, if given, receives the operation counts of each part (``{"pre": {...},
+    "pre0": {...}, "main": {...}}``: a call of ``_pre``, of ``_pre0`` and of the function)
+    and the two table sizes.
     """
     hoisted_inputs = set(hoisted_inputs)
     n_in, n_out = fn.n_in(), fn.n_out()
@@ -248,17 +294,37 @@ def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
                 stepwise.add(outs[0])
     if not hoisted_inputs:
         kind = {s: ("main" if k == "pre" else k) for s, k in kind.items()}
+
+    def part_of(v):  # "pre" (per step), "pre0" (per call), "main" or "const"
+        return "pre0" if kind[v] == "pre" and v not in stepwise else kind[v]
+
+    families = {b: f for b, f in _angle_multiples(instr).items() if kind[b] != "const"}
+    member = {o: (b, fk) for b, f in families.items() for o, fk in f.items()}
+    alias = _aliases(instr, part_of) if merge else {}
+
+    def held(v):  # the slot that holds v's value
+        return alias.get(v, v)
+
+    live = _live(instr, kind, held, member)
+
     const: dict[int, float] = {}
     table: dict[str, int] = {}  # per step (depends on the time)
     table_c: dict[str, int] = {}  # per call
+    step_in = sorted(hoisted_inputs & set(per_step))
+    call_in = sorted(hoisted_inputs - set(per_step))
     pre = [f"ALWAYS void {name}_pre("
-           + ", ".join([f"const vd* restrict i{k}" for k in sorted(hoisted_inputs)]
-                       + ["vd* restrict tab", "vd* restrict tc"]) + ") {"]
+           + ", ".join([f"const vd* restrict i{k}" for k in step_in]
+                       + ["const vd* restrict tc", "vd* restrict tab"]) + ") {"]
+    pre0 = [f"ALWAYS void {name}_pre0("
+            + ", ".join([f"const vd* restrict i{k}" for k in call_in] + ["vd* restrict tc"])
+            + ") {"]
     main = [f"ALWAYS void {name}(const vd* restrict tab, const vd* restrict tc, "
             + ", ".join([f"const vd* restrict i{k}" for k in range(n_in)
                          if k not in hoisted_inputs]
                         + [f"vd* restrict o{k}" for k in range(n_out)]) + ") {"]
-    pre_only_const: list[str] = []
+    lines_of = {"pre": pre, "pre0": pre0, "main": main}
+    consts: list[str] = []  # defined in every part
+    from_call: set[int] = set()  # per-call values that the per-step part reads from tc
 
     def entry(key, v):
         tab, array = (table, "tab") if v in stepwise else (table_c, "tc")
@@ -267,83 +333,98 @@ def emit_split(fn, hoisted_inputs=(), *, per_step=(0,), name: str = "kstep",
         return f"{array}[{tab[key]}]"
 
     def ref(v):
+        v = held(v)
         return entry(f"w{v}", v) if kind[v] == "pre" else f"w{v}"
 
     def inv_ref(v):
         return entry(f"inv{v}", v)
 
-    counts: dict = {"pre": {}, "main": {}, "const": {}}
-    families = {b: f for b, f in _angle_multiples(instr).items() if kind[b] != "const"}
-    member = {o: (b, fk) for b, f in families.items() for o, fk in f.items()}
+    def operands(o, ins):  # the per-step part reads the per-call values it uses from tc
+        ins = [held(v) for v in ins]
+        if part_of(o) == "pre":
+            for v in ins:
+                if part_of(v) == "pre0":
+                    entry(f"w{v}", v)
+                    from_call.add(v)
+        return [f"w{v}" for v in ins]
+
+    counts: dict = {"pre": {}, "pre0": {}, "main": {}, "const": {}}
     started: set[int] = set()
     for op, ins, outs, c in instr:
         if op == "OP_OUTPUT":
             main.append(f"  o{outs[0]}[{outs[1]}] = {ref(ins[0])};")
             continue
+        if kind[outs[0]] != "const" and outs[0] not in live:
+            continue  # held by an equal value's slot, or needed by nothing
         if outs[0] in member:  # a sine or cosine of a multiple of an angle
             b, (func, k) = member[outs[0]]
-            part, lines = (counts[kind[b]], pre if kind[b] == "pre" else main)
+            part, lines = counts[part_of(b)], lines_of[part_of(b)]
             if b not in started:  # the family's first member: the whole family here
                 started.add(b)
-                fam, fam_counts = _family_lines(b, families[b], f"w{b}")
+                fam, fam_counts = _family_lines(b, families[b], f"w{held(b)}")
                 lines.extend(fam)
                 for key, v in fam_counts.items():
                     part[key] = part.get(key, 0) + v
             lines.append(f"  const vd w{outs[0]} = {_family_value(b, func, k)};")
             continue
         if op not in ("OP_CONST", "OP_INPUT"):
-            part = counts[kind[outs[0]]]
+            part = counts[part_of(outs[0])]
             name_ = op[3:].lower()
             if op == "OP_DIV" and kind[outs[0]] == "main" and kind[ins[1]] == "pre":
-                name_ = "mul"  # a product with a hoisted reciprocal
-                counts["pre"]["inv"] = counts["pre"].get("inv", 0) + 1
+                name_ = "mul"  # a product with a hoisted reciprocal (counted below)
             part[name_] = part.get(name_, 0) + 1
         o = outs[0]
         if op == "OP_CONST":
             const[o] = c
-            line = f"  const vd w{o} = vbc({c!r});"
-            main.append(line)
-            pre_only_const.append(line)
+            consts.append(f"  const vd w{o} = vbc({c!r});")
             continue
         if op == "OP_INPUT":
-            line = f"  const vd w{o} = i{ins[0]}[{ins[1]}];"
-            (pre if kind[o] == "pre" else main).append(line)
+            lines_of[part_of(o)].append(f"  const vd w{o} = i{ins[0]}[{ins[1]}];")
             continue
         if kind[o] in ("pre", "const"):
-            expr = _expression(op, [f"w{v}" for v in ins], ins, const)
-            (pre if kind[o] == "pre" else main).append(f"  const vd w{o} = {expr};")
-            if kind[o] == "const":
-                pre_only_const.append(f"  const vd w{o} = {expr};")
+            expr = _expression(op, operands(o, ins), ins, const)
+            (lines_of[part_of(o)] if kind[o] == "pre" else consts).append(
+                f"  const vd w{o} = {expr};")
             continue
         if op == "OP_DIV" and kind[ins[1]] == "pre":
-            expr = f"{ref(ins[0])} * {inv_ref(ins[1])}"
+            expr = f"{ref(ins[0])} * {inv_ref(held(ins[1]))}"
         else:
             expr = _expression(op, [ref(v) for v in ins], ins, const)
         main.append(f"  const vd w{o} = {expr};")
-    # pre: store the table (values and reciprocals) once everything is computed
-    for array, tab in (("tab", table), ("tc", table_c)):
+    # the per-step part starts from the per-call values it reads
+    loads = [f"  const vd w{v} = {entry(f'w{v}', v)};" for v in sorted(from_call)]
+    pre[1:1] = consts + loads
+    pre0[1:1] = consts
+    main[1:1] = consts
+    # each part stores its table (values and reciprocals) once everything is computed
+    for array, tab, lines, part in (("tab", table, pre, "pre"), ("tc", table_c, pre0, "pre0")):
+        invs = sum(1 for key in tab if key.startswith("inv"))
+        if invs:
+            counts[part]["inv"] = invs
         for key, idx in tab.items():
             if key.startswith("inv"):
-                pre.append(f"  {array}[{idx}] = 1.0 / w{key[3:]};")
+                lines.append(f"  {array}[{idx}] = 1.0 / w{key[3:]};")
             else:
-                pre.append(f"  {array}[{idx}] = {key};")
-    # constants used by pre instructions must be defined in pre as well
-    pre = pre[:1] + pre_only_const + pre[1:]
-    pre.append("  (void)tab; (void)tc;")
-    for k in sorted(hoisted_inputs):
+                lines.append(f"  {array}[{idx}] = {key};")
+    for lines in (pre, pre0):
+        lines.append("  (void)tc;" + (" (void)tab;" if lines is pre else ""))
+    for k in step_in:
         pre.append(f"  (void)i{k};")
+    for k in call_in:
+        pre0.append(f"  (void)i{k};")
     pre.append("}")
+    pre0.append("}")
     main.append("  (void)tab; (void)tc;")
     main.append("}")
     if stats is not None:
         stats.update(counts)
         stats["table"] = len(table)
         stats["table_call"] = len(table_c)
-    return "\n".join(pre) + "\n" + "\n".join(main), len(table), len(table_c)
+    return "\n".join(pre0 + pre) + "\n" + "\n".join(main), len(table), len(table_c)
 
 
-def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
-            ) -> tuple[str, int, int]:
+def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None,
+            merge: bool = True) -> tuple[str, int, int, int]:
     """C of one RK8 step (:data:`sleigh.integrate.ensemble.RK8`) of the field
     ``field(t, x_1, ..., x_parts, p) -> (f_1, ..., f_parts, g_1, ...)``: the ``f_k`` are the
     derivatives of the ``x_k``, the ``g_k`` quadratures, summed into the step's last outputs
@@ -355,10 +436,17 @@ def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
     of ``k_j``, so that every multiply-add of the stage sums reads one operand from memory.
     The sums are those of :func:`sleigh.tangent.casadi_step.step_function` in its order.
 
-    ``{name}_pre(t, h, p, tab, tc)`` fills the per-step table (the hoisted field values of
-    the 12 stage times) and the per-call one (the coefficients, then the field's own);
-    ``{name}(tab, tc, x_1, ..., xn_1, ..., g_1, ...)`` advances one step. Returns the C and
-    the sizes of the two tables.
+    ``{name}_pre0(h, p, tc)`` fills the per-call table (the coefficients, then the field's
+    values that depend on the parameters alone), once per call; ``{name}_pre(t, h, tc, tab)``
+    the per-step one (the field's values at the stage times of the step at ``t``). Where the
+    tableau's last stage is at the end of the step and its first at the start (DOP853), the
+    last stage reads the next step's first entries (``tabn``): 11 stage times a step in the
+    table, not 12, and after the last step of a period the entries of its end time,
+    ``{name}_pre_end(t, tc, tab)`` (the period map goes from ``t0`` to ``t0 + steps h``
+    exactly; that is the law's period only where ``h`` was chosen so).
+    ``{name}(tab, tabn, tc, x_1, ..., xn_1, ..., g_1, ...)`` advances one step. Returns the C,
+    the sizes of the per-step table, of the per-call one, and of the end entries (0 where no
+    stage is shared).
     """
     from sleigh.integrate.ensemble import RK8
 
@@ -372,7 +460,8 @@ def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
     qoff = [ds + sum(quads[:k]) for k in range(len(quads))]
     dk = ds + sum(quads)
     fstats: dict = {}
-    body, tabf, tcf = emit_split(field, (0, parts + 1), name=f"{name}_field", stats=fstats)
+    body, tabf, tcf = emit_split(field, (0, parts + 1), name=f"{name}_field", stats=fstats,
+                                 merge=merge)
     A, b, c = RK8.A, RK8.b, RK8.c
     S = RK8.stages
     coef: dict = {}
@@ -387,23 +476,37 @@ def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
     xs = [f"x{k}" for k in range(parts)]
     xns = [f"xn{k}" for k in range(parts)]
     gs = [f"g{k}" for k in range(len(quads))]
+    # the last stage at the end of the step, the first at its start: the last stage's
+    # entries are the next step's first ones
+    shared = S > 1 and c[0] == 0.0 and c[S - 1] == 1.0
+    tabled = list(range(S - 1 if shared else S))  # the stage times of a step in the table
+    pre0 = [f"ALWAYS void {name}_pre0(const vd* restrict hv, const vd* restrict p, "
+            "vd* restrict tc) {",
+            f"  {name}_field_pre0(p, tc + {nco});"]
+    for (_k, (idx, val)) in coef.items():
+        pre0.append(f"  tc[{idx}] = hv[0] * {val!r};")
+    pre0.append("}")
     pre = [f"ALWAYS void {name}_pre(const vd* restrict tv, const vd* restrict hv, "
-           "const vd* restrict p, vd* restrict tab, vd* restrict tc) {"]
-    for i in range(S):
+           "const vd* restrict tc, vd* restrict tab) {"]
+    for i in tabled:
         ts = "tv[0]" if c[i] == 0.0 else f"tv[0] + {float(c[i])!r} * hv[0]"
         pre.append(f"  {{ const vd ts[1] = {{{ts}}}; "
-                   f"{name}_field_pre(ts, p, tab + {i * tabf}, tc + {nco}); }}")
-    for (_k, (idx, val)) in coef.items():
-        pre.append(f"  tc[{idx}] = hv[0] * {val!r};")
-    pre.append("  (void)tab;")
+                   f"{name}_field_pre(ts, tc + {nco}, tab + {i * tabf}); }}")
+    pre.append("  (void)tab; (void)hv;")
+    pre.append("}")
+    pre.append(f"ALWAYS void {name}_pre_end(const vd* restrict tv, const vd* restrict tc, "
+               "vd* restrict tab) {")
+    pre.append(f"  {name}_field_pre(tv, tc + {nco}, tab);" if shared
+               else "  (void)tv; (void)tc; (void)tab;")
     pre.append("}")
 
     def call(i, ins):
         outs = [f"k[{i}] + {off[k]}" for k in range(parts)] + [f"k[{i}] + {q}" for q in qoff]
-        return (f"  {name}_field(tab + {i * tabf}, tc + {nco}, " + ", ".join(ins + outs)
-                + ");")
+        at = "tabn" if shared and i == S - 1 else f"tab + {i * tabf}"
+        return f"  {name}_field({at}, tc + {nco}, " + ", ".join(ins + outs) + ");"
 
-    main = [f"ALWAYS void {name}(const vd* restrict tab, const vd* restrict tc, "
+    main = [f"ALWAYS void {name}(const vd* restrict tab, const vd* restrict tabn, "
+            "const vd* restrict tc, "
             + ", ".join([f"const vd* restrict {x}" for x in xs]
                         + [f"vd* restrict {x}" for x in xns + gs]) + ") {",
             f"  vd k[{S}][{dk}], z[{ds}];",
@@ -436,12 +539,14 @@ def emit_rk(field, parts: int, *, name: str = "kstep", stats: dict | None = None
         fma = len([1 for key in coef if key[0] == "a"]) * ds + len(used) * dk
         stats["main"]["mul"] = stats["main"].get("mul", 0) + fma
         stats["main"]["add"] = stats["main"].get("add", 0) + fma - len(used) * sum(quads)
-        stats["pre"] = {k: v * S for k, v in fstats["pre"].items()}
-        stats["pre"]["mul"] = stats["pre"].get("mul", 0) + nco
-        stats["table"] = tabf * S
+        stats["pre"] = {k: v * len(tabled) for k, v in fstats["pre"].items()}
+        stats["pre0"] = dict(fstats["pre0"])
+        stats["pre0"]["mul"] = stats["pre0"].get("mul", 0) + nco
+        stats["table"] = tabf * len(tabled)
         stats["table_call"] = tcf + nco
         stats["field"] = per_stage
-    return body + "\n" + "\n".join(pre) + "\n" + "\n".join(main), tabf * S, tcf + nco
+    return (body + "\n" + "\n".join(pre0 + pre) + "\n" + "\n".join(main),
+            tabf * len(tabled), tcf + nco, tabf if shared else 0)
 
 
 def _int_power(x: str, e: int) -> str:
@@ -470,6 +575,7 @@ DRIVER = r"""
 #define NP @NP@
 #define TAB @TAB@
 #define TABC @TABC@
+#define TABE @TABE@
 #define KMAX @KMAX@
 #define G @G@
 #define BL (G * W)
@@ -497,12 +603,14 @@ static int advance_block(const double** arg, double** res, vd* tab, const double
   /* values that depend only on time and parameters: the same every period (the step
      times within a period do not change), computed once per call; tab holds those that
      change from step to step, tc those that do not */
-  const size_t per_group = (size_t)TAB * (size_t)nsteps;
+  const size_t per_group = (size_t)TAB * (size_t)nsteps + TABE;
   for (int g = 0; g < G; ++g) {
     const vd hv[1] = {h[g]};
-    for (int j = 0; (TAB > 0 || TABC > 0) && j < (TAB > 0 ? nsteps : 1); ++j) {
+    (void)hv;
+    PRE0_CALL;
+    for (int j = 0; TAB > 0 && j <= nsteps; ++j) {  /* j = nsteps: the end time's */
       const vd tv[1] = {t0[g] + (double)j * h[g]};
-      PRE_CALL;
+      if (j < nsteps) PRE_CALL; else PRE_END_CALL;
     }
   }
   for (int k = 0; k < nper; ++k) {
@@ -560,7 +668,7 @@ static int advance_block(const double** arg, double** res, vd* tab, const double
   return 0;
 }
 static vd* table_for(const double** arg) {
-  const size_t n = (size_t)TAB * (size_t)arg[5][1] * G;
+  const size_t n = ((size_t)TAB * (size_t)arg[5][1] + TABE) * G;
   return TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * (n > 0 ? n : 1)) : 0;
 }
 int @NAME@(const double** arg, double** res, long long* iw, double* wk, int mem) {
@@ -636,7 +744,7 @@ void @NAME@_decref(void) {}
 
 
 def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist: bool = True,
-             groups: int = 1, name: str = "sleigh_period_map") -> str:
+             groups: int = 1, merge: bool = True, name: str = "sleigh_period_map") -> str:
     """The complete C file of the block period map for ``system``'s law and form.
 
     ``hoist``: compute what depends only on time and parameters (for the transverse law the
@@ -646,23 +754,30 @@ def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist
     n, npar = system.dimension, len(system.parameters)
     m = n + 1 if time_direction == "tangent" else n
     if hoist:
-        kernel, ntab, ntabc = emit_rk(field_function(system, time_direction=time_direction), 2)
+        kernel, ntab, ntabc, ntabe = emit_rk(field_function(system,
+                                                            time_direction=time_direction), 2,
+                                             merge=merge)
     else:
-        kernel, ntab, ntabc = emit_split(step_function(system, time_direction=time_direction))
-    if hoist:
-        pre_call = "kstep_pre(tv, hv, P[g], tab + g * per_group + (size_t)j * TAB, tc[g])"
-        main_call = ("kstep(tab + g * per_group + (size_t)j * TAB, tc[g], y[g], Q[g], yn[g], "
-                     "Qn[g], dI[g])")
+        kernel, ntab, ntabc = emit_split(step_function(system, time_direction=time_direction),
+                                         merge=False)
+    if hoist:  # the step's table, the next step's (the first after the last) and tc
+        pre0_call = "kstep_pre0(hv, P[g], tc[g])"
+        pre_call = "kstep_pre(tv, hv, tc[g], tab + g * per_group + (size_t)j * TAB)"
+        end_call = "kstep_pre_end(tv, tc[g], tab + g * per_group + (size_t)j * TAB)"
+        main_call = ("kstep(tab + g * per_group + (size_t)j * TAB, "
+                     "tab + g * per_group + (size_t)(j + 1) * TAB, "
+                     "tc[g], y[g], Q[g], yn[g], Qn[g], dI[g])")
     else:
-        pre_call = "(void)0"
+        ntabe, pre0_call, pre_call, end_call = 0, "(void)0", "(void)0", "(void)0"
         main_call = "kstep(0, 0, tv, hv, y[g], Q[g], P[g], yn[g], Qn[g], dI[g])"
     head = (f"/* period map of {system.law} ({system.form}), RK8 variational step, "
             f"time direction {time_direction}, {lanes} lanes, hoisted table {ntab} per step "
             f"and {ntabc} per call */\n")
     driver = (DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
               .replace("@N@", str(n)).replace("@M@", str(m)).replace("@TAB@", str(ntab))
-              .replace("@TABC@", str(ntabc))
+              .replace("@TABC@", str(ntabc)).replace("@TABE@", str(ntabe))
               .replace("@KMAX@", str(KMAX)).replace("@G@", str(int(groups)))
+              .replace("PRE0_CALL", pre0_call).replace("PRE_END_CALL", end_call)
               .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
     return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver
 
@@ -687,12 +802,14 @@ FLOW_DRIVER = r"""
 #define NP @NP@
 #define TAB @TAB@
 #define TABC @TABC@
+#define TABE @TABE@
 int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
            const double* t00, const double* h0, long long nper, long long nsteps,
            long long every, double blow, double* samples, double* fail) {
   if (every < 1 || nsteps % every) return 2;
   const long long S = nper * nsteps / every, width = N + NQ;
-  vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * (size_t)TAB * nsteps) : 0;
+  vd* tab = TAB > 0 ? (vd*)aligned_alloc(sizeof(vd), sizeof(vd) * ((size_t)TAB * nsteps + TABE))
+                    : 0;
   if (TAB > 0 && !tab) return 1;
   for (long long b = 0; b < nb; ++b) {
     vd y[N], q[NQ > 0 ? NQ : 1], P[NP > 0 ? NP : 1], yn[N], qn[NQ > 0 ? NQ : 1];
@@ -704,9 +821,10 @@ int @NAME@(long long nb, const double* y0, const double* q0, const double* p0,
     const vd t0 = vload(t00 + b * W), h = vload(h0 + b * W);
     const vd hv[1] = {h};
     (void)hv;
-    for (long long j = 0; (TAB > 0 || TABC > 0) && j < (TAB > 0 ? nsteps : 1); ++j) {
+    PRE0_CALL;
+    for (long long j = 0; TAB > 0 && j <= nsteps; ++j) {  /* j = nsteps: the end time's */
       const vd tv[1] = {t0 + (double)j * h};
-      PRE_CALL;
+      if (j < nsteps) PRE_CALL; else PRE_END_CALL;
     }
     double* out = samples + b * (S + 1) * width * W;
     for (int i = 0; i < N; ++i) vstore(out + i * W, y[i]);
@@ -749,23 +867,28 @@ def flow_source(system, *, configuration: bool = True, lanes: int = LANES, hoist
     n, npar = system.dimension, len(system.parameters)
     nq = len(system.configuration_names) if configuration else 0
     if hoist:
-        kernel, ntab, ntabc = emit_rk(flow_field_function(system, configuration=bool(nq)),
-                                      2 if nq else 1)
+        kernel, ntab, ntabc, ntabe = emit_rk(flow_field_function(system,
+                                                                 configuration=bool(nq)),
+                                             2 if nq else 1)
     else:
         kernel, ntab, ntabc = emit_split(flow_step_function(system,
-                                                            configuration=configuration))
-    if hoist:
-        pre_call = "kstep_pre(tv, hv, P, tab + (size_t)j * TAB, tc)"
-        main_call = ("kstep(tab + (size_t)j * TAB, tc, y, q, yn, qn)" if nq
-                     else "kstep(tab + (size_t)j * TAB, tc, y, yn)")
+                                                            configuration=configuration),
+                                         merge=False)
+    if hoist:  # the step's table, the next step's (the first after the last) and tc
+        pre0_call = "kstep_pre0(hv, P, tc)"
+        pre_call = "kstep_pre(tv, hv, tc, tab + (size_t)j * TAB)"
+        end_call = "kstep_pre_end(tv, tc, tab + (size_t)j * TAB)"
+        tabs = "tab + (size_t)j * TAB, tab + (size_t)(j + 1) * TAB, tc"
+        main_call = f"kstep({tabs}, y, q, yn, qn)" if nq else f"kstep({tabs}, y, yn)"
     else:
-        pre_call = "(void)0"
+        ntabe, pre0_call, pre_call, end_call = 0, "(void)0", "(void)0", "(void)0"
         main_call = "kstep(0, 0, tv, hv, y, q, P, yn, qn)"
     head = (f"/* flow kernel of {system.law} ({system.form}), RK8 step of the state"
             f"{' and configuration' if nq else ''}, {lanes} lanes, hoisted table {ntab} per "
             f"step and {ntabc} per call */\n")
     driver = (FLOW_DRIVER.replace("@NAME@", name).replace("@NP@", str(npar))
               .replace("@N@", str(n)).replace("@NQ@", str(nq)).replace("@TAB@", str(ntab))
-              .replace("@TABC@", str(ntabc))
+              .replace("@TABC@", str(ntabc)).replace("@TABE@", str(ntabe))
+              .replace("PRE0_CALL", pre0_call).replace("PRE_END_CALL", end_call)
               .replace("PRE_CALL", pre_call).replace("MAIN_CALL", main_call))
     return head + PRELUDE.replace("@LANES@", str(lanes)) + "\n" + kernel + "\n" + driver

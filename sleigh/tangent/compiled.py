@@ -5,10 +5,15 @@ CasADi right-hand side, Jacobian and divergence, after :func:`regroup` has gathe
 that depend on time and parameters only, with common subexpressions shared (``casadi.cse``).
 Its instruction list is written out as C (:func:`emit_split`) in which every CasADi work
 variable is a vector of ``LANES`` trajectories (GCC vector extensions, one AVX2 register), so
-each instruction is one SIMD instruction over ``LANES`` trajectories. The instructions that
+each instruction is one SIMD instruction over ``LANES`` trajectories. Values that are equal
+by the ring's laws but written differently (the rhs, the Jacobian and the divergence each
+write the law's determinant their own way) are computed once
+(:mod:`sleigh.tangent.canonical`; ``merge=False`` keeps them apart). The instructions that
 depend on time and parameters only (sines, cosines, every division by such a quantity) go to
 a table computed once per call for the stage times of a period: the law is periodic with its
-period, so these values repeat every period. The RK8 tableau around the field is written by
+period, so these values repeat every period; those that depend on the parameters alone are
+made once per call. The last stage of a DOP853 step is at the step's end, so it reads the
+next step's first entries: 11 stage times a step in the table. The RK8 tableau around the field is written by
 :func:`emit_rk` as short loops over the state's components, each coefficient ``h a_ij`` (per
 lane, once per call) loaded once for all the components of a stage, so that each
 multiply-add of the stage sums reads one operand from memory. ``GROUPS`` groups of lanes
@@ -28,8 +33,8 @@ the reference the tests compare the kernel with.
 
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
-``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, this
-file, the options), the compiler and the CPU, with the sha256 of the library itself recorded
+``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, the
+modules that write the C, the options), the compiler and the CPU, with the sha256 of the library itself recorded
 beside it when it is built; a library whose bytes no longer match that record is rebuilt,
 not loaded. The library keeps the casadi external
 calling convention; it is called through ctypes, block of lanes by block, from ``threads``
@@ -102,7 +107,7 @@ def in_threads(run, nb: int, threads: int, nper: int) -> None:
     for f in futures:
         f.result()
 #: the modules whose text the generated C depends on (part of the cache key)
-_SOURCES = ("casadi_step.py", "c_emitter.py", "compiled.py")
+_SOURCES = ("casadi_step.py", "c_emitter.py", "canonical.py", "compiled.py")
 
 
 def _inputs_key(system, **options) -> str:
@@ -131,7 +136,7 @@ class CompiledPeriodMap:
 
     def __init__(self, system, *, steps: int, time_direction: str = "exact",
                  lanes: int = LANES, threads: int | None = None, hoist: bool = True,
-                 groups: int = GROUPS):
+                 groups: int = GROUPS, merge: bool = True):
         import casadi as ca
 
         self.n = system.dimension
@@ -143,12 +148,12 @@ class CompiledPeriodMap:
         self.width = self.lanes * self.groups  # trajectories per call of the C function
         self.threads = int(threads or os.cpu_count() or 1)
         key = (system.entry.folder, system.law, system.form, time_direction, self.lanes, hoist,
-               self.groups)
+               self.groups, merge)
         if key not in _LOADED:
-            lib = library_path(_inputs_key(system, time_direction=time_direction,
-                                           lanes=self.lanes, hoist=hoist, groups=self.groups))
-            ensure(lib, lambda: c_source(system, time_direction=time_direction,
-                                         lanes=self.lanes, hoist=hoist, groups=self.groups))
+            opts = dict(time_direction=time_direction, lanes=self.lanes, hoist=hoist,
+                        groups=self.groups, merge=merge)
+            lib = library_path(_inputs_key(system, **opts))
+            ensure(lib, lambda: c_source(system, **opts))
             fn = ca.external("sleigh_period_map", str(lib))
             _LOADED[key] = (fn, lib, {})
         self.fn, self.library, self._maps = _LOADED[key]

@@ -227,7 +227,9 @@ def test_harmonics_of_one_frequency_share_one_reduction():
     s = sleigh.load("three_points", form="dimensional",
                     **_some_parameters(names, "dimensional"))
     pre = compiled.kernel_stats(s)["pre"]
-    assert pre.get("sincos") == 12 and "sin" not in pre and "cos" not in pre
+    # one pair for each of the 11 stage times a step in the table (the 12th stage, at the
+    # step's end, reads the next step's first)
+    assert pre.get("sincos") == 11 and "sin" not in pre and "cos" not in pre
     rng = np.random.default_rng(3)
     N = 11
     y0 = rng.normal(scale=0.5, size=(N, 2))
@@ -252,9 +254,11 @@ def test_stage_kernel_is_the_casadi_step(law, form, direction):
     whole CasADi step (``hoist=False``: nothing hoisted, the tableau inside CasADi's graph)
     does, to rounding: the product of five period maps' tangent matrices (no
     re-orthonormalisation, which would amplify rounding on a contracting map), the state and
-    the divergence integral, on random states and parameters; and the flow kernel's states
-    and configuration the same way. A wrong coefficient, stage time or table entry of the
-    kernel moves them by far more than 1e-12."""
+    the divergence integral, on random states and parameters, with steps that do not make up
+    the law's period (each map runs from t0 to t0 + 32 h, the end of its last step read from
+    the table's end entries); and the flow kernel's states and configuration the same way.
+    A wrong coefficient, stage time or table entry of the kernel moves them by far more than
+    1e-12."""
     entry = registry.find(law)
     names = entry.data["forms"][form]["parameters"]
     s = sleigh.load(law, form=form, **_some_parameters(names, form))
@@ -263,7 +267,7 @@ def test_stage_kernel_is_the_casadi_step(law, form, direction):
     N = 3 * compiled.LANES * compiled.GROUPS + 1  # not a whole number of blocks
     p = np.broadcast_to(s.p, (N, len(s.parameters))) * rng.uniform(0.9, 1.1, (N, 1))
     y0 = rng.normal(scale=0.5, size=(N, n))
-    h = np.full(N, s.period / 32)
+    h = s.period / 32 * rng.uniform(0.8, 1.2, N)
     args = (y0, np.broadcast_to(np.eye(m), (N, m, m)).copy(), rng.uniform(0, 1, N), p, h, 5,
             1e8, -1)
     got = compiled.CompiledPeriodMap(s, steps=32, time_direction=direction).advance(*args)
