@@ -749,7 +749,9 @@ def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist
 
     ``hoist``: compute what depends only on time and parameters (for the transverse law the
     sines, cosines and every division) once per call instead of every period; this relies
-    on the law being periodic with its period, which derive checks.
+    on the law being periodic with its period, which derive checks. ``merge``: compute the
+    field's values that are equal by the ring's laws once (:func:`emit_split`); without
+    ``hoist``, the whole CasADi step is written as it is.
     """
     n, npar = system.dimension, len(system.parameters)
     m = n + 1 if time_direction == "tangent" else n
