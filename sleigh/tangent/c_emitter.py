@@ -762,7 +762,7 @@ def c_source(system, *, time_direction: str = "exact", lanes: int = LANES, hoist
     else:
         kernel, ntab, ntabc = emit_split(step_function(system, time_direction=time_direction),
                                          merge=False)
-    if hoist:  # the step's table, the next step's (the first after the last) and tc
+    if hoist:  # the step's table, the next step's (after the last: the end time's) and tc
         pre0_call = "kstep_pre0(hv, P[g], tc[g])"
         pre_call = "kstep_pre(tv, hv, tc[g], tab + g * per_group + (size_t)j * TAB)"
         end_call = "kstep_pre_end(tv, tc[g], tab + g * per_group + (size_t)j * TAB)"
@@ -876,7 +876,7 @@ def flow_source(system, *, configuration: bool = True, lanes: int = LANES, hoist
         kernel, ntab, ntabc = emit_split(flow_step_function(system,
                                                             configuration=configuration),
                                          merge=False)
-    if hoist:  # the step's table, the next step's (the first after the last) and tc
+    if hoist:  # the step's table, the next step's (after the last: the end time's) and tc
         pre0_call = "kstep_pre0(hv, P, tc)"
         pre_call = "kstep_pre(tv, hv, tc, tab + (size_t)j * TAB)"
         end_call = "kstep_pre_end(tv, tc, tab + (size_t)j * TAB)"
