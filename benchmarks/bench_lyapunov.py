@@ -225,11 +225,15 @@ def flops_of(system, steps: int, per: int):
     m = system.dimension
     gs = m * (m - 1) // 2 * 4 * m + m * (2 * m + 1)  # projections, norms, scalings
     per_tp = steps * main_ops + gs
-    trig = sum(st["pre"].get(k, 0) for k in TRIG)
-    pre_ops = sum(v for k, v in st["pre"].items() if k not in (*TRIG, "neg"))
-    call_ops = sum(v for k, v in st["pre0"].items() if k not in (*TRIG, "neg")) \
-        + 30 * sum(st["pre0"].get(k, 0) for k in TRIG)
-    return main_ops, gs, per_tp, pre_ops, trig, (steps * (pre_ops + 30 * trig) + call_ops) / per
+
+    def ops_and_trig(part: dict) -> tuple[int, int]:
+        return (sum(v for k, v in part.items() if k not in (*TRIG, "neg")),
+                sum(part.get(k, 0) for k in TRIG))
+
+    pre_ops, trig = ops_and_trig(st["pre"])  # per step
+    call_ops, call_trig = ops_and_trig(st["pre0"])  # per call
+    table = steps * (pre_ops + 30 * trig) + call_ops + 30 * call_trig
+    return main_ops, gs, per_tp, pre_ops, trig, table / per
 
 
 def law_against_peak(vec: dict, pairs: int, N: int, per: int, rng) -> dict | None:

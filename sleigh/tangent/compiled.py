@@ -1,28 +1,28 @@
 """The period map of the variational equations compiled to C, for large ensembles.
 
 The variational field ``(f, J Q, div)`` is built as a CasADi SX function from the generated
-CasADi right-hand side, Jacobian and divergence, after :func:`regroup` has gathered the parts
-that depend on time and parameters only, with common subexpressions shared (``casadi.cse``).
-Its instruction list is written out as C (:func:`emit_split`) in which every CasADi work
-variable is a vector of ``LANES`` trajectories (GCC vector extensions, one AVX2 register), so
-each instruction is one SIMD instruction over ``LANES`` trajectories. Values that are equal
-by the ring's laws but written differently (the rhs, the Jacobian and the divergence each
-write the law's determinant their own way) are computed once
+CasADi right-hand side, Jacobian and divergence, after :func:`regroup` has gathered the
+parts that depend on time and parameters only, with common subexpressions shared
+(``casadi.cse``). Its instruction list is written out as C (:func:`emit_split`) in which
+every CasADi work variable is a vector of ``LANES`` trajectories (GCC vector extensions, one
+AVX2 register), so each instruction is one SIMD instruction over ``LANES`` trajectories.
+Values that are equal by the ring's laws but written differently (the rhs, the Jacobian and
+the divergence each write the law's determinant their own way) are computed once
 (:mod:`sleigh.tangent.canonical`; ``merge=False`` keeps them apart). The instructions that
 depend on time and parameters only (sines, cosines, every division by such a quantity) go to
 a table computed once per call for the stage times of a period: the law is periodic with its
 period, so these values repeat every period; those that depend on the parameters alone are
 made once per call. The last stage of a DOP853 step is at the step's end, so it reads the
-next step's first entries: 11 stage times a step in the table. The RK8 tableau around the field is written by
-:func:`emit_rk` as short loops over the state's components, each coefficient ``h a_ij`` (per
-lane, once per call) loaded once for all the components of a stage, so that each
-multiply-add of the stage sums reads one operand from memory. ``GROUPS`` groups of lanes
-per call (default one) can be interleaved so that one group's chain of stages overlaps the
-other's; that gained nothing measurable and doubled the table a period reads, which then
-no longer fit a core's L2 on a law with a large table (both choices measured in
-docs/performance.md, "The kernel"). sin and cos are evaluated branch-free on the vectors
-(fdlibm's kernels after a Cody–Waite reduction by pi/2; libm beyond 1e6); the sines and
-cosines of integer multiples of one angle (the harmonics of one frequency) come from one
+next step's first entries: 11 stage times a step in the table. The RK8 tableau around the
+field is written by :func:`emit_rk` as short loops over the state's components, each
+coefficient ``h a_ij`` (per lane, once per call) loaded once for all the components of a
+stage, so that each multiply-add of the stage sums reads one operand from memory. ``GROUPS``
+groups of lanes per call (default one) can be interleaved so that one group's chain of
+stages overlaps the other's; that gained nothing measurable and doubled the table a period
+reads, which then no longer fit a core's L2 on a law with a large table (both choices
+measured in docs/performance.md, "The kernel"). sin and cos are evaluated branch-free on the
+vectors (fdlibm's kernels after a Cody–Waite reduction by pi/2; libm beyond 1e6); the sines
+and cosines of integer multiples of one angle (the harmonics of one frequency) come from one
 reduction of the angle and rotations. Around the step sits a driver with the casadi external
 calling convention that advances ``GROUPS x LANES`` trajectories by ``nper`` periods,
 re-orthonormalises the tangent frame each period (modified Gram–Schmidt), and accumulates
@@ -34,15 +34,15 @@ the reference the tests compare the kernel with.
 The C file is compiled once with ``gcc -O3 -march=native`` into a shared library in a user
 cache folder (``$SLEIGH_CACHE_DIR``, else ``$XDG_CACHE_HOME/sleigh``, else
 ``~/.cache/sleigh``), named by the sha256 of its inputs (the generated CasADi module, the
-modules that write the C, the options), the compiler and the CPU, with the sha256 of the library itself recorded
-beside it when it is built; a library whose bytes no longer match that record is rebuilt,
-not loaded. The library keeps the casadi external
-calling convention; it is called through ctypes, block of lanes by block, from ``threads``
-Python threads (ctypes releases the GIL), on arrays laid out as the external expects, so
-there is no copy through CasADi's matrices. The same module runs the flow kernel
+modules that write the C, the options), the compiler and the CPU, with the sha256 of the
+library itself recorded beside it when it is built; a library whose bytes no longer match
+that record is rebuilt, not loaded. The library keeps the casadi external calling
+convention; it is called through ctypes, block of lanes by block, from ``threads`` Python
+threads (ctypes releases the GIL), on arrays laid out as the external expects, so there is
+no copy through CasADi's matrices. The same module runs the flow kernel
 (:class:`CompiledFlow`): the state and the configuration without a tangent frame, sampled
-every few steps, for the analyses (:mod:`sleigh.tangent.sampled`). Without a C compiler
-(or with ``SLEIGH_NO_COMPILE=1``) :func:`unavailable_reason` says why and
+every few steps, for the analyses (:mod:`sleigh.tangent.sampled`). Without a C compiler (or
+with ``SLEIGH_NO_COMPILE=1``) :func:`unavailable_reason` says why and
 :func:`sleigh.lyapunov_spectrum` falls back to numpy.
 
 The parts: the CasADi step (:mod:`sleigh.tangent.casadi_step`), the C emitter
